@@ -1,0 +1,210 @@
+"""Rotation helpers shared by every chapter: hat/vee, Euler-angle kinematics, attitude errors.
+
+Conventions (see docs/architecture.md):
+
+* ``rpy = [phi, theta, psi]`` always holds roll (about x), pitch (about y) and yaw (about z), in rad.
+* An Euler *order* names the factors of the rotation from left to right. The library default
+  ``"ZYX"`` is the thesis' (2.2), ``R = Rz(psi) Ry(theta) Rx(phi)``, i.e. Drake's
+  :class:`pydrake.math.RollPitchYaw`. Sec. 5.5.1 builds ``R = Rx(phi) Ry(theta) Rz(psi)``
+  (order ``"XYZ"``). Any of the six Tait-Bryan orders is accepted; the middle factor is the one
+  whose angle must stay away from +-pi/2 (the gimbal-lock singularity).
+* Body angular velocity ``w_B = vee(R^T dR/dt)`` relates to the Euler rates by
+  ``w_B = E(rpy) rpy_dot`` (:func:`euler_rate_matrix_inverse`) and
+  ``rpy_dot = T(rpy) w_B`` with ``T = E^-1`` (:func:`euler_rate_matrix`, thesis (2.9) for ZYX).
+"""
+
+import numpy as np
+from pydrake.math import RollPitchYaw, RotationMatrix
+
+#: Smallest distance [rad] the middle Euler angle keeps from +-pi/2 where T(rpy) is evaluated.
+PITCH_SINGULARITY_MARGIN = 1e-3
+
+_TAIT_BRYAN_ORDERS = ("ZYX", "XYZ", "XZY", "YXZ", "YZX", "ZXY")
+_AXIS_INDEX = {"X": 0, "Y": 1, "Z": 2}
+_AXIS_NAME = ("roll", "pitch", "yaw")
+_ELEMENTARY_ROTATION = {
+    "X": RotationMatrix.MakeXRotation,
+    "Y": RotationMatrix.MakeYRotation,
+    "Z": RotationMatrix.MakeZRotation,
+}
+
+
+def as_vector(value, size, name):
+    """Returns ``value`` as a finite float array of shape (size,), else raises ValueError naming it."""
+    array = np.asarray(value, dtype=float)
+    if array.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {array}")
+    return array
+
+
+def as_rotation_matrix(R, name="R"):
+    """Returns the 3x3 numpy matrix of ``R`` (a RotationMatrix or a 3x3 orthonormal array)."""
+    if isinstance(R, RotationMatrix):
+        return R.matrix()
+    array = np.asarray(R, dtype=float)
+    if array.shape != (3, 3):
+        raise ValueError(f"{name} must be a RotationMatrix or a 3x3 array, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {array}")
+    if not np.allclose(array.T @ array, np.eye(3), atol=1e-6) or np.linalg.det(array) < 0:
+        raise ValueError(f"{name} must be a proper rotation (R^T R = I, det R = 1), got {array}")
+    return array
+
+
+def hat(v):
+    """Skew-symmetric matrix ``[v]^`` with ``hat(v) @ u == cross(v, u)``."""
+    x, y, z = as_vector(v, 3, "v")
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def vee(S):
+    """Inverse of :func:`hat`: the vector of the skew-symmetric part of a 3x3 matrix ``S``.
+
+    Raises ValueError if ``S`` is not skew-symmetric (|S + S^T| > 1e-9 (1 + |S|)).
+    """
+    S = np.asarray(S, dtype=float)
+    if S.shape != (3, 3):
+        raise ValueError(f"S must have shape (3, 3), got shape {S.shape}")
+    if not np.all(np.isfinite(S)):
+        raise ValueError(f"S must be finite, got {S}")
+    if np.max(np.abs(S + S.T)) > 1e-9 * (1.0 + np.max(np.abs(S))):
+        raise ValueError(f"S must be skew-symmetric (S = -S^T), got {S}")
+    return np.array([S[2, 1], S[0, 2], S[1, 0]])
+
+
+def _check_order(order):
+    if order not in _TAIT_BRYAN_ORDERS:
+        raise ValueError(f"order must be one of {_TAIT_BRYAN_ORDERS}, got {order!r}")
+
+
+def rotation_from_euler(rpy, order="ZYX"):
+    """RotationMatrix ``R = R_a(q_a) R_b(q_b) R_c(q_c)`` for ``order = "abc"`` and rpy = [phi, theta, psi].
+
+    ``order="ZYX"`` is Drake's RollPitchYaw (thesis (2.2)); ``"XYZ"`` is Rx(phi) Ry(theta) Rz(psi)
+    (thesis Sec. 5.5.1).
+    """
+    rpy = as_vector(rpy, 3, "rpy")
+    _check_order(order)
+    if order == "ZYX":
+        return RollPitchYaw(rpy).ToRotationMatrix()
+    R = RotationMatrix()
+    for axis in order:
+        R = R @ _ELEMENTARY_ROTATION[axis](rpy[_AXIS_INDEX[axis]])
+    return R
+
+
+def _body_rate_columns(rpy, order):
+    """Columns c_k of E, one per factor of ``order``: w_B = sum_k c_k qdot_k (k = factor index).
+
+    For ``R = R_1 R_2 R_3``, factor k contributes ``(R_{k+1} ... R_3)^T e_k qdot_k`` to w_B.
+    """
+    columns = [None, None, None]
+    tail = RotationMatrix()  # R_{k+1} ... R_3
+    for axis in reversed(order):
+        columns[_AXIS_INDEX[axis]] = tail.inverse().matrix()[:, _AXIS_INDEX[axis]]
+        tail = _ELEMENTARY_ROTATION[axis](rpy[_AXIS_INDEX[axis]]) @ tail
+    return columns
+
+
+def euler_rate_matrix_inverse(rpy, order="ZYX"):
+    """E(rpy) with ``w_B = E rpy_dot``: maps Euler rates [rad/s] to body angular velocity [rad/s].
+
+    For ZYX this is the inverse of thesis (2.9),
+    ``E = [[1, 0, -s(theta)], [0, c(phi), s(phi) c(theta)], [0, -s(phi), c(phi) c(theta)]]``.
+    E is defined (if rank deficient) at every attitude, so it never raises for the singularity.
+    """
+    rpy = as_vector(rpy, 3, "rpy")
+    _check_order(order)
+    return np.column_stack(_body_rate_columns(rpy, order))
+
+
+def _check_singularity(rpy, order):
+    middle = _AXIS_INDEX[order[1]]
+    limit = np.pi / 2 - PITCH_SINGULARITY_MARGIN
+    if abs(np.cos(rpy[middle])) < np.sin(PITCH_SINGULARITY_MARGIN):
+        raise ValueError(
+            f"rpy[{middle}] ({_AXIS_NAME[middle]}) = {rpy[middle]} is at the {order} Euler singularity: "
+            f"T(rpy) needs |{_AXIS_NAME[middle]}| < pi/2 - {PITCH_SINGULARITY_MARGIN} = {limit} "
+            f"(modulo pi)")
+
+
+def euler_rate_matrix(rpy, order="ZYX"):
+    """T(rpy) of thesis (2.9) with ``rpy_dot = T w_B``: body angular velocity to Euler rates.
+
+    Raises ValueError when the middle angle of ``order`` (pitch for ZYX and XYZ) is within
+    ``PITCH_SINGULARITY_MARGIN`` of +-pi/2, where T does not exist.
+    """
+    rpy = as_vector(rpy, 3, "rpy")
+    _check_order(order)
+    _check_singularity(rpy, order)
+    return np.linalg.inv(euler_rate_matrix_inverse(rpy, order))
+
+
+def euler_rate_matrix_inverse_dot(rpy, rpy_dot, order="ZYX"):
+    """dE/dt along ``rpy_dot``, so that ``w_B_dot = E rpy_ddot + dE/dt rpy_dot``.
+
+    Column k of E is ``c_k = Q_k^T e_k`` with ``Q_k = R_{k+1} ... R_3``; since
+    ``d(Q^T)/dt = -[w_Q]^ Q^T`` with ``w_Q = sum_{j>k} c_j qdot_j``, ``dc_k/dt = c_k x w_Q``.
+    """
+    rpy = as_vector(rpy, 3, "rpy")
+    rpy_dot = as_vector(rpy_dot, 3, "rpy_dot")
+    _check_order(order)
+    columns = _body_rate_columns(rpy, order)
+    w_tail = np.zeros(3)
+    derivative = [None, None, None]
+    for axis in reversed(order):
+        k = _AXIS_INDEX[axis]
+        derivative[k] = np.cross(columns[k], w_tail)
+        w_tail = w_tail + columns[k] * rpy_dot[k]
+    return np.column_stack(derivative)
+
+
+def angular_velocity_from_euler(rpy, rpy_dot, order="ZYX"):
+    """Body angular velocity w_B = E(rpy) rpy_dot [rad/s], w_B = vee(R^T dR/dt)."""
+    return euler_rate_matrix_inverse(rpy, order) @ as_vector(rpy_dot, 3, "rpy_dot")
+
+
+def angular_acceleration_from_euler(rpy, rpy_dot, rpy_ddot, order="ZYX"):
+    """Body angular acceleration dw_B/dt = E rpy_ddot + dE/dt rpy_dot [rad/s^2]."""
+    return (euler_rate_matrix_inverse(rpy, order) @ as_vector(rpy_ddot, 3, "rpy_ddot")
+            + euler_rate_matrix_inverse_dot(rpy, rpy_dot, order) @ rpy_dot)
+
+
+def euler_rates_from_angular_velocity(rpy, w_B, w_B_dot, order="ZYX"):
+    """Inverse of the two maps above: (rpy_dot, rpy_ddot) from (w_B, dw_B/dt) via T = E^-1 (2.9).
+
+    Raises ValueError at the Euler singularity (see :func:`euler_rate_matrix`).
+    """
+    T = euler_rate_matrix(rpy, order)
+    rpy_dot = T @ as_vector(w_B, 3, "w_B")
+    rpy_ddot = T @ (as_vector(w_B_dot, 3, "w_B_dot")
+                    - euler_rate_matrix_inverse_dot(rpy, rpy_dot, order) @ rpy_dot)
+    return rpy_dot, rpy_ddot
+
+
+def attitude_error(R, R_d):
+    """Attitude error e_R = 1/2 vee(R_d^T R - R^T R_d) of thesis (3.25) / (5.21) / (6.28).
+
+    Args:
+        R: current attitude R_WB (RotationMatrix or 3x3 array).
+        R_d: desired attitude R_WD (RotationMatrix or 3x3 array).
+    Returns:
+        e_R (3,), dimensionless, expressed in the body frame B. |e_R| = sin(angle of R_d^T R).
+    """
+    R = as_rotation_matrix(R, "R")
+    R_d = as_rotation_matrix(R_d, "R_d")
+    return 0.5 * vee(R_d.T @ R - R.T @ R_d)
+
+
+def angular_velocity_error(R, R_d, w, w_d):
+    """Angular velocity error e_w = w - R^T R_d w_d of thesis (3.26) / (5.22) / (6.29) [rad/s, B].
+
+    Args:
+        R: current attitude R_WB; R_d: desired attitude R_WD (RotationMatrix or 3x3 arrays).
+        w: current body angular velocity w_WB_B [rad/s]; w_d: desired w_WD_D [rad/s] (in frame D).
+    """
+    R = as_rotation_matrix(R, "R")
+    R_d = as_rotation_matrix(R_d, "R_d")
+    return as_vector(w, 3, "w") - R.T @ R_d @ as_vector(w_d, 3, "w_d")
