@@ -19,7 +19,8 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 #: Smallest distance [rad] the middle Euler angle keeps from +-pi/2 where T(rpy) is evaluated.
 PITCH_SINGULARITY_MARGIN = 1e-3
 
-_TAIT_BRYAN_ORDERS = ("ZYX", "XYZ", "XZY", "YXZ", "YZX", "ZXY")
+#: Accepted Euler orders (the six Tait-Bryan sequences), factors named left to right.
+EULER_ORDERS = ("ZYX", "XYZ", "XZY", "YXZ", "YZX", "ZXY")
 _AXIS_INDEX = {"X": 0, "Y": 1, "Z": 2}
 _AXIS_NAME = ("roll", "pitch", "yaw")
 _ELEMENTARY_ROTATION = {
@@ -74,9 +75,10 @@ def vee(S):
     return np.array([S[2, 1], S[0, 2], S[1, 0]])
 
 
-def _check_order(order):
-    if order not in _TAIT_BRYAN_ORDERS:
-        raise ValueError(f"order must be one of {_TAIT_BRYAN_ORDERS}, got {order!r}")
+def check_euler_order(order, name="order"):
+    """Raises ValueError unless ``order`` is one of :data:`EULER_ORDERS`."""
+    if order not in EULER_ORDERS:
+        raise ValueError(f"{name} must be one of {EULER_ORDERS}, got {order!r}")
 
 
 def rotation_from_euler(rpy, order="ZYX"):
@@ -86,7 +88,7 @@ def rotation_from_euler(rpy, order="ZYX"):
     (thesis Sec. 5.5.1).
     """
     rpy = as_vector(rpy, 3, "rpy")
-    _check_order(order)
+    check_euler_order(order)
     if order == "ZYX":
         return RollPitchYaw(rpy).ToRotationMatrix()
     R = RotationMatrix()
@@ -116,7 +118,7 @@ def euler_rate_matrix_inverse(rpy, order="ZYX"):
     E is defined (if rank deficient) at every attitude, so it never raises for the singularity.
     """
     rpy = as_vector(rpy, 3, "rpy")
-    _check_order(order)
+    check_euler_order(order)
     return np.column_stack(_body_rate_columns(rpy, order))
 
 
@@ -137,7 +139,7 @@ def euler_rate_matrix(rpy, order="ZYX"):
     ``PITCH_SINGULARITY_MARGIN`` of +-pi/2, where T does not exist.
     """
     rpy = as_vector(rpy, 3, "rpy")
-    _check_order(order)
+    check_euler_order(order)
     _check_singularity(rpy, order)
     return np.linalg.inv(euler_rate_matrix_inverse(rpy, order))
 
@@ -150,7 +152,7 @@ def euler_rate_matrix_inverse_dot(rpy, rpy_dot, order="ZYX"):
     """
     rpy = as_vector(rpy, 3, "rpy")
     rpy_dot = as_vector(rpy_dot, 3, "rpy_dot")
-    _check_order(order)
+    check_euler_order(order)
     columns = _body_rate_columns(rpy, order)
     w_tail = np.zeros(3)
     derivative = [None, None, None]

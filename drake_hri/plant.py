@@ -1,0 +1,251 @@
+"""The multirotor plant: one free body on a MultibodyPlant, Drake ``Propeller`` rotors, visual geometry,
+and the adapter to the thesis state vector.
+
+``AddMultirotor(builder, params)`` adds, and wires, these systems::
+
+                      ┌────────────┐ spatial_forces ┌────────────────┐
+    rotor_command ───►│ Propeller  ├───────────────►│ force mux      │
+    (u = omega^2, n)  └─────▲──────┘                │ (Externally-   │
+    external_force[k] ─────────────────────────────►│ AppliedSpatial │
+    (ExternallyApplied-     │ body_poses            │ ForceMultiplex)│
+     SpatialForce lists)    │                       └───────┬────────┘
+                      ┌─────┴────────────────────────────────▼────────┐        ┌──────────────────┐
+                      │ MultibodyPlant (continuous) + SceneGraph       ├──────►│ThesisStateAdapter├──► x (12)
+                      └───────────────────────────────────────────────┘ state  └──────────────────┘
+
+Rotor i is a Drake ``Propeller`` at ``X_BPi = (R_BPi, p_i)`` (5.1, 5.2) with ``thrust_ratio = k_f`` and
+``moment_ratio = spin_i k_m``: thrust ``k_f u_i`` along ``z_Pi`` (5.5) and drag torque ``spin_i k_m u_i``
+about it (5.7). With this, the plant integrates (2.5)-(2.7) / (5.12), (5.3) exactly (Drake's free body,
+quaternion-based, no Euler singularity in the simulation itself).
+
+The thesis state (4.5) is ``x = [p_W (3), Theta = rpy (3), pdot_W (3), omega_B (3)]`` with
+``R_WB = Rz(psi) Ry(theta) Rx(phi)`` (2.2) and ``omega_B`` the body angular velocity expressed in B.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+
+import numpy as np
+from pydrake.geometry import Box, Cylinder, SceneGraph
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import (
+    AddMultibodyPlantSceneGraph,
+    ExternallyAppliedSpatialForce,
+    ExternallyAppliedSpatialForceMultiplexer,
+    MultibodyPlant,
+    Propeller,
+    PropellerInfo,
+)
+from pydrake.multibody.tree import RigidBody, RotationalInertia, SpatialInertia
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+from drake_hri.geometry import rotor_positions, rotor_rotation
+from drake_hri.params import MultirotorParams
+
+#: Indices into the thesis state vector x (4.5).
+P_W = slice(0, 3)
+RPY = slice(3, 6)
+V_W = slice(6, 9)
+W_B = slice(9, 12)
+STATE_SIZE = 12
+
+
+def thesis_state_from_plant_state(q_v: np.ndarray) -> np.ndarray:
+    """Free-body state [q_WB (wxyz), p_WB, w_WB_W, v_WB_W] (13) -> thesis x (12)."""
+    q_v = np.asarray(q_v)
+    quat = q_v[0:4] / np.linalg.norm(q_v[0:4])
+    R_WB = RotationMatrix(_quaternion(quat))
+    x = np.empty(STATE_SIZE)
+    x[P_W] = q_v[4:7]
+    x[RPY] = RollPitchYaw(R_WB).vector()
+    x[V_W] = q_v[10:13]
+    x[W_B] = R_WB.inverse().multiply(q_v[7:10])
+    return x
+
+
+def plant_state_from_thesis_state(x: np.ndarray) -> np.ndarray:
+    """Thesis x (12) -> free-body state [q_WB (wxyz), p_WB, w_WB_W, v_WB_W] (13)."""
+    x = np.asarray(x, dtype=float).reshape(STATE_SIZE)
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"x = {x}: every entry of the thesis state must be finite")
+    R_WB = RollPitchYaw(x[RPY]).ToRotationMatrix()
+    q = R_WB.ToQuaternion()
+    return np.concatenate([q.wxyz(), x[P_W], R_WB.multiply(x[W_B]), x[V_W]])
+
+
+def _quaternion(wxyz):
+    from pydrake.common.eigen_geometry import Quaternion
+    return Quaternion(wxyz)
+
+
+class ThesisStateAdapter(LeafSystem):
+    """Converts the free body's MultibodyPlant state into the thesis state x (4.5).
+
+    .. pydrake_system::
+
+        name: ThesisStateAdapter
+        input_ports:
+        - plant_state
+        output_ports:
+        - x
+
+    ``plant_state`` (13): ``[q_WB (w, x, y, z), p_WB (m), w_WB_W (rad/s), v_WB_W (m/s)]``, world frame.
+    ``x`` (12): ``[p_W (m), rpy (rad, ZYX, (2.2)), pdot_W (m/s), omega_B (rad/s, in B)]``. Direct feedthrough.
+    This is the only place where quaternions and world-frame angular velocity are converted.
+    """
+
+    def __init__(self):
+        super().__init__()
+        self.plant_state_input = self.DeclareVectorInputPort("plant_state", 13)
+        self.x_output = self.DeclareVectorOutputPort("x", STATE_SIZE, self._calc_x)
+
+    def _calc_x(self, context, output):
+        output.SetFromVector(thesis_state_from_plant_state(self.plant_state_input.Eval(context)))
+
+
+@dataclasses.dataclass
+class Multirotor:
+    """Handles to what :func:`AddMultirotor` added to a builder."""
+
+    params: MultirotorParams
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    body: RigidBody
+    propellers: Propeller
+    force_mux: typing.Optional[ExternallyAppliedSpatialForceMultiplexer]
+    adapter: ThesisStateAdapter
+
+    @property
+    def rotor_command_input(self):
+        """Input port: u = omega^2 per rotor (n) [(rad/s)^2]."""
+        return self.propellers.get_command_input_port()
+
+    @property
+    def external_force_inputs(self) -> list:
+        """Input ports: lists of ExternallyAppliedSpatialForce (wind, human contact, ...)."""
+        if self.force_mux is None:
+            return []
+        return [self.force_mux.get_input_port(i)
+                for i in range(1, self.force_mux.num_input_ports())]
+
+    @property
+    def state_output(self):
+        """Output port: the thesis state x (12)."""
+        return self.adapter.x_output
+
+    def set_thesis_state(self, root_context, x) -> None:
+        """Set the free body's state in a (root) context from a thesis state x."""
+        plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
+        self.plant.SetPositionsAndVelocities(plant_context, plant_state_from_thesis_state(x))
+
+    def external_force(self, *, p_BoBq_B, F_W) -> ExternallyAppliedSpatialForce:
+        """An ExternallyAppliedSpatialForce on the body: ``F_W = [tau_W; f_W]`` at point ``p_BoBq_B``."""
+        from pydrake.multibody.math import SpatialForce
+        force = ExternallyAppliedSpatialForce()
+        force.body_index = self.body.index()
+        force.p_BoBq_B = np.asarray(p_BoBq_B, dtype=float)
+        F_W = np.asarray(F_W, dtype=float)
+        force.F_Bq_W = SpatialForce(tau=F_W[:3], f=F_W[3:])
+        return force
+
+
+def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
+                  num_external_force_inputs: int = 1, show_ring: typing.Optional[bool] = None,
+                  time_step: float = 0.0, name: typing.Optional[str] = None) -> Multirotor:
+    """Adds the multirotor of ``params`` (plant, SceneGraph, propellers, adapter) to ``builder``.
+
+    Args:
+        builder: the diagram builder.
+        params: vehicle parameters.
+        num_external_force_inputs: how many extra ``ExternallyAppliedSpatialForce`` list inputs to merge
+            with the rotor forces (each must be connected or fixed). 0 wires the rotors straight in.
+        show_ring: draw the interaction ring of chapter 3 (default: when ``params.ring_radius_m > 0``).
+        time_step: MultibodyPlant time step; 0 (default) makes the plant continuous, integrated by the
+            simulator's error-controlled integrator.
+        name: prefix of the added systems' names (default ``params.name``); give each vehicle of one
+            diagram its own.
+
+    Returns:
+        :class:`Multirotor` with the ports ``rotor_command_input``, ``external_force_inputs`` and
+        ``state_output``.
+    """
+    if num_external_force_inputs < 0:
+        raise ValueError(f"num_external_force_inputs = {num_external_force_inputs}: must be >= 0")
+    prefix = name or params.name
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
+    plant.set_name(f"{prefix}_plant")
+    scene_graph.set_name(f"{prefix}_scene_graph")
+    ixx, iyy, izz, ixy, ixz, iyz = params.inertia_kgm2
+    inertia = SpatialInertia.MakeFromCentralInertia(
+        params.mass_kg, np.zeros(3), RotationalInertia(ixx, iyy, izz, ixy, ixz, iyz))
+    body = plant.AddRigidBody(params.name, inertia)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.gravity_mps2])
+    _register_visuals(plant, body, params,
+                      params.ring_radius_m > 0 if show_ring is None else show_ring)
+    plant.Finalize()
+
+    infos = [PropellerInfo(body.index(),
+                           RigidTransform(rotor_rotation(r), p),
+                           thrust_ratio=r.k_f, moment_ratio=r.spin * r.k_m)
+             for r, p in zip(params.rotors, rotor_positions(params))]
+    propellers = builder.AddNamedSystem(f"{prefix}_propellers", Propeller(infos))
+    builder.Connect(plant.get_body_poses_output_port(), propellers.get_body_poses_input_port())
+    force_mux = None
+    if num_external_force_inputs == 0:
+        builder.Connect(propellers.get_spatial_forces_output_port(),
+                        plant.get_applied_spatial_force_input_port())
+    else:
+        force_mux = builder.AddNamedSystem(
+            f"{prefix}_force_mux",
+            ExternallyAppliedSpatialForceMultiplexer(1 + num_external_force_inputs))
+        builder.Connect(propellers.get_spatial_forces_output_port(), force_mux.get_input_port(0))
+        builder.Connect(force_mux.get_output_port(), plant.get_applied_spatial_force_input_port())
+    adapter = builder.AddNamedSystem(f"{prefix}_state_adapter", ThesisStateAdapter())
+    builder.Connect(plant.get_state_output_port(), adapter.plant_state_input)
+    return Multirotor(params=params, plant=plant, scene_graph=scene_graph, body=body,
+                      propellers=propellers, force_mux=force_mux, adapter=adapter)
+
+
+# --------------------------------------------------------------------------------------------------
+# Visual geometry (illustration only: the body has no collision geometry)
+# --------------------------------------------------------------------------------------------------
+_HUB = np.array([0.25, 0.25, 0.28, 1.0])
+_ARM = np.array([0.15, 0.15, 0.15, 1.0])
+_FRONT = np.array([0.85, 0.1, 0.1, 1.0])
+_SPIN_POS = np.array([0.2, 0.45, 0.9, 0.75])  # spin +1: drag torque +k_m u about z_P
+_SPIN_NEG = np.array([0.95, 0.55, 0.1, 0.75])
+_RING = np.array([0.6, 0.6, 0.6, 0.8])
+
+
+def _register_visuals(plant, body, params: MultirotorParams, show_ring: bool) -> None:
+    arm = float(np.mean([r.arm_length_m for r in params.rotors]))
+    plant.RegisterVisualGeometry(body, RigidTransform(), Box(0.35 * arm, 0.35 * arm, 0.12 * arm),
+                                 "hub", _HUB)
+    prop_radius = min(0.45 * arm, arm * math.sin(math.pi / params.num_rotors) * 0.95)
+    for i, (rotor, p) in enumerate(zip(params.rotors, rotor_positions(params))):
+        R_BA = RotationMatrix.MakeZRotation(rotor.arm_angle_rad)
+        plant.RegisterVisualGeometry(
+            body, RigidTransform(R_BA, 0.5 * p), Box(rotor.arm_length_m, 0.05 * arm, 0.05 * arm),
+            f"arm_{i + 1}", _FRONT if i == 0 else _ARM)
+        R_BP = rotor_rotation(rotor)
+        axis = R_BP.multiply(np.array([0.0, 0.0, 1.0]))
+        plant.RegisterVisualGeometry(
+            body, RigidTransform(R_BP, p + 0.06 * arm * axis), Cylinder(prop_radius, 0.01 * arm),
+            f"rotor_{i + 1}", _SPIN_POS if rotor.spin > 0 else _SPIN_NEG)
+        plant.RegisterVisualGeometry(
+            body, RigidTransform(R_BP, p + 0.03 * arm * axis), Cylinder(0.04 * arm, 0.06 * arm),
+            f"motor_{i + 1}", _ARM)
+    if show_ring and params.ring_radius_m > 0:
+        L = params.ring_radius_m
+        segments = 48
+        seg_len = 2 * L * math.sin(math.pi / segments) * 1.05
+        for k in range(segments):
+            theta = 2 * math.pi * (k + 0.5) / segments
+            # Cylinder axis (z) along the ring's tangent.
+            R = RotationMatrix.MakeZRotation(theta) @ RotationMatrix.MakeXRotation(math.pi / 2)
+            plant.RegisterVisualGeometry(
+                body, RigidTransform(R, [L * math.cos(theta), L * math.sin(theta), 0.0]),
+                Cylinder(0.012, seg_len), f"ring_{k}", _RING)
