@@ -97,17 +97,34 @@ def rotation_from_euler(rpy, order="ZYX"):
     return R
 
 
-def _body_rate_columns(rpy, order):
-    """Columns c_k of E, one per factor of ``order``: w_B = sum_k c_k qdot_k (k = factor index).
+def _rate_matrix(rpy, order):
+    """E(rpy) for a validated rpy and order.
 
-    For ``R = R_1 R_2 R_3``, factor k contributes ``(R_{k+1} ... R_3)^T e_k qdot_k`` to w_B.
+    For ``R = R_1 R_2 R_3`` factor k contributes ``c_k qdot_k`` to w_B with ``c_k = (R_{k+1} ... R_3)^T e_k``,
+    the k-th row of ``R_{k+1} ... R_3``; column ``index(axis_k)`` of E is c_k.
     """
-    columns = [None, None, None]
-    tail = RotationMatrix()  # R_{k+1} ... R_3
+    E = np.empty((3, 3))
+    tail = np.eye(3)  # R_{k+1} ... R_3
     for axis in reversed(order):
-        columns[_AXIS_INDEX[axis]] = tail.inverse().matrix()[:, _AXIS_INDEX[axis]]
-        tail = _ELEMENTARY_ROTATION[axis](rpy[_AXIS_INDEX[axis]]) @ tail
-    return columns
+        k = _AXIS_INDEX[axis]
+        E[:, k] = tail[k]
+        tail = _ELEMENTARY_ROTATION[axis](rpy[k]).matrix() @ tail
+    return E
+
+
+def _rate_matrix_dot(E, rpy_dot, order):
+    """dE/dt from E's columns: with ``Q_k = R_{k+1} ... R_3``, ``d(Q_k^T)/dt = -[w_Q]^ Q_k^T`` and
+    ``w_Q = sum_{j>k} c_j qdot_j``, so ``dc_k/dt = c_k x w_Q``."""
+    E_dot = np.empty((3, 3))
+    w_tail = np.zeros(3)
+    for axis in reversed(order):
+        k = _AXIS_INDEX[axis]
+        c = E[:, k]
+        E_dot[:, k] = (c[1] * w_tail[2] - c[2] * w_tail[1],
+                       c[2] * w_tail[0] - c[0] * w_tail[2],
+                       c[0] * w_tail[1] - c[1] * w_tail[0])
+        w_tail = w_tail + c * rpy_dot[k]
+    return E_dot
 
 
 def euler_rate_matrix_inverse(rpy, order="ZYX"):
@@ -117,9 +134,8 @@ def euler_rate_matrix_inverse(rpy, order="ZYX"):
     ``E = [[1, 0, -s(theta)], [0, c(phi), s(phi) c(theta)], [0, -s(phi), c(phi) c(theta)]]``.
     E is defined (if rank deficient) at every attitude, so it never raises for the singularity.
     """
-    rpy = as_vector(rpy, 3, "rpy")
     check_euler_order(order)
-    return np.column_stack(_body_rate_columns(rpy, order))
+    return _rate_matrix(as_vector(rpy, 3, "rpy"), order)
 
 
 def _check_singularity(rpy, order):
@@ -141,26 +157,12 @@ def euler_rate_matrix(rpy, order="ZYX"):
     rpy = as_vector(rpy, 3, "rpy")
     check_euler_order(order)
     _check_singularity(rpy, order)
-    return np.linalg.inv(euler_rate_matrix_inverse(rpy, order))
+    return np.linalg.inv(_rate_matrix(rpy, order))
 
 
 def euler_rate_matrix_inverse_dot(rpy, rpy_dot, order="ZYX"):
-    """dE/dt along ``rpy_dot``, so that ``w_B_dot = E rpy_ddot + dE/dt rpy_dot``.
-
-    Column k of E is ``c_k = Q_k^T e_k`` with ``Q_k = R_{k+1} ... R_3``; since
-    ``d(Q^T)/dt = -[w_Q]^ Q^T`` with ``w_Q = sum_{j>k} c_j qdot_j``, ``dc_k/dt = c_k x w_Q``.
-    """
-    rpy = as_vector(rpy, 3, "rpy")
-    rpy_dot = as_vector(rpy_dot, 3, "rpy_dot")
-    check_euler_order(order)
-    columns = _body_rate_columns(rpy, order)
-    w_tail = np.zeros(3)
-    derivative = [None, None, None]
-    for axis in reversed(order):
-        k = _AXIS_INDEX[axis]
-        derivative[k] = np.cross(columns[k], w_tail)
-        w_tail = w_tail + columns[k] * rpy_dot[k]
-    return np.column_stack(derivative)
+    """dE/dt along ``rpy_dot``, so that ``w_B_dot = E rpy_ddot + dE/dt rpy_dot``."""
+    return _rate_matrix_dot(euler_rate_matrix_inverse(rpy, order), as_vector(rpy_dot, 3, "rpy_dot"), order)
 
 
 def angular_velocity_from_euler(rpy, rpy_dot, order="ZYX"):
@@ -170,19 +172,27 @@ def angular_velocity_from_euler(rpy, rpy_dot, order="ZYX"):
 
 def angular_acceleration_from_euler(rpy, rpy_dot, rpy_ddot, order="ZYX"):
     """Body angular acceleration dw_B/dt = E rpy_ddot + dE/dt rpy_dot [rad/s^2]."""
-    return (euler_rate_matrix_inverse(rpy, order) @ as_vector(rpy_ddot, 3, "rpy_ddot")
-            + euler_rate_matrix_inverse_dot(rpy, rpy_dot, order) @ rpy_dot)
+    return body_rates_from_euler(rpy, rpy_dot, rpy_ddot, order)[1]
+
+
+def body_rates_from_euler(rpy, rpy_dot, rpy_ddot, order="ZYX"):
+    """(w_B, dw_B/dt) = (E rpy_dot, E rpy_ddot + dE/dt rpy_dot) in one pass [rad/s, rad/s^2]."""
+    E = euler_rate_matrix_inverse(rpy, order)
+    rpy_dot = as_vector(rpy_dot, 3, "rpy_dot")
+    return E @ rpy_dot, E @ as_vector(rpy_ddot, 3, "rpy_ddot") + _rate_matrix_dot(E, rpy_dot, order) @ rpy_dot
 
 
 def euler_rates_from_angular_velocity(rpy, w_B, w_B_dot, order="ZYX"):
-    """Inverse of the two maps above: (rpy_dot, rpy_ddot) from (w_B, dw_B/dt) via T = E^-1 (2.9).
+    """Inverse of :func:`body_rates_from_euler`: (rpy_dot, rpy_ddot) from (w_B, dw_B/dt) via T = E^-1 (2.9).
 
     Raises ValueError at the Euler singularity (see :func:`euler_rate_matrix`).
     """
-    T = euler_rate_matrix(rpy, order)
-    rpy_dot = T @ as_vector(w_B, 3, "w_B")
-    rpy_ddot = T @ (as_vector(w_B_dot, 3, "w_B_dot")
-                    - euler_rate_matrix_inverse_dot(rpy, rpy_dot, order) @ rpy_dot)
+    rpy = as_vector(rpy, 3, "rpy")
+    check_euler_order(order)
+    _check_singularity(rpy, order)
+    E = _rate_matrix(rpy, order)
+    rpy_dot = np.linalg.solve(E, as_vector(w_B, 3, "w_B"))
+    rpy_ddot = np.linalg.solve(E, as_vector(w_B_dot, 3, "w_B_dot") - _rate_matrix_dot(E, rpy_dot, order) @ rpy_dot)
     return rpy_dot, rpy_ddot
 
 

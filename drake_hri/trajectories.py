@@ -36,9 +36,8 @@ from pydrake.math import RollPitchYaw
 from pydrake.systems.framework import LeafSystem
 
 from drake_hri.so3 import (
-    angular_acceleration_from_euler,
-    angular_velocity_from_euler,
     as_vector,
+    body_rates_from_euler,
     check_euler_order,
     euler_rates_from_angular_velocity,
     rotation_from_euler,
@@ -63,7 +62,10 @@ YAWDDOT_D = 8
 
 #: Coefficients (ascending powers) of the minimum-snap rest-to-rest polynomial s(tau).
 _SMOOTH_STEP = np.array([0, 0, 0, 0, 0, 126, -420, 540, -315, 70], dtype=float)
-_SMOOTH_STEP_DERIVATIVES = tuple(npoly.polyder(_SMOOTH_STEP, k) for k in range(5))
+#: Row k: coefficients of d^k s / d tau^k (ascending powers, zero padded), so M @ tau^[0..9] = s^(0..4)(tau).
+_SMOOTH_STEP_DERIVATIVES = np.array([np.pad(npoly.polyder(_SMOOTH_STEP, k), (0, k)) for k in range(5)])
+_POWERS = np.arange(10)
+_ORDERS = np.arange(5)
 _SMOOTH_STEP_INTEGRAL = npoly.polyint(_SMOOTH_STEP)
 #: max s'(tau) = s'(1/2) = 630 / 2^8.
 PEAK_VELOCITY = 630.0 / 256.0
@@ -83,8 +85,7 @@ def smooth_step(t, duration):
         return np.zeros(5)
     if t >= duration:
         return np.array([1.0, 0.0, 0.0, 0.0, 0.0])
-    tau = t / duration
-    return np.array([npoly.polyval(tau, c) / duration ** k for k, c in enumerate(_SMOOTH_STEP_DERIVATIVES)])
+    return (_SMOOTH_STEP_DERIVATIVES @ (t / duration) ** _POWERS) / duration ** _ORDERS
 
 
 def _smooth_step_integral(t, duration):
@@ -166,8 +167,7 @@ class Reference(abc.ABC):
     def attitude(self, t):
         """(5, 3) array: rpy_d (ZYX), rpydot_d, rpyddot_d, w_d (in D), wdot_d (in D), rad and s."""
         q, q_dot, q_ddot = self.euler_angles(t)
-        w = angular_velocity_from_euler(q, q_dot, self.euler_order)
-        w_dot = angular_acceleration_from_euler(q, q_dot, q_ddot, self.euler_order)
+        w, w_dot = body_rates_from_euler(q, q_dot, q_ddot, self.euler_order)
         if self.euler_order == "ZYX":
             # Keep the defining angles as given (no wrapping of yaw into (-pi, pi]).
             return np.vstack([q, q_dot, q_ddot, w, w_dot])

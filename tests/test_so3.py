@@ -132,6 +132,9 @@ def test_angular_velocity_and_acceleration_match_finite_differences_of_R(order):
     w_dot_fd = (w(t + h) - w(t - h)) / (2 * h)
     np.testing.assert_allclose(so3.angular_acceleration_from_euler(q(t), q_dot(t), q_ddot(t), order),
                                w_dot_fd, atol=FD_TOL)
+    w_both, w_dot_both = so3.body_rates_from_euler(q(t), q_dot(t), q_ddot(t), order)
+    np.testing.assert_allclose(w_both, w(t), atol=1e-15)
+    np.testing.assert_allclose(w_dot_both, w_dot_fd, atol=FD_TOL)
     E_dot_fd = (so3.euler_rate_matrix_inverse(q(t + h), order)
                 - so3.euler_rate_matrix_inverse(q(t - h), order)) / (2 * h)
     np.testing.assert_allclose(so3.euler_rate_matrix_inverse_dot(q(t), q_dot(t), order), E_dot_fd, atol=FD_TOL)
