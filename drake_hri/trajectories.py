@@ -29,6 +29,7 @@ the shortest duration meeting velocity and acceleration limits in closed form (:
 import abc
 import dataclasses
 from math import comb, sqrt
+from typing import Optional
 
 import numpy as np
 from numpy.polynomial import polynomial as npoly
@@ -146,6 +147,8 @@ def _finite(value, name):
 
 
 def _frozen(array):
+    """A read-only copy of ``array`` (never freezes the caller's array)."""
+    array = np.array(array, dtype=float)
     array.setflags(write=False)
     return array
 
@@ -230,17 +233,15 @@ class WaypointReference(Reference):
 
     points: np.ndarray
     _: dataclasses.KW_ONLY
-    yaws: np.ndarray | None = None
-    rpys: np.ndarray | None = None
-    v_max: float | None = None
-    a_max: float | None = None
-    rpy_rate_max: float | None = None
-    rpy_accel_max: float | None = None
+    yaws: Optional[np.ndarray] = None
+    rpys: Optional[np.ndarray] = None
+    v_max: Optional[float] = None
+    a_max: Optional[float] = None
+    rpy_rate_max: Optional[float] = None
+    rpy_accel_max: Optional[float] = None
     dwell: float = 0.0
     start_time: float = 0.0
     euler_order: str = "ZYX"
-    segment_start_times: np.ndarray = dataclasses.field(init=False, repr=False)
-    segment_durations: np.ndarray = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self):
         points = np.asarray(self.points, dtype=float)
@@ -252,14 +253,14 @@ class WaypointReference(Reference):
         if self.yaws is not None and self.rpys is not None:
             raise ValueError("give at most one of yaws and rpys, got both")
         if self.yaws is not None:
-            rpys = np.zeros((n, 3))
-            rpys[:, 2] = as_vector(self.yaws, n, "yaws")
+            angles = np.zeros((n, 3))
+            angles[:, 2] = as_vector(self.yaws, n, "yaws")
         elif self.rpys is not None:
-            rpys = np.asarray(self.rpys, dtype=float)
-            if rpys.shape != (n, 3) or not np.all(np.isfinite(rpys)):
-                raise ValueError(f"rpys must be a finite array of shape ({n}, 3), got {rpys}")
+            angles = np.asarray(self.rpys, dtype=float)
+            if angles.shape != (n, 3) or not np.all(np.isfinite(angles)):
+                raise ValueError(f"rpys must be a finite array of shape ({n}, 3), got {angles}")
         else:
-            rpys = np.zeros((n, 3))
+            angles = np.zeros((n, 3))
         check_euler_order(self.euler_order, "euler_order")
         limits = {name: _positive(getattr(self, name), name, allow_none=True)
                   for name in ("v_max", "a_max", "rpy_rate_max", "rpy_accel_max")}
@@ -269,7 +270,7 @@ class WaypointReference(Reference):
         durations = np.zeros(n - 1)
         for i in range(n - 1):
             distance = np.linalg.norm(points[i + 1] - points[i])
-            angle = np.max(np.abs(rpys[i + 1] - rpys[i]))
+            angle = np.max(np.abs(angles[i + 1] - angles[i]))
             for moved, (v_name, a_name) in ((distance, ("v_max", "a_max")),
                                             (angle, ("rpy_rate_max", "rpy_accel_max"))):
                 for name in (v_name, a_name):
@@ -282,12 +283,29 @@ class WaypointReference(Reference):
         for name, value in limits.items():
             object.__setattr__(self, name, value)
         object.__setattr__(self, "points", _frozen(points))
-        object.__setattr__(self, "rpys", _frozen(rpys))
-        object.__setattr__(self, "yaws", None if self.yaws is None else _frozen(rpys[:, 2].copy()))
+        object.__setattr__(self, "yaws", None if self.yaws is None else _frozen(angles[:, 2].copy()))
+        object.__setattr__(self, "rpys", None if self.rpys is None else _frozen(angles))
         object.__setattr__(self, "dwell", dwell)
         object.__setattr__(self, "start_time", start_time)
-        object.__setattr__(self, "segment_start_times", _frozen(starts))
-        object.__setattr__(self, "segment_durations", _frozen(durations))
+        # Derived data, not dataclass fields (so YAML round trips see only the inputs).
+        object.__setattr__(self, "_angles", _frozen(angles))
+        object.__setattr__(self, "_starts", _frozen(starts))
+        object.__setattr__(self, "_durations", _frozen(durations))
+
+    @property
+    def waypoint_angles(self):
+        """(N, 3) Euler angles [rad] of the waypoints in ``euler_order`` (from yaws, rpys or zeros)."""
+        return self._angles
+
+    @property
+    def segment_start_times(self):
+        """(N-1,) times [s] at which each segment's move starts."""
+        return self._starts
+
+    @property
+    def segment_durations(self):
+        """(N-1,) move durations [s] (0 for a segment that moves nothing)."""
+        return self._durations
 
     @property
     def end_time(self):
@@ -331,7 +349,7 @@ class WaypointReference(Reference):
 
     def euler_angles(self, t):
         i, sigma = self._segment(t)
-        return self._blend(self.rpys[i], self.rpys[i + 1], sigma, 3)
+        return self._blend(self._angles[i], self._angles[i + 1], sigma, 3)
 
 
 def _ramped_sinusoid(t, *, amplitude, frequency, phase, offset, ramp_time, start_time):

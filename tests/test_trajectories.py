@@ -334,9 +334,29 @@ def test_bad_input_raises_value_error(build, match):
         build()
 
 
-def test_references_are_immutable():
-    reference = tr.WaypointReference(THESIS_2_5_3_POINTS, v_max=1.0, a_max=1.0)
+def test_references_are_immutable_and_leave_caller_arrays_alone():
+    points = np.array(THESIS_2_5_3_POINTS, dtype=float)
+    reference = tr.WaypointReference(points, v_max=1.0, a_max=1.0)
     with pytest.raises(AttributeError):
         reference.v_max = 2.0
     with pytest.raises(ValueError):
         reference.points[0, 0] = 5.0
+    points[0, 0] = 5.0  # the caller's array stays writable and does not alias the reference
+    assert reference.points[0, 0] == 0.0
+
+
+@pytest.mark.parametrize("reference", [
+    tr.HoverReference([0, 0, 1], yaw=0.2),
+    tr.CircleReference.thesis_sec_3_8_2(),
+    tr.WaypointReference.thesis_sec_5_5_1(),
+    tr.WaypointReference(THESIS_2_5_3_POINTS, yaws=[0, 1, 0, 1, 0], v_max=0.5, a_max=0.2, rpy_rate_max=0.1,
+                         rpy_accel_max=0.1, dwell=1.0),
+    tr.SinusoidReference([1, 1, 0], [1, 1, 0], ramp_time=2.0),
+])
+def test_yaml_round_trip(reference):
+    """References are plain frozen dataclasses: params' YAML I/O reproduces them exactly."""
+    from drake_hri.params import load_dataclass, save_dataclass
+    loaded = load_dataclass(type(reference), data=save_dataclass(reference))
+    for t in (0.5, 7.0, 30.0):
+        np.testing.assert_array_equal(loaded.position(t), reference.position(t))
+        np.testing.assert_array_equal(loaded.attitude(t), reference.attitude(t))
