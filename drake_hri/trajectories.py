@@ -16,7 +16,8 @@ Every reference is a :class:`Reference` and publishes two vectors (see :class:`R
 
 ``rpy_d`` is always Drake's RollPitchYaw of R_WD, i.e. ZYX, R_d = Rz(psi) Ry(theta) Rx(phi) (2.2), whatever
 Euler order the reference was *defined* in, so :func:`attitude_reference_to_rotation` rebuilds R_d from the
-vector alone. ``w_d = vee(R_d^T dR_d/dt)`` and ``wdot_d = d(w_d)/dt`` are exact (no finite differences).
+vector alone; :func:`attitude_reference_from_rotation` builds the block from (R_d, w_d, wdot_d), e.g. for an
+attitude produced by another system. ``w_d = vee(R_d^T dR_d/dt)`` and ``wdot_d = d(w_d)/dt`` are exact.
 ``Reference.attitude(t)`` returns the (5, 3) array, ``Reference.rotation(t)`` the RotationMatrix R_d.
 A quadrotor uses yaw only: :data:`YAW_D`, :data:`YAWDOT_D`, :data:`YAWDDOT_D` index psi_d and its rates.
 
@@ -116,6 +117,18 @@ def attitude_reference_to_rotation(attitude_reference):
     return RollPitchYaw(rpy).ToRotationMatrix()
 
 
+def attitude_reference_from_rotation(R_d, w_d, w_d_dot):
+    """(5, 3) attitude reference block from R_WD (RotationMatrix), w_d and its derivative (rad/s, in D).
+
+    rpy_d is RollPitchYaw(R_d) (yaw in (-pi, pi]); the ZYX rates follow from (2.9):
+    rpydot_d = T w_d, rpyddot_d = T (wdot_d - dE/dt rpydot_d). ``.reshape(-1)`` gives the port vector.
+    Raises ValueError if R_d is within PITCH_SINGULARITY_MARGIN of |pitch| = pi/2.
+    """
+    rpy = RollPitchYaw(R_d).vector()
+    rpy_dot, rpy_ddot = euler_rates_from_angular_velocity(rpy, w_d, w_d_dot)
+    return np.vstack([rpy, rpy_dot, rpy_ddot, w_d, w_d_dot])
+
+
 def _check_time(t):
     t = float(t)
     if not np.isfinite(t):
@@ -168,15 +181,17 @@ class Reference(abc.ABC):
         """(3, 3) array: defining Euler angles [phi, theta, psi] in ``euler_order`` and their 1st, 2nd rates."""
 
     def attitude(self, t):
-        """(5, 3) array: rpy_d (ZYX), rpydot_d, rpyddot_d, w_d (in D), wdot_d (in D), rad and s."""
+        """(5, 3) array: rpy_d (ZYX), rpydot_d, rpyddot_d, w_d (in D), wdot_d (in D), rad and s.
+
+        For a non-ZYX ``euler_order`` the ZYX rates need T(rpy) (2.9): ValueError if R_d reaches
+        |pitch| >= pi/2 - PITCH_SINGULARITY_MARGIN.
+        """
         q, q_dot, q_ddot = self.euler_angles(t)
         w, w_dot = body_rates_from_euler(q, q_dot, q_ddot, self.euler_order)
         if self.euler_order == "ZYX":
             # Keep the defining angles as given (no wrapping of yaw into (-pi, pi]).
             return np.vstack([q, q_dot, q_ddot, w, w_dot])
-        rpy = RollPitchYaw(rotation_from_euler(q, self.euler_order)).vector()
-        rpy_dot, rpy_ddot = euler_rates_from_angular_velocity(rpy, w, w_dot)
-        return np.vstack([rpy, rpy_dot, rpy_ddot, w, w_dot])
+        return attitude_reference_from_rotation(rotation_from_euler(q, self.euler_order), w, w_dot)
 
     def rotation(self, t):
         """Desired attitude R_WD(t) as a RotationMatrix."""
@@ -330,7 +345,8 @@ class WaypointReference(Reference):
                    start_time=start_time, dwell=dwell)
 
     def _segment(self, t):
-        """(index of the segment under way or last started, blend s(t) with derivatives), (0, zeros) before the start."""
+        """(i, sigma): the segment under way or last finished and its blend s(t) with derivatives 1..4;
+        (0, zeros) before the first move starts."""
         t = _check_time(t)
         i = int(np.searchsorted(self.segment_start_times, t, side="right")) - 1
         if i < 0:

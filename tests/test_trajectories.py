@@ -209,6 +209,25 @@ def test_thesis_5_5_2_visits_every_vertex():
         np.testing.assert_allclose(np.rad2deg(reference.attitude(t)[0]), rpys_deg[i], atol=1e-10)
 
 
+def test_attitude_reference_from_rotation_inverts_the_zyx_reference():
+    """Rebuilding the block from (R_d, w_d, wdot_d) gives back the ZYX angles and rates of a ZYX reference."""
+    reference = _references()["waypoints_5_5_2_zyx"]
+    rng = np.random.default_rng(12)
+    for t in rng.uniform(0, reference.end_time, size=10):
+        att = reference.attitude(t)
+        rebuilt = tr.attitude_reference_from_rotation(reference.rotation(t), att[3], att[4])
+        np.testing.assert_allclose(rebuilt, att, atol=1e-12)
+    with pytest.raises(ValueError, match="pitch"):
+        tr.attitude_reference_from_rotation(RollPitchYaw(0, np.pi / 2, 0).ToRotationMatrix(), np.zeros(3),
+                                            np.zeros(3))
+
+
+def test_zyx_yaw_is_not_wrapped():
+    """A yaw reference past pi stays continuous (ZYX angles are published as defined)."""
+    reference = tr.WaypointReference([[0, 0, 1], [0, 0, 1]], yaws=[0.0, 4.0], rpy_rate_max=1.0, rpy_accel_max=1.0)
+    assert reference.attitude(reference.end_time)[0, 2] == pytest.approx(4.0, abs=1e-12)
+
+
 def test_hover_reference_is_constant():
     reference = tr.HoverReference([1, 2, 3], yaw=0.3, roll=-0.1, pitch=0.2)
     for t in (0.0, 5.0):
