@@ -1,0 +1,103 @@
+"""RotorAllocation: inverse allocation, clipping, the produced wrench, saturation flags, errors."""
+
+import numpy as np
+import pytest
+
+from drake_hri.control.allocation import RotorAllocation
+from drake_hri.geometry import allocation_matrix
+from drake_hri.params import MultirotorParams
+
+
+def outputs(system, wrench):
+    context = system.CreateDefaultContext()
+    system.wrench_cmd_input.FixValue(context, wrench)
+    return (system.rotor_command_output.Eval(context), system.produced_wrench_output.Eval(context),
+            system.saturation_output.Eval(context))
+
+
+def test_ports_and_feedthrough():
+    quad = RotorAllocation(MultirotorParams.thesis_table_2_1())
+    hexa = RotorAllocation(MultirotorParams.thesis_table_5_2())
+    assert (quad.wrench_size, quad.fully_actuated) == (4, False)
+    assert (hexa.wrench_size, hexa.fully_actuated) == (6, True)
+    for system, n in ((quad, 4), (hexa, 6)):
+        assert system.wrench_cmd_input.get_name() == "wrench_cmd"
+        assert system.rotor_command_output.size() == n
+        assert system.produced_wrench_output.get_name() == "produced_wrench_B"
+        assert system.produced_wrench_output.size() == 6
+        assert system.saturation_output.size() == n
+        for k in range(3):
+            assert system.HasDirectFeedthrough(0, k)
+
+
+def test_hexarotor_inverts_jbar_exactly_inside_the_bounds():
+    params = MultirotorParams.thesis_table_5_2()
+    system = RotorAllocation(params)
+    rng = np.random.default_rng(0)
+    J = allocation_matrix(params)
+    for _ in range(10):
+        u_true = rng.uniform(0.2, 0.8, 6) * params.u_max
+        u, wrench, sat = outputs(system, J @ u_true)
+        np.testing.assert_allclose(u, u_true, rtol=1e-9)
+        np.testing.assert_allclose(wrench, J @ u_true, rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(sat, 0)
+
+
+def test_quadrotor_takes_thrust_and_torques_of_2_16():
+    params = MultirotorParams.thesis_table_2_1()
+    system = RotorAllocation(params)
+    b, d, l = params.rotors[0].k_f, params.rotors[0].k_m, params.rotors[0].arm_length_m
+    thrust, tau = 12.0, np.array([0.1, -0.2, 0.01])
+    u, wrench, sat = outputs(system, np.concatenate([[thrust], tau]))
+    # (2.16) by hand.
+    np.testing.assert_allclose(b * u.sum(), thrust, rtol=1e-12)
+    np.testing.assert_allclose(b * l * (u[3] - u[1]), tau[0], rtol=1e-12)
+    np.testing.assert_allclose(b * l * (u[2] - u[0]), tau[1], rtol=1e-12)
+    np.testing.assert_allclose(d * (u[1] + u[3] - u[0] - u[2]), tau[2], rtol=1e-12)
+    np.testing.assert_allclose(wrench, [0, 0, thrust, *tau], atol=1e-12)
+
+
+def test_saturation_is_reported_and_the_produced_wrench_is_what_the_clipped_rotors_make():
+    params = MultirotorParams.thesis_table_2_1()
+    system = RotorAllocation(params)
+    J = allocation_matrix(params)
+    request = np.array([4 * params.weight_N, 0.0, 0.0, 0.0])  # beyond thrust-to-weight 3
+    u, wrench, sat = outputs(system, request)
+    np.testing.assert_allclose(u, params.u_max)
+    np.testing.assert_array_equal(sat, 1)
+    np.testing.assert_allclose(wrench, J @ params.u_max, rtol=1e-12)
+    assert wrench[2] < request[0]
+    u, wrench, sat = outputs(system, np.array([-1.0, 0.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(u, 0.0)
+    np.testing.assert_array_equal(sat, -1)
+    np.testing.assert_array_equal(wrench, 0.0)
+
+
+def test_singular_layout_is_refused_with_its_rank():
+    params = MultirotorParams.thesis_table_5_2()
+    # Only rotor 1 tilted: the axes are no longer parallel, yet the force map adds just one direction.
+    odd = params.with_tilts([0.3, 0, 0, 0, 0, 0], 0.0)
+    rank = np.linalg.matrix_rank(allocation_matrix(odd))
+    assert rank not in (4, 6)
+    with pytest.raises(ValueError, match=f"rank {rank}"):
+        RotorAllocation(odd)
+
+
+def test_nan_command_is_an_error_naming_the_port():
+    system = RotorAllocation(MultirotorParams.thesis_table_5_2())
+    context = system.CreateDefaultContext()
+    system.wrench_cmd_input.FixValue(context, [np.nan, 0, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match="wrench_cmd"):
+        system.rotor_command_output.Eval(context)
+
+
+def test_more_rotors_than_rank_uses_the_least_norm_solution():
+    params = MultirotorParams.thesis_table_5_2().with_tilts(0.0, 0.0)  # 6 rotors, rank 4
+    system = RotorAllocation(params)
+    assert system.wrench_size == 4
+    w = np.array([params.weight_N, 0.2, -0.1, 0.05])
+    u, wrench, _ = outputs(system, w)
+    np.testing.assert_allclose(wrench[2:], w, rtol=1e-12, atol=1e-12)
+    A = allocation_matrix(params)[2:]
+    # Least norm: u is in the row space of A.
+    np.testing.assert_allclose(u, A.T @ np.linalg.lstsq(A @ A.T, w, rcond=None)[0], rtol=1e-9)

@@ -1,0 +1,257 @@
+"""The multirotor plant against hand-derived Newton-Euler (2.5)-(2.7), Drake's QuadrotorPlant and
+SpatialForce.Shift; hover drift and full actuation."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.examples import QuadrotorPlant
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.math import SpatialForce
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from drake_hri.geometry import allocation_matrix, hover_command
+from drake_hri.params import MultirotorParams
+from drake_hri.plant import (
+    AddMultirotor,
+    P_W,
+    RPY,
+    STATE_SIZE,
+    V_W,
+    W_B,
+    ThesisStateAdapter,
+    plant_state_from_thesis_state,
+    thesis_state_from_plant_state,
+)
+from drake_hri.so3 import angular_acceleration_from_euler, angular_velocity_from_euler, euler_rates_from_angular_velocity
+
+E3 = np.array([0.0, 0.0, 1.0])
+
+
+def build(params, num_external_force_inputs=1):
+    builder = DiagramBuilder()
+    m = AddMultirotor(builder, params, num_external_force_inputs=num_external_force_inputs)
+    builder.ExportInput(m.rotor_command_input, "u")
+    for i, port in enumerate(m.external_force_inputs):
+        builder.ExportInput(port, f"external_force_{i}")
+    builder.ExportOutput(m.state_output, "x")
+    builder.ExportOutput(m.plant.get_generalized_acceleration_output_port(), "vdot")
+    diagram = builder.Build()
+    return diagram, m
+
+
+def random_state(rng):
+    x = np.zeros(STATE_SIZE)
+    x[P_W] = rng.uniform(-1, 1, 3)
+    x[RPY] = rng.uniform([-0.6, -0.6, -math.pi], [0.6, 0.6, math.pi])
+    x[V_W] = rng.uniform(-1, 1, 3)
+    x[W_B] = rng.uniform(-2, 2, 3)
+    return x
+
+
+def newton_euler(params, x, u, f_ext_W=np.zeros(3), tau_ext_B=np.zeros(3)):
+    """(2.5)/(5.12) and (2.6)/(5.3) by hand: pddot_W and d(omega_B)/dt."""
+    R = RollPitchYaw(x[RPY]).ToRotationMatrix().matrix()
+    J = allocation_matrix(params)
+    w = x[W_B]
+    I = params.inertia_matrix
+    pddot = -params.gravity_mps2 * E3 + (R @ (J[:3] @ u) + f_ext_W) / params.mass_kg
+    wdot = np.linalg.solve(I, -np.cross(w, I @ w) + J[3:] @ u + tau_ext_B)
+    return pddot, wdot
+
+
+def evaluate(diagram, m, x, u, forces=()):
+    context = diagram.CreateDefaultContext()
+    m.set_thesis_state(context, x)
+    diagram.get_input_port(0).FixValue(context, u)
+    if diagram.num_input_ports() > 1:
+        diagram.get_input_port(1).FixValue(context, list(forces))
+    vdot = diagram.GetOutputPort("vdot").Eval(context)
+    R = RollPitchYaw(x[RPY]).ToRotationMatrix()
+    # Free-body generalized acceleration: [alpha_WB_W; a_WB_W]; alpha_W = R d(omega_B)/dt.
+    return vdot[3:], R.inverse().multiply(vdot[:3]), diagram.GetOutputPort("x").Eval(context)
+
+
+@pytest.mark.parametrize("preset", ["thesis_table_2_1", "thesis_table_5_2", "thesis_table_6_1"])
+def test_free_flight_matches_newton_euler(preset):
+    params = MultirotorParams.preset(preset)
+    diagram, m = build(params)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        x = random_state(rng)
+        u = rng.uniform(0, 1, params.num_rotors) * params.u_max
+        pddot, wdot, x_out = evaluate(diagram, m, x, u)
+        pddot_ref, wdot_ref = newton_euler(params, x, u)
+        np.testing.assert_allclose(pddot, pddot_ref, atol=1e-10 * max(1, np.abs(pddot_ref).max()))
+        np.testing.assert_allclose(wdot, wdot_ref, atol=1e-9 * max(1, np.abs(wdot_ref).max()))
+        np.testing.assert_allclose(x_out, x, atol=1e-12)
+
+
+def test_external_force_at_com_and_offset_point():
+    """A known force and torque at the CoM, then the same force at an offset point: the extra torque is
+    p x F (2.6), and it equals what SpatialForce.Shift gives."""
+    params = MultirotorParams.thesis_table_3_1()
+    diagram, m = build(params)
+    x = np.zeros(STATE_SIZE)
+    x[RPY] = [0.2, -0.1, 0.7]
+    x[W_B] = [0.3, -0.2, 0.5]
+    u = hover_command(params)
+    R = RollPitchYaw(x[RPY]).ToRotationMatrix()
+    f_W = np.array([1.0, -2.0, 0.5])
+    tau_W = np.array([0.05, 0.02, -0.03])
+    p_B = np.array([params.ring_radius_m, 0.0, 0.0])  # a point of the ring
+    tau_B = R.inverse().multiply(tau_W)
+
+    at_com = m.external_force(p_BoBq_B=np.zeros(3), F_W=np.concatenate([tau_W, f_W]))
+    pddot, wdot, _ = evaluate(diagram, m, x, u, [at_com])
+    pddot_ref, wdot_ref = newton_euler(params, x, u, f_W, tau_B)
+    np.testing.assert_allclose(pddot, pddot_ref, atol=1e-12)
+    np.testing.assert_allclose(wdot, wdot_ref, atol=1e-10)
+
+    at_point = m.external_force(p_BoBq_B=p_B, F_W=np.concatenate([np.zeros(3), f_W]))
+    pddot, wdot, _ = evaluate(diagram, m, x, u, [at_point])
+    torque_B = np.cross(p_B, R.inverse().multiply(f_W))  # p x F, in B
+    pddot_ref, wdot_ref = newton_euler(params, x, u, f_W, torque_B)
+    np.testing.assert_allclose(pddot, pddot_ref, atol=1e-12)
+    np.testing.assert_allclose(wdot, wdot_ref, atol=1e-10)
+    # The same torque from Drake: shift the spatial force from the point Bq to Bo.
+    shifted = SpatialForce(tau=np.zeros(3), f=f_W).Shift(-R.multiply(p_B))
+    np.testing.assert_allclose(R.inverse().multiply(shifted.rotational()), torque_B, atol=1e-14)
+
+
+def quadrotor_plant_for(params):
+    """pydrake.examples.QuadrotorPlant with the same mass, inertia, arm and coefficients.
+
+    Its rotors sit at +x, +y, -x, -y (ours: 1 +x, 2 -y, 3 -x, 4 +y) and its yaw moment is
+    kM (u0 - u1 + u2 - u3), the opposite of (2.16)'s sign for the same positions, hence kM = -d.
+    """
+    r = params.rotors[0]
+    return QuadrotorPlant(params.mass_kg, r.arm_length_m, params.inertia_matrix, r.k_f, -r.k_m)
+
+
+OURS_TO_THEIRS = [0, 3, 2, 1]  # their rotor j is our rotor OURS_TO_THEIRS[j]
+
+
+def to_drake_state(x):
+    return np.concatenate([x[P_W], x[RPY], x[V_W], euler_rates_from_angular_velocity(x[RPY], x[W_B], np.zeros(3))[0]])
+
+
+def test_matches_pydrake_quadrotor_plant_derivatives():
+    params = MultirotorParams.thesis_table_2_1()
+    ours, m = build(params)
+    theirs = quadrotor_plant_for(params)
+    their_context = theirs.CreateDefaultContext()
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        x = random_state(rng)
+        u = rng.uniform(0.2, 1.0, 4) * params.u_max
+        pddot, wdot, _ = evaluate(ours, m, x, u)
+        their_context.SetContinuousState(to_drake_state(x))
+        theirs.get_input_port(0).FixValue(their_context, u[OURS_TO_THEIRS])
+        xdot = theirs.EvalTimeDerivatives(their_context).CopyToVector()
+        rpydot = xdot[3:6]
+        np.testing.assert_allclose(pddot, xdot[6:9], atol=1e-9)
+        np.testing.assert_allclose(angular_velocity_from_euler(x[RPY], rpydot), x[W_B], atol=1e-12)
+        np.testing.assert_allclose(angular_acceleration_from_euler(x[RPY], rpydot, xdot[9:12]), wdot,
+                                   atol=1e-8 * max(1, np.abs(wdot).max()))
+
+
+def test_matches_pydrake_quadrotor_plant_trajectory():
+    params = MultirotorParams.thesis_table_2_1()
+    u = hover_command(params) * np.array([1.01, 0.995, 1.0, 1.003])  # tumbles slowly, stays regular
+    x0 = np.zeros(STATE_SIZE)
+    x0[P_W] = [0.0, 0.0, 1.0]
+    x0[W_B] = [0.1, -0.05, 0.2]
+    config = SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-12, max_step_size=1e-3)
+
+    builder = DiagramBuilder()
+    m = AddMultirotor(builder, params, num_external_force_inputs=0)
+    src = builder.AddSystem(ConstantVectorSource(u))
+    builder.Connect(src.get_output_port(), m.rotor_command_input)
+    ours = Simulator(builder.Build())
+    ApplySimulatorConfig(config, ours)
+    m.set_thesis_state(ours.get_mutable_context(), x0)
+    ours.AdvanceTo(2.0)
+    x_ours = m.state_output.Eval(m.adapter.GetMyContextFromRoot(ours.get_context()))
+
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(quadrotor_plant_for(params))
+    src = builder.AddSystem(ConstantVectorSource(u[OURS_TO_THEIRS]))
+    builder.Connect(src.get_output_port(), plant.get_input_port(0))
+    theirs = Simulator(builder.Build())
+    ApplySimulatorConfig(config, theirs)
+    plant.GetMyMutableContextFromRoot(theirs.get_mutable_context()).SetContinuousState(to_drake_state(x0))
+    theirs.AdvanceTo(2.0)
+    x_theirs = plant.GetMyContextFromRoot(theirs.get_context()).get_continuous_state_vector().CopyToVector()
+
+    assert np.linalg.norm(x_ours[P_W] - x0[P_W]) > 0.05  # the test moves
+    np.testing.assert_allclose(x_ours[P_W], x_theirs[:3], atol=1e-6)
+    np.testing.assert_allclose(x_ours[RPY], x_theirs[3:6], atol=1e-6)
+    np.testing.assert_allclose(x_ours[V_W], x_theirs[6:9], atol=1e-6)
+    np.testing.assert_allclose(angular_velocity_from_euler(x_theirs[3:6], x_theirs[9:12]), x_ours[W_B], atol=1e-6)
+
+
+def test_tilted_hexarotor_holds_a_12_degree_roll_and_the_untilted_cannot():
+    params = MultirotorParams.thesis_table_5_2()
+    rpy = (math.radians(12), 0.0, 0.0)
+    u = hover_command(params, rpy=rpy)
+    assert np.all(u >= 0) and np.all(u <= params.u_max)
+    diagram, m = build(params)
+    x = np.zeros(STATE_SIZE)
+    x[RPY] = rpy
+    pddot, wdot, _ = evaluate(diagram, m, x, u)
+    np.testing.assert_allclose(pddot, 0.0, atol=1e-12)
+    np.testing.assert_allclose(wdot, 0.0, atol=1e-11)
+    # Untilted: the thrust is along z_B, so any u gives a lateral world force g tan(12 deg)-ish ≠ 0.
+    flat = params.with_tilts(0.0, 0.0)
+    with pytest.raises(ValueError, match="rank 4"):
+        hover_command(flat, rpy=rpy)
+    F_flat = allocation_matrix(flat)[:3]
+    R = RollPitchYaw(rpy).ToRotationMatrix().matrix()
+    # Zero lateral acceleration needs (R F u)_y = 0 -> u = 0, which cannot lift the weight.
+    lateral = (R @ F_flat)[1]
+    vertical = (R @ F_flat)[2]
+    assert np.all(lateral < 0) and np.all(vertical > 0)  # every rotor pushes sideways: no u cancels it
+
+
+@pytest.mark.parametrize("preset", ["thesis_table_2_1", "thesis_table_5_2"])
+def test_hover_drifts_less_than_1e6_in_10_s(preset):
+    params = MultirotorParams.preset(preset)
+    builder = DiagramBuilder()
+    m = AddMultirotor(builder, params, num_external_force_inputs=0)
+    src = builder.AddSystem(ConstantVectorSource(hover_command(params)))
+    builder.Connect(src.get_output_port(), m.rotor_command_input)
+    sim = Simulator(builder.Build())
+    x0 = np.zeros(STATE_SIZE)
+    x0[P_W] = [0.3, -0.2, 1.0]
+    m.set_thesis_state(sim.get_mutable_context(), x0)
+    sim.AdvanceTo(10.0)
+    x = m.state_output.Eval(m.adapter.GetMyContextFromRoot(sim.get_context()))
+    assert np.linalg.norm(x[P_W] - x0[P_W]) < 1e-6
+    assert np.abs(x[RPY]).max() < 1e-6
+
+
+def test_state_adapter_round_trip_and_ports():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        x = random_state(rng)
+        np.testing.assert_allclose(thesis_state_from_plant_state(plant_state_from_thesis_state(x)), x,
+                                   atol=1e-12)
+    adapter = ThesisStateAdapter()
+    assert adapter.get_input_port(0).get_name() == "plant_state" and adapter.get_input_port(0).size() == 13
+    assert adapter.get_output_port(0).get_name() == "x" and adapter.get_output_port(0).size() == STATE_SIZE
+    assert adapter.HasDirectFeedthrough(0, 0)
+    with pytest.raises(ValueError, match="finite"):
+        plant_state_from_thesis_state(np.full(STATE_SIZE, np.nan))
+
+
+def test_plant_ports_and_errors():
+    params = MultirotorParams.thesis_table_5_2()
+    diagram, m = build(params, num_external_force_inputs=2)
+    assert m.rotor_command_input.size() == 6
+    assert len(m.external_force_inputs) == 2
+    assert m.state_output.size() == STATE_SIZE
+    with pytest.raises(ValueError, match="num_external_force_inputs"):
+        AddMultirotor(DiagramBuilder(), params, num_external_force_inputs=-1)
