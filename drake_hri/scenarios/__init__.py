@@ -307,7 +307,7 @@ def simulate(diagram, *, duration_s: float, simulator_config: SimulatorConfig = 
         progress = sys.stderr.isatty() or "ipykernel" in sys.modules
     t0 = time.perf_counter()
     if progress:
-        from tqdm.auto import tqdm
+        from tqdm import tqdm
         steps = 100
         with tqdm(total=steps, desc=label or "simulating", unit="%", leave=False) as bar:
             for k in range(1, steps + 1):
