@@ -37,29 +37,9 @@ import typing
 import numpy as np
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from drake_hri.validation import finite, non_negative, positive, vector
+
 GRAVITY = 9.81  # m/s^2, the value of every table in the thesis.
-
-
-# --------------------------------------------------------------------------------------------------
-# Validation helpers
-# --------------------------------------------------------------------------------------------------
-def _finite(name: str, value) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} = {value!r}: every entry must be a finite number")
-    return arr
-
-
-def _positive(name: str, value: float) -> None:
-    _finite(name, value)
-    if not value > 0.0:
-        raise ValueError(f"{name} = {value!r}: must be > 0")
-
-
-def _non_negative(name: str, value: float) -> None:
-    _finite(name, value)
-    if not value >= 0.0:
-        raise ValueError(f"{name} = {value!r}: must be >= 0")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -94,16 +74,16 @@ class RotorParams:
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
-            _finite(f"RotorParams.{f.name}", getattr(self, f.name))
-        _positive("RotorParams.arm_length_m", self.arm_length_m)
+            finite(getattr(self, f.name), f"RotorParams.{f.name}")
+        positive(self.arm_length_m, "RotorParams.arm_length_m")
         for name in ("alpha_rad", "beta_rad"):
             value = getattr(self, name)
             if not abs(value) < math.pi / 2:
                 raise ValueError(f"RotorParams.{name} = {value!r}: must lie in (-pi/2, pi/2)")
         if self.spin not in (-1, 1):
             raise ValueError(f"RotorParams.spin = {self.spin!r}: must be +1 or -1")
-        _positive("RotorParams.k_f", self.k_f)
-        _non_negative("RotorParams.k_m", self.k_m)
+        positive(self.k_f, "RotorParams.k_f")
+        non_negative(self.k_m, "RotorParams.k_m")
         if not self.u_max > self.u_min:
             raise ValueError(
                 f"RotorParams.u_max = {self.u_max!r}: must be > u_min = {self.u_min!r}")
@@ -139,14 +119,10 @@ class MultirotorParams:
         object.__setattr__(self, "rotors", tuple(self.rotors))
         if not self.name:
             raise ValueError("MultirotorParams.name = '': must be a non-empty string")
-        _positive("MultirotorParams.mass_kg", self.mass_kg)
-        _positive("MultirotorParams.gravity_mps2", self.gravity_mps2)
-        _non_negative("MultirotorParams.ring_radius_m", self.ring_radius_m)
-        if len(self.inertia_kgm2) != 6:
-            raise ValueError(
-                f"MultirotorParams.inertia_kgm2 = {self.inertia_kgm2!r}: must have 6 entries "
-                "[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
-        _finite("MultirotorParams.inertia_kgm2", self.inertia_kgm2)
+        positive(self.mass_kg, "MultirotorParams.mass_kg")
+        positive(self.gravity_mps2, "MultirotorParams.gravity_mps2")
+        non_negative(self.ring_radius_m, "MultirotorParams.ring_radius_m")
+        vector(self.inertia_kgm2, 6, "MultirotorParams.inertia_kgm2 [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]")
         eig = np.linalg.eigvalsh(self.inertia_matrix)
         if not eig[0] > 0:
             raise ValueError(
@@ -216,7 +192,7 @@ class MultirotorParams:
         tau_x = k_f l (u4 - u2), tau_y = k_f l (u3 - u1), tau_z = k_m (u2 + u4 - u1 - u3): rotor 1 on +x,
         rotor 2 on -y, rotor 3 on -x, rotor 4 on +y; drag sign (-1)^i.
         """
-        _positive("thrust_to_weight", thrust_to_weight)
+        positive(thrust_to_weight, "thrust_to_weight")
         u_max = thrust_to_weight * mass_kg * GRAVITY / (4 * k_f)
         rotors = tuple(
             RotorParams(arm_angle_rad=-(i - 1) * math.pi / 2, arm_length_m=arm_length_m,
@@ -236,7 +212,7 @@ class MultirotorParams:
 
         The default sign patterns are the thesis' configuration (b): alpha and beta both alternating.
         """
-        _positive("thrust_to_weight", thrust_to_weight)
+        positive(thrust_to_weight, "thrust_to_weight")
         u_max = thrust_to_weight * mass_kg * GRAVITY / (6 * k_f)
         rotors = tuple(
             RotorParams(arm_angle_rad=(i - 1) * math.pi / 3, arm_length_m=arm_length_m,

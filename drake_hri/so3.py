@@ -16,6 +16,8 @@ Conventions (see docs/architecture.md):
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
+from drake_hri.validation import vector as as_vector  # noqa: F401 (public: shape + finiteness check)
+
 #: Smallest distance [rad] the middle Euler angle keeps from +-pi/2 where T(rpy) is evaluated.
 PITCH_SINGULARITY_MARGIN = 1e-3
 
@@ -28,16 +30,6 @@ _ELEMENTARY_ROTATION = {
     "Y": RotationMatrix.MakeYRotation,
     "Z": RotationMatrix.MakeZRotation,
 }
-
-
-def as_vector(value, size, name):
-    """Returns ``value`` as a finite float array of shape (size,), else raises ValueError naming it."""
-    array = np.asarray(value, dtype=float)
-    if array.shape != (size,):
-        raise ValueError(f"{name} must have shape ({size},), got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got {array}")
-    return array
 
 
 def as_rotation_matrix(R, name="R"):

@@ -44,6 +44,7 @@ from drake_hri.so3 import (
     euler_rates_from_angular_velocity,
     rotation_from_euler,
 )
+from drake_hri.validation import finite, non_negative, positive
 
 POSITION_REFERENCE_SIZE = 15
 P_D = slice(0, 3)
@@ -130,33 +131,7 @@ def attitude_reference_from_rotation(R_d, w_d, w_d_dot):
 
 
 def _check_time(t):
-    t = float(t)
-    if not np.isfinite(t):
-        raise ValueError(f"t must be finite, got {t}")
-    return t
-
-
-def _positive(value, name, allow_none=False):
-    if value is None and allow_none:
-        return None
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be finite and > 0, got {value}")
-    return value
-
-
-def _nonnegative(value, name):
-    value = float(value)
-    if not (np.isfinite(value) and value >= 0):
-        raise ValueError(f"{name} must be finite and >= 0, got {value}")
-    return value
-
-
-def _finite(value, name):
-    value = float(value)
-    if not np.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    return value
+    return finite(t, "t")
 
 
 def _frozen(array):
@@ -210,7 +185,7 @@ class HoverReference(Reference):
     def __post_init__(self):
         object.__setattr__(self, "p", _frozen(as_vector(self.p, 3, "p")))
         for name in ("yaw", "roll", "pitch"):
-            object.__setattr__(self, name, _finite(getattr(self, name), name))
+            object.__setattr__(self, name, finite(getattr(self, name), name))
 
     def position(self, t):
         _check_time(t)
@@ -277,10 +252,10 @@ class WaypointReference(Reference):
         else:
             angles = np.zeros((n, 3))
         check_euler_order(self.euler_order, "euler_order")
-        limits = {name: _positive(getattr(self, name), name, allow_none=True)
+        limits = {name: positive(getattr(self, name), name, allow_none=True)
                   for name in ("v_max", "a_max", "rpy_rate_max", "rpy_accel_max")}
-        dwell = _nonnegative(self.dwell, "dwell")
-        start_time = _finite(self.start_time, "start_time")
+        dwell = non_negative(self.dwell, "dwell")
+        start_time = finite(self.start_time, "start_time")
 
         durations = np.zeros(n - 1)
         for i in range(n - 1):
@@ -415,9 +390,9 @@ class SinusoidReference(Reference):
         if np.any(self.frequency < 0):
             raise ValueError(f"frequency must be >= 0 rad/s, got {self.frequency}")
         for name in ("yaw_amplitude", "yaw_phase", "yaw_offset", "start_time"):
-            object.__setattr__(self, name, _finite(getattr(self, name), name))
+            object.__setattr__(self, name, finite(getattr(self, name), name))
         for name in ("yaw_frequency", "ramp_time"):
-            object.__setattr__(self, name, _nonnegative(getattr(self, name), name))
+            object.__setattr__(self, name, non_negative(getattr(self, name), name))
 
     def position(self, t):
         return _ramped_sinusoid(_check_time(t), amplitude=self.amplitude, frequency=self.frequency,
@@ -459,11 +434,11 @@ class CircleReference(Reference):
 
     def __post_init__(self):
         object.__setattr__(self, "center", _frozen(as_vector(self.center, 3, "center")))
-        object.__setattr__(self, "radius", _positive(self.radius, "radius"))
-        object.__setattr__(self, "speed", _positive(self.speed, "speed"))
+        object.__setattr__(self, "radius", positive(self.radius, "radius"))
+        object.__setattr__(self, "speed", positive(self.speed, "speed"))
         for name in ("phase", "yaw", "start_time"):
-            object.__setattr__(self, name, _finite(getattr(self, name), name))
-        object.__setattr__(self, "ramp_time", _nonnegative(self.ramp_time, "ramp_time"))
+            object.__setattr__(self, name, finite(getattr(self, name), name))
+        object.__setattr__(self, "ramp_time", non_negative(self.ramp_time, "ramp_time"))
         if not isinstance(self.clockwise, bool):
             raise ValueError(f"clockwise must be a bool, got {self.clockwise!r}")
 

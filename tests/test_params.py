@@ -46,12 +46,12 @@ def _yaml(params):
 
 
 @pytest.mark.parametrize("old, new, match", [
-    ("mass_kg: 1.0", "mass_kg: -1.0", r"mass_kg = -1.0: must be > 0"),
-    ("mass_kg: 1.0", "mass_kg: .nan", r"mass_kg = nan"),
+    ("mass_kg: 1.0", "mass_kg: -1.0", r"mass_kg must be finite and > 0, got -1.0"),
+    ("mass_kg: 1.0", "mass_kg: .nan", r"mass_kg must be finite and > 0, got nan"),
     ("mass_kg: 1.0", "masss_kg: 1.0", r"unknown to the schema"),
     ("gravity_mps2: 9.81\n", "", r"missing in the yaml data"),
-    ("k_f: 1.6073e-05", "k_f: -1.6073e-05", r"RotorParams.k_f = -1.6073e-05: must be > 0"),
-    ("k_m: 2.7988e-07", "k_m: -2.7988e-07", r"RotorParams.k_m = -2.7988e-07: must be >= 0"),
+    ("k_f: 1.6073e-05", "k_f: -1.6073e-05", r"RotorParams.k_f must be finite and > 0, got -1.6073e-05"),
+    ("k_m: 2.7988e-07", "k_m: -2.7988e-07", r"RotorParams.k_m must be finite and >= 0, got -2.7988e-07"),
     ("spin: -1", "spin: 2", r"RotorParams.spin = 2: must be \+1 or -1"),
 ])
 def test_bad_yaml_is_refused_naming_the_field(old, new, match):
@@ -69,15 +69,15 @@ def test_bad_values_are_refused_naming_field_value_and_range():
         dataclasses.replace(q, inertia_kgm2=(0.01, 0.01, 0.05, 0, 0, 0))
     with pytest.raises(ValueError, match="need at least 4"):
         dataclasses.replace(q, rotors=q.rotors[:3])
-    with pytest.raises(ValueError, match=r"mass_kg = 0.0: must be > 0"):
+    with pytest.raises(ValueError, match=r"mass_kg must be finite and > 0, got 0.0"):
         dataclasses.replace(q, mass_kg=0.0)
-    with pytest.raises(ValueError, match=r"arm_length_m = 0.0: must be > 0"):
+    with pytest.raises(ValueError, match=r"arm_length_m must be finite and > 0, got 0.0"):
         dataclasses.replace(q.rotors[0], arm_length_m=0.0)
     with pytest.raises(ValueError, match=r"alpha_rad = 1.6.*\(-pi/2, pi/2\)"):
         dataclasses.replace(q.rotors[0], alpha_rad=1.6)
     with pytest.raises(ValueError, match=r"u_max = -1.0: must be > u_min"):
         dataclasses.replace(q.rotors[0], u_max=-1.0)
-    with pytest.raises(ValueError, match=r"k_f = inf: every entry must be a finite number"):
+    with pytest.raises(ValueError, match=r"k_f must be finite, got inf"):
         dataclasses.replace(q.rotors[0], k_f=math.inf)
     with pytest.raises(ValueError, match="unknown; allowed"):
         MultirotorParams.preset("thesis_table_9_9")
