@@ -1,0 +1,72 @@
+"""WindGust (sec 2.5.2/2.5.4): bounds, seeding, window, frames, and the forces the plant receives."""
+
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.tree import BodyIndex
+
+from drake_hri.disturbances import WindGust, WindGustConfig
+
+THESIS = dict(min_force_N=[0.0, 0.0, 0.0], max_force_N=[1.5, 1.5, 1.5])
+
+
+def gust(**kwargs):
+    return WindGust(BodyIndex(1), WindGustConfig(**{**THESIS, **kwargs}))
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    (dict(min_force_N=[0.0, 2.0, 0.0], max_force_N=[1.5, 1.5, 1.5]), "min_force_N"),
+    (dict(max_force_N=[1.5, 1.5]), "max_force_N"),
+    (dict(frame="Q"), "frame"),
+    (dict(num_components=0), "num_components"),
+    (dict(min_frequency_hz=0.0), "frequencies"),
+    (dict(min_frequency_hz=1.0, max_frequency_hz=0.5), "frequencies"),
+    (dict(t_start_s=5.0, t_end_s=5.0), "window"),
+])
+def test_bad_config_raises(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        WindGustConfig(**{**THESIS, **kwargs})
+
+
+def test_every_axis_stays_within_its_bounds_and_uses_the_range():
+    g = gust(seed=3, min_force_N=[0.0, 0.2, -1.0], max_force_N=[1.5, 1.0, -0.5])
+    t = np.linspace(0.0, 200.0, 40001)
+    f = np.array([g.force(tk) for tk in t])
+    lo, hi = np.array([0.0, 0.2, -1.0]), np.array([1.5, 1.0, -0.5])
+    assert np.all(f >= lo - 1e-12) and np.all(f <= hi + 1e-12)
+    # It is a gust, not a constant: each axis sweeps most of its band over 200 s.
+    assert np.all(np.ptp(f, axis=0) > 0.5 * (hi - lo))
+
+
+def test_seeded_and_reproducible():
+    t = np.linspace(0.0, 20.0, 201)
+    a = np.array([gust(seed=5).force(tk) for tk in t])
+    b = np.array([gust(seed=5).force(tk) for tk in t])
+    c = np.array([gust(seed=6).force(tk) for tk in t])
+    np.testing.assert_array_equal(a, b)
+    assert np.abs(a - c).max() > 0.1
+
+
+def test_zero_outside_its_window():
+    g = gust(t_start_s=2.0, t_end_s=4.0)
+    np.testing.assert_array_equal(g.force(1.999), 0.0)
+    np.testing.assert_array_equal(g.force(4.0), 0.0)
+    assert np.any(g.force(3.0) != 0.0)
+
+
+def test_H_frame_force_reaches_the_plant_rotated_by_yaw():
+    g = gust(seed=1, frame="H")
+    context = g.CreateDefaultContext()
+    context.SetTime(7.3)
+    x = np.zeros(12)
+    x[3:6] = [0.1, -0.2, 0.9]
+    g.x_input.FixValue(context, x)
+    f_H = g.force(7.3)
+    f_W = RollPitchYaw(0, 0, 0.9).ToRotationMatrix().multiply(f_H)
+    forces = g.spatial_forces_output.Eval(context)
+    assert len(forces) == 1 and forces[0].body_index == BodyIndex(1)
+    np.testing.assert_allclose(forces[0].F_Bq_W.translational(), f_W, rtol=1e-14)
+    np.testing.assert_allclose(forces[0].F_Bq_W.rotational(), 0.0, atol=0)
+    np.testing.assert_allclose(forces[0].p_BoBq_B, 0.0, atol=0)
+    np.testing.assert_allclose(g.wrench_true_output.Eval(context), np.concatenate([f_W, np.zeros(3)]),
+                               rtol=1e-14, atol=1e-15)
