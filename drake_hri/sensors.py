@@ -88,3 +88,208 @@ class StateMeasurement(LeafSystem):
 
     def _sample(self, context, discrete_state):
         self._measure(context, discrete_state)
+
+
+# --------------------------------------------------------------------------------------------------
+# Chapter 3: contact sensors (push buttons) and the sensor ring
+# --------------------------------------------------------------------------------------------------
+import math  # noqa: E402  (chapter-3 section appended to this module)
+import typing  # noqa: E402
+
+from pydrake.common.value import Value  # noqa: E402
+from pydrake.math import RollPitchYaw  # noqa: E402
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce  # noqa: E402
+
+_RING_TOLERANCE = 1e-9  # relative tolerance [-] of the coplanar-ring checks
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactSensorLayout:
+    """Points of contact s_1..s_n with their inward surface normals and activation threshold (sec 3.2.3).
+
+    Each sensor is a 1-bit force sensor (a push button, (3.5)): it reads 1 when the force it carries along
+    its inward normal n_i exceeds ``activation_threshold_N`` (F_sa, which the thesis does not print; the
+    default 0.1 N is this library's choice, see docs/deviations.md).
+
+    Args:
+        positions_B_m: p_si, one (x, y, z) per sensor, body frame B [m]; at least one sensor.
+        normals_B: n_i, one unit vector per sensor pointing into the vehicle, B [-] (|n_i| = 1 within 1e-6).
+        activation_threshold_N: F_sa [N], > 0.
+    """
+
+    positions_B_m: typing.Tuple[typing.Tuple[float, float, float], ...]
+    normals_B: typing.Tuple[typing.Tuple[float, float, float], ...]
+    activation_threshold_N: float = 0.1
+
+    def __post_init__(self):
+        positions = np.asarray(self.positions_B_m, dtype=float)
+        normals = np.asarray(self.normals_B, dtype=float)
+        if positions.ndim != 2 or positions.shape[0] < 1 or positions.shape[1] != 3:
+            raise ValueError(f"ContactSensorLayout.positions_B_m = {self.positions_B_m!r}: need at least 1 "
+                             "sensor, each an (x, y, z) point")
+        if normals.shape != positions.shape:
+            raise ValueError(f"ContactSensorLayout.normals_B = {self.normals_B!r}: need one (x, y, z) normal "
+                             f"per sensor ({positions.shape[0]})")
+        for name, arr in (("positions_B_m", positions), ("normals_B", normals)):
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"ContactSensorLayout.{name} = {arr.tolist()}: every entry must be finite")
+        norms = np.linalg.norm(normals, axis=1)
+        bad = np.flatnonzero(np.abs(norms - 1.0) > 1e-6)
+        if bad.size:
+            raise ValueError(f"ContactSensorLayout.normals_B[{bad[0]}] = {normals[bad[0]].tolist()}: must be a "
+                             f"unit vector (norm {norms[bad[0]]:.6g})")
+        threshold = float(self.activation_threshold_N)
+        if not (np.isfinite(threshold) and threshold > 0):
+            raise ValueError(f"ContactSensorLayout.activation_threshold_N = {self.activation_threshold_N!r}: "
+                             "must be finite and > 0 N")
+        object.__setattr__(self, "positions_B_m", tuple(tuple(float(v) for v in p) for p in positions))
+        object.__setattr__(self, "normals_B", tuple(tuple(float(v) for v in n) for n in normals))
+        object.__setattr__(self, "activation_threshold_N", threshold)
+
+    @classmethod
+    def ring(cls, *, radius_m: float = 0.34, num_sensors: int = 8,
+             activation_threshold_N: float = 0.1) -> "ContactSensorLayout":
+        """The ring of sec 3.4: p_si = Rz(2 pi (i-1)/n) L e1, n_i = -Rz(2 pi (i-1)/n) e1 (n = 8: 45 deg apart)."""
+        if not (isinstance(num_sensors, (int, np.integer)) and num_sensors >= 1):
+            raise ValueError(f"ContactSensorLayout.ring num_sensors = {num_sensors!r}: need an integer >= 1")
+        if not (np.isfinite(radius_m) and radius_m > 0):
+            raise ValueError(f"ContactSensorLayout.ring radius_m = {radius_m!r}: must be finite and > 0 m")
+        angles = 2.0 * np.pi * np.arange(num_sensors) / num_sensors
+        e_r = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(num_sensors)])
+        return cls(positions_B_m=tuple(map(tuple, radius_m * e_r)), normals_B=tuple(map(tuple, -e_r)),
+                   activation_threshold_N=activation_threshold_N)
+
+    @property
+    def num_sensors(self) -> int:
+        return len(self.positions_B_m)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(n, 3) sensor points in B [m]."""
+        return np.array(self.positions_B_m)
+
+    @property
+    def normals(self) -> np.ndarray:
+        """(n, 3) inward unit normals in B."""
+        return np.array(self.normals_B)
+
+    def planar_ring(self) -> typing.Tuple[float, np.ndarray]:
+        """(L, angles) of a layout whose sensors sit on one ring in the x_B-y_B plane through the centre of
+        mass with radial inward normals (the hardware of sec 3.4); ValueError naming the first sensor that
+        is off the ring plane, off the radius or not facing the centre. Angles in [0, 2 pi), rad."""
+        p = self.positions
+        radius = float(np.linalg.norm(p[0, :2]))
+        tol = _RING_TOLERANCE * max(radius, 1.0)
+        for i, (pi, ni) in enumerate(zip(p, self.normals)):
+            if abs(pi[2]) > tol:
+                raise ValueError(f"ContactSensorLayout.positions_B_m[{i}] = {pi.tolist()}: off the ring plane "
+                                 "z_B = 0 (the sensor-ring model assumes coplanar sensors)")
+            r_i = float(np.linalg.norm(pi[:2]))
+            if not r_i > tol or abs(r_i - radius) > tol:
+                raise ValueError(f"ContactSensorLayout.positions_B_m[{i}] = {pi.tolist()}: at radius {r_i:.6g} m, "
+                                 f"the ring has radius {radius:.6g} m")
+            if np.linalg.norm(ni + pi / r_i) > 1e-6:
+                raise ValueError(f"ContactSensorLayout.normals_B[{i}] = {ni.tolist()}: the ring model needs the "
+                                 f"inward radial normal {(-pi / r_i).tolist()}")
+        return radius, np.mod(np.arctan2(p[:, 1], p[:, 0]), 2.0 * np.pi)
+
+
+class SensorRing(LeafSystem):
+    """The interaction ring of sec 3.4: n push buttons under a rigid ring, read as 1-bit force sensors (3.5).
+
+    .. pydrake_system::
+
+        name: SensorRing
+        input_ports:
+        - x
+        - contact_forces
+        - buttons_override
+        output_ports:
+        - buttons
+        - button_loads_N
+
+    Model. A contact force F (the ExternallyAppliedSpatialForce the plant receives) applied at a ring point
+    at angle theta (|p_xy| = L, z = 0 in B) loads the ring with its inward radial component
+    ``f_r = -F_B . e_r(theta)``. The ring rests on the buttons, so for ``f_r > 0`` the two buttons around
+    theta share it by the lever rule (button j at theta_j gets ``f_r (1 - s)``, button j + 1 ``f_r s`` with
+    ``s = (theta - theta_j) / (theta_{j+1} - theta_j)``): a push next to a button loads that button, a push
+    between two buttons loads both. Outward pulls (``f_r <= 0``) lift the ring off the buttons, tangential
+    and vertical components are not sensed. Loads of several contacts add. Button i reads 1 when its load
+    exceeds F_sa (``activation_threshold_N``) or when ``buttons_override[i] > 0.5``.
+
+    Ports:
+
+    * ``x`` (12): thesis state, for R_WB (the contact forces are given in W).
+    * ``contact_forces``: list of ExternallyAppliedSpatialForce (e.g. :class:`HumanContact`'s); forces
+      whose point is not on the ring (tolerance 1e-3 L) are ignored.
+    * ``buttons_override`` (n, optional): presses independent of any force (hardware-in-the-loop test of
+      sec 3.7); unconnected means none.
+    * ``buttons`` (n): 1.0 active, 0.0 inactive, sensor order s_1..s_n.
+    * ``button_loads_N`` (n): the normal load each button carries [N].
+
+    Direct feedthrough from every input, no state: the estimator samples it at its own period.
+
+    Args:
+        layout: the sensors; must be a planar ring (:meth:`ContactSensorLayout.planar_ring`).
+    """
+
+    def __init__(self, layout: ContactSensorLayout):
+        super().__init__()
+        self._layout = layout
+        self._radius, angles = layout.planar_ring()
+        n = layout.num_sensors
+        order = np.argsort(angles)
+        self._sorted_angles = angles[order]
+        self._sorted_index = order
+        self._threshold = layout.activation_threshold_N
+        self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
+        self.contact_forces_input = self.DeclareAbstractInputPort(
+            "contact_forces", Value[list[ExternallyAppliedSpatialForce]]())
+        self.buttons_override_input = self.DeclareVectorInputPort("buttons_override", n)
+        self.buttons_output = self.DeclareVectorOutputPort("buttons", n, self._calc_buttons)
+        self.button_loads_output = self.DeclareVectorOutputPort("button_loads_N", n, self._calc_loads)
+
+    @property
+    def layout(self) -> ContactSensorLayout:
+        return self._layout
+
+    def button_loads(self, contacts_B) -> np.ndarray:
+        """Normal loads [N] of the buttons for contacts given as (p_B (3), F_B (3)) pairs in B."""
+        loads = np.zeros(self._layout.num_sensors)
+        tol = 1e-3 * self._radius
+        n = len(self._sorted_angles)
+        for p, f in contacts_B:
+            r = math.hypot(p[0], p[1])
+            if abs(p[2]) > tol or abs(r - self._radius) > tol:
+                continue
+            f_r = -(f[0] * p[0] + f[1] * p[1]) / r
+            if f_r <= 0.0:
+                continue
+            theta = math.atan2(p[1], p[0]) % (2.0 * math.pi)
+            a = self._sorted_angles
+            j = int(np.searchsorted(a, theta, side="right")) - 1
+            if j < 0:  # before the first button: between the last one and the first, across 2 pi
+                j, lo, hi = n - 1, a[-1] - 2.0 * math.pi, a[0]
+            elif j == n - 1:  # after the last button
+                lo, hi = a[-1], a[0] + 2.0 * math.pi
+            else:
+                lo, hi = a[j], a[j + 1]
+            k = (j + 1) % n
+            s = 0.0 if n == 1 else (theta - lo) / (hi - lo)
+            loads[self._sorted_index[j]] += f_r * (1.0 - s)
+            loads[self._sorted_index[k]] += f_r * s
+        return loads
+
+    def _contacts_B(self, context):
+        R_BW = RollPitchYaw(self.x_input.Eval(context)[RPY]).ToRotationMatrix().inverse()
+        return [(np.asarray(F.p_BoBq_B), R_BW.multiply(F.F_Bq_W.translational()))
+                for F in self.contact_forces_input.Eval(context)]
+
+    def _calc_loads(self, context, output):
+        output.SetFromVector(self.button_loads(self._contacts_B(context)))
+
+    def _calc_buttons(self, context, output):
+        active = self.button_loads(self._contacts_B(context)) > self._threshold
+        if self.buttons_override_input.HasValue(context):
+            active |= self.buttons_override_input.Eval(context) > 0.5
+        output.SetFromVector(active.astype(float))
