@@ -531,9 +531,9 @@ def _sweep_figures(config, grid, det, cond, obj, feasible, amplitudes, stars, ra
     figs["fig_5_7_sweep"] = fig
 
     fig, ax = plt.subplots(figsize=(6.5, 5))
-    masked = np.where(feasible, obj, np.nan)
+    masked = np.where(feasible, np.log10(obj), np.nan)
     im = ax.contourf(deg, deg, masked.T, 40)
-    fig.colorbar(im, ax=ax, label="int ||u|| dt [(rad/s)^2 s] (feasible points)")
+    fig.colorbar(im, ax=ax, label="log10 int ||u|| dt [(rad/s)^2 s] (white: some u < 0)")
     ax.plot(np.rad2deg(stars[-1, 0]), np.rad2deg(stars[-1, 1]), "o", mfc="none", mec="r", ms=12,
             label="optimum")
     ax.set_xlabel("alpha_h [deg]")

@@ -1,0 +1,44 @@
+"""Chapter-5 benchmark: real-time factor of the sec 5.5 scenarios and wall time of one tilt optimisation.
+
+Run: ``python benchmarks/bench_ch5.py [--duration 10]`` (simulated seconds per scenario).
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from drake_hri import design, scenarios
+from drake_hri.scenarios import ch5
+from drake_hri.trajectories import WaypointReference
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per scenario")
+    args = parser.parse_args()
+    for name in ("ch5_reorient_hover", "ch5_6dof_square"):
+        for period in (1e-3, 0.0):
+            r = scenarios.run(name, duration_s=args.duration, controller_period_s=period)
+            label = "1 kHz" if period else "continuous"
+            print(f"{name:24s} controller {label:10s}: real-time factor "
+                  f"{r.metrics['real_time_factor']:.2f} ({args.duration:.0f} s simulated)")
+    base = ch5.Ch5VehicleConfig().base_params()
+    ref = WaypointReference.thesis_sec_5_5_1()
+    samples = design.required_wrenches(base, ref, np.linspace(0.0, ref.end_time, 60))
+    pattern = design.SignPattern.configuration_b()
+    for solver in ("snopt", "ipopt"):
+        walls = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            result = design.optimize_tilts(base, samples, pattern, solver=solver)
+            walls.append(time.perf_counter() - t0)
+        print(f"tilt optimisation 5.5.1, 60 samples, {solver:5s}: {1e3 * min(walls):.0f} ms "
+              f"(alpha* = {result.alpha_rad:.4f} rad, beta* = {result.beta_rad:.4f} rad)")
+    t0 = time.perf_counter()
+    design.rank_sign_patterns(base, samples)
+    print(f"ranking of the 16 symmetric sign patterns: {time.perf_counter() - t0:.2f} s")
+
+
+if __name__ == "__main__":
+    main()
