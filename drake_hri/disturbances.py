@@ -247,19 +247,22 @@ class WindGust(ExternalWrenchSchedule):
 # --------------------------------------------------------------------------------------------------
 @dataclasses.dataclass
 class RingPush:
-    """A human force on the interaction ring at one point of contact (sec 3.4, 3.8.1), in B.
+    """A human force on the interaction ring at one point of contact (sec 3.4, 3.8.1).
 
-    The force acts at ``p = L [cos a, sin a, 0]`` (a = ``angle_deg`` from x_B towards y_B) with components
-    along the inward normal ``-e_r(a)`` (a push towards the centre of mass is ``inward_N > 0``), the
-    tangent ``e_z x e_r(a)`` and z_B. Its magnitude follows a raised-cosine rise over ``ramp_s``, holds, and
+    The force acts at the ring point ``p_B = L [cos a, sin a, 0]`` (a = ``angle_deg`` from x_B towards y_B).
+    Its components are taken in ``frame``: along the inward direction ``-e_r(a)``, the tangent
+    ``e_z x e_r(a)`` and e_z of that frame (a push towards the vehicle is ``inward_N > 0``). ``"H"`` (default)
+    is a person standing on the ground pushing horizontally towards the vehicle's vertical axis, whatever
+    the vehicle's tilt; ``"B"`` pushes along the ring's own plane. Its magnitude follows a raised-cosine rise over ``ramp_s``, holds, and
     falls over ``ramp_s`` before ``t_end_s`` (``ramp_s = 0``: a step on and off). A "sudden impact" is a
     push of a fraction of a second; overlapping pushes at several points are a multi-contact interaction.
 
     Args:
         t_start_s, t_end_s: the window [s], t_end_s > t_start_s.
         angle_deg: where on the ring [deg] (sensor s_i of the default ring sits at 45 (i - 1) deg).
-        inward_N, tangential_N, vertical_N: force components at full magnitude [N].
+        inward_N, tangential_N, vertical_N: force components at full magnitude [N], in ``frame``.
         ramp_s: rise and fall time [s], 0 <= ramp_s <= (t_end_s - t_start_s) / 2.
+        frame: ``"H"`` (horizontal frame Rz(psi), sec 2.2) or ``"B"`` (body).
     """
 
     t_start_s: float = 0.0
@@ -269,11 +272,14 @@ class RingPush:
     tangential_N: float = 0.0
     vertical_N: float = 0.0
     ramp_s: float = 0.0
+    frame: str = "H"
 
     def __post_init__(self):
         self.validate()
 
     def validate(self):
+        if self.frame not in ("H", "B"):
+            raise ValueError(f"RingPush.frame = {self.frame!r}: must be 'H' or 'B'")
         for name in ("t_start_s", "t_end_s", "angle_deg", "inward_N", "tangential_N", "vertical_N", "ramp_s"):
             if not np.isfinite(getattr(self, name)):
                 raise ValueError(f"RingPush.{name} = {getattr(self, name)!r}: must be finite")
@@ -296,8 +302,8 @@ class RingPush:
         a = np.deg2rad(self.angle_deg)
         return ring_radius_m * np.array([np.cos(a), np.sin(a), 0.0])
 
-    def force_B(self, t: float) -> np.ndarray:
-        """The force (3) [N] in B at time t."""
+    def force(self, t: float) -> np.ndarray:
+        """The force (3) [N] at time t, in ``frame``."""
         a = np.deg2rad(self.angle_deg)
         e_r = np.array([np.cos(a), np.sin(a), 0.0])
         e_t = np.array([-np.sin(a), np.cos(a), 0.0])
@@ -342,7 +348,7 @@ class HumanContact(ExternalWrenchSchedule):
         - wrench_true
         - buttons_override
 
-    * ``x`` (12): thesis state (the pushes are given in B; the plant wants them in W).
+    * ``x`` (12): thesis state (the pushes are given in H or B; the plant wants them in W).
     * ``spatial_forces``: one ExternallyAppliedSpatialForce per active push, at its ring point, for the
       plant and for :class:`drake_hri.sensors.SensorRing` (which derives the button states from them).
     * ``wrench_true`` (6): ground truth ``[f_W (N); tau_B (N m, about the CoM)]`` of all pushes.
@@ -384,8 +390,8 @@ class HumanContact(ExternalWrenchSchedule):
         active = [(push, at) for push, at in self._pushes if push.t_start_s <= t < push.t_end_s]
         if not active:
             return []
-        R_WB = RollPitchYaw(self.x_input.Eval(context)[RPY]).ToRotationMatrix()
-        return [(at, R_WB.multiply(push.force_B(t)), np.zeros(3)) for push, at in active]
+        rpy = self.x_input.Eval(context)[RPY]
+        return [(at, frame_rotation(push.frame, rpy).multiply(push.force(t)), np.zeros(3)) for push, at in active]
 
     def _calc_buttons_override(self, context, output):
         t = context.get_time()

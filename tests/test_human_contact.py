@@ -1,0 +1,106 @@
+"""HumanContact, RingPush, ButtonPress: force profiles, application points, ground truth against Drake's
+SpatialForce.Shift, the HIL button timeline, and bad input."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.tree import BodyIndex
+
+from drake_hri.disturbances import ButtonPress, HumanContact, RingPush
+
+L = 0.34
+
+
+def make(pushes=(), presses=()):
+    return HumanContact(BodyIndex(1), ring_radius_m=L, pushes=list(pushes), button_presses=list(presses))
+
+
+def at(system, t, rpy=(0.0, 0.0, 0.0)):
+    context = system.CreateDefaultContext()
+    context.SetTime(t)
+    x = np.zeros(12)
+    x[3:6] = rpy
+    system.x_input.FixValue(context, x)
+    return context
+
+
+def test_envelope_is_a_raised_cosine_ramp():
+    push = RingPush(1.0, 2.0, angle_deg=0.0, inward_N=4.0, ramp_s=0.2)
+    assert push.envelope(0.999) == 0.0 and push.envelope(2.0) == 0.0  # half-open window
+    assert push.envelope(1.1) == pytest.approx(0.5)  # half way up the ramp: (1 - cos(pi/2)) / 2
+    assert push.envelope(1.5) == 1.0
+    assert push.envelope(1.95) == pytest.approx(0.5 * (1 - math.cos(math.pi * 0.25)))
+    assert RingPush(0.0, 0.3, ramp_s=0.0).envelope(0.0) == 1.0  # a step
+
+
+def test_force_and_point_on_the_ring():
+    push = RingPush(0.0, 1.0, angle_deg=135.0, inward_N=2.0, tangential_N=0.5, vertical_N=-0.3, frame="B")
+    a = math.radians(135.0)
+    np.testing.assert_allclose(push.point_B(L), L * np.array([math.cos(a), math.sin(a), 0.0]))
+    expected = (-2.0 * np.array([math.cos(a), math.sin(a), 0]) + 0.5 * np.array([-math.sin(a), math.cos(a), 0])
+                + [0, 0, -0.3])
+    np.testing.assert_allclose(push.force(0.5), expected, atol=1e-15)
+
+
+def test_spatial_forces_and_ground_truth_match_drake_shift():
+    rpy = (0.1, -0.2, 0.6)
+    pushes = [RingPush(0.0, 1.0, angle_deg=30.0, inward_N=2.0, tangential_N=1.0, frame="B"),
+              RingPush(0.0, 1.0, angle_deg=200.0, inward_N=1.0, vertical_N=0.5, frame="B")]
+    system = make(pushes)
+    context = at(system, 0.5, rpy)
+    forces = system.spatial_forces_output.Eval(context)
+    assert len(forces) == 2
+    R_WB = RollPitchYaw(rpy).ToRotationMatrix()
+    total = SpatialForce(np.zeros(3), np.zeros(3))
+    for F, push in zip(forces, pushes):
+        np.testing.assert_allclose(F.p_BoBq_B, push.point_B(L), atol=1e-15)
+        np.testing.assert_allclose(F.F_Bq_W.translational(), R_WB.multiply(push.force(0.5)), atol=1e-14)
+        # Shift the spatial force from the contact point Bq to the centre of mass Bo (vector Bq->Bo in W).
+        total += F.F_Bq_W.Shift(-R_WB.multiply(F.p_BoBq_B))
+    truth = system.wrench_true_output.Eval(context)
+    np.testing.assert_allclose(truth[:3], total.translational(), atol=1e-14)
+    np.testing.assert_allclose(truth[3:], R_WB.inverse().multiply(total.rotational()), atol=1e-14)
+    # An inward radial push passes through the centre of mass: no torque.
+    radial = make([RingPush(0.0, 1.0, angle_deg=30.0, inward_N=2.0, frame="B")])
+    np.testing.assert_allclose(radial.wrench_true_output.Eval(at(radial, 0.5))[3:], 0.0, atol=1e-15)
+    # Outside every window: nothing.
+    assert system.spatial_forces_output.Eval(at(system, 1.0)) == []
+
+
+def test_horizontal_push_ignores_tilt():
+    # frame "H": a person pushing horizontally towards the vehicle's vertical axis; only yaw turns it.
+    push = RingPush(0.0, 1.0, angle_deg=90.0, inward_N=2.0)
+    system = make([push])
+    rpy = (0.2, -0.15, 0.5)
+    F = system.spatial_forces_output.Eval(at(system, 0.5, rpy))[0]
+    Rz = RollPitchYaw(0.0, 0.0, rpy[2]).ToRotationMatrix()
+    np.testing.assert_allclose(F.F_Bq_W.translational(), Rz.multiply([0.0, -2.0, 0.0]), atol=1e-14)
+    np.testing.assert_allclose(F.p_BoBq_B, [0.0, L, 0.0], atol=1e-15)
+
+
+def test_button_override_timeline():
+    system = make(presses=[ButtonPress(1.0, 2.0, [4, 5]), ButtonPress(1.5, 3.0, [7])])
+    np.testing.assert_array_equal(system.buttons_override_output.Eval(at(system, 0.5)), np.zeros(8))
+    np.testing.assert_array_equal(system.buttons_override_output.Eval(at(system, 1.7)), [0, 0, 0, 1, 1, 0, 1, 0])
+    np.testing.assert_array_equal(system.buttons_override_output.Eval(at(system, 2.0)), [0, 0, 0, 0, 0, 0, 1, 0])
+    assert not system.HasDirectFeedthrough(0, 2)  # buttons depend on time only
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="ramp_s"):
+        RingPush(0.0, 0.2, ramp_s=0.15)
+    with pytest.raises(ValueError, match="t_end_s > t_start_s"):
+        RingPush(1.0, 1.0)
+    with pytest.raises(ValueError, match="finite"):
+        RingPush(0.0, 1.0, inward_N=float("nan"))
+    with pytest.raises(ValueError, match="sensors"):
+        ButtonPress(0.0, 1.0, [0])
+    with pytest.raises(ValueError, match="frame"):
+        RingPush(0.0, 1.0, frame="W")
+    with pytest.raises(ValueError, match="8 sensors"):
+        make(presses=[ButtonPress(0.0, 1.0, [9])])
+    with pytest.raises(ValueError, match="ring_radius_m"):
+        HumanContact(BodyIndex(1), ring_radius_m=0.0)
