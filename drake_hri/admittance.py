@@ -1,0 +1,263 @@
+"""Interaction low-pass (3.20) and mass-spring-damper admittance reference shaping (3.21, 6.15).
+
+Both are linear time-invariant systems driven by a signal that is piecewise constant between the
+estimator's updates (the wrench split is a zero-order hold at period T), so both are discretised exactly:
+``x_{k+1} = exp(A T) x_k + int_0^T exp(A s) ds B u_k`` (:func:`zoh_discretize`), evaluated once at
+construction. Python runs only at the estimator rate; the continuous plant's integrator never calls them.
+
+Admittance in deviation coordinates. With ``e = p_a - p_d``, (3.21)
+
+    pddot_a = (F_a + D (pdot_d - pdot_a) + S (p_d - p_a) + M pddot_d) / M
+
+becomes ``M eddot + D edot + S e = F_a``: a mass-spring-damper driven by the filtered interaction force
+only. The shaped reference is ``p_a = p_d + e`` and its derivatives, so the admittance never integrates the
+desired trajectory itself (no drift of p_a away from p_d from integration error when F_a = 0).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from drake_hri.trajectories import POSITION_REFERENCE_SIZE
+from drake_hri.validation import positive
+
+
+def zoh_discretize(A, B, period_s: float) -> typing.Tuple[np.ndarray, np.ndarray]:
+    """(A_d, B_d) of the zero-order-hold discretisation of ``xdot = A x + B u`` over ``period_s``.
+
+    ``exp([[A, B], [0, 0]] T) = [[A_d, B_d], [0, I]]``, computed by scaling and squaring with a 12-term
+    Taylor series (relative error near machine precision for the small, well-scaled matrices used here).
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A * period_s
+    M[:n, n:] = B * period_s
+    squarings = max(0, int(math.ceil(math.log2(max(np.abs(M).sum(axis=1).max(), 1e-300)))) + 1)
+    X = M / 2.0 ** squarings
+    E = np.eye(n + m)
+    term = np.eye(n + m)
+    for k in range(1, 13):
+        term = term @ X / k
+        E = E + term
+    for _ in range(squarings):
+        E = E @ E
+    return E[:n, :n], E[:n, n:]
+
+
+def _per_axis(value, size: int, name: str, *, allow_zero: bool) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy() if np.ndim(value) == 0 \
+        else np.asarray(value, dtype=float)
+    if arr.shape != (size,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} = {value!r}: need a finite scalar or {size} finite values")
+    if np.any(arr < 0) or (not allow_zero and np.any(arr == 0)):
+        raise ValueError(f"{name} = {value!r}: every entry must be {'>= 0' if allow_zero else '> 0'}")
+    return arr
+
+
+@dataclasses.dataclass
+class InteractionLowPassParams:
+    """The 2nd-order low-pass of (3.20): ``F_a = w_n^2 / (s^2 + 2 zeta w_n s + w_n^2) F_int``, w_n = 1/t_fi.
+
+    With ``damping_ratio = 1`` (default) this is two first-order lags of time constant t_fi in series, with
+    no overshoot (the thesis gives the order and t_fi only).
+
+    Args:
+        time_constant_s: t_fi [s], > 0 (table 3.1: 0.35 s).
+        damping_ratio: zeta [-], > 0.
+        period_s: update period [s], > 0 (the estimator's, table 3.1: 8 ms).
+    """
+
+    time_constant_s: float = 0.35
+    damping_ratio: float = 1.0
+    period_s: float = 0.008
+
+    def __post_init__(self):
+        positive(self.time_constant_s, "InteractionLowPassParams.time_constant_s")
+        positive(self.damping_ratio, "InteractionLowPassParams.damping_ratio")
+        positive(self.period_s, "InteractionLowPassParams.period_s")
+
+
+class InteractionLowPass(LeafSystem):
+    """Second-order low-pass filter of the interaction force, (3.20), discretised exactly.
+
+    .. pydrake_system::
+
+        name: InteractionLowPass
+        input_ports:
+        - F_int
+        output_ports:
+        - F_a
+        - F_a_derivatives
+
+    * ``F_int`` (size): the signal to smooth, e.g. ``WrenchSplitter.wrench_int_W`` forces [N, W].
+    * ``F_a`` (size): the filtered signal (same unit and frame), the admittance force of (3.20).
+    * ``F_a_derivatives`` (2 size): ``[dF_a/dt, d^2F_a/dt^2]`` (the second from the filter ODE with the
+      held input), for the jerk and snap of the admittance reference.
+
+    Outputs copy the discrete state (no direct feedthrough). Per axis the state is ``[F_a, dF_a/dt]`` plus
+    the held input; an update at t_k reads F_int(t_k) and stores the filter's exact state at t_k + T.
+
+    Args:
+        params: InteractionLowPassParams.
+        size: number of filtered channels (3 for a force, 6 for a wrench), >= 1.
+    """
+
+    def __init__(self, params: InteractionLowPassParams = None, *, size: int = 3):
+        super().__init__()
+        if not (isinstance(size, (int, np.integer)) and size >= 1):
+            raise ValueError(f"InteractionLowPass size = {size!r}: must be an integer >= 1")
+        self._params = params or InteractionLowPassParams()
+        self._size = size
+        wn = 1.0 / self._params.time_constant_s
+        zeta = self._params.damping_ratio
+        self._wn, self._zeta = wn, zeta
+        Ad, Bd = zoh_discretize([[0.0, 1.0], [-wn * wn, -2.0 * zeta * wn]], [[0.0], [wn * wn]],
+                                self._params.period_s)
+        self._Ad, self._Bd = Ad, Bd[:, 0]
+        self._state = self.DeclareDiscreteState(3 * size)  # [F_a, dF_a, u_held]
+        self.DeclarePeriodicDiscreteUpdateEvent(self._params.period_s, 0.0, self._update)
+        self.F_int_input = self.DeclareVectorInputPort("F_int", size)
+        ticket = {self.discrete_state_ticket(self._state)}
+        self.F_a_output = self.DeclareVectorOutputPort("F_a", size, self._calc_F_a,
+                                                       prerequisites_of_calc=ticket)
+        self.F_a_derivatives_output = self.DeclareVectorOutputPort(
+            "F_a_derivatives", 2 * size, self._calc_derivatives, prerequisites_of_calc=ticket)
+
+    @property
+    def filter_params(self) -> InteractionLowPassParams:
+        return self._params
+
+    def _update(self, context, discrete_state):
+        s = self._size
+        x = context.get_discrete_state(self._state).value()
+        u = self.F_int_input.Eval(context)
+        f, fdot = x[:s], x[s:2 * s]
+        new = np.empty(3 * s)
+        new[:s] = self._Ad[0, 0] * f + self._Ad[0, 1] * fdot + self._Bd[0] * u
+        new[s:2 * s] = self._Ad[1, 0] * f + self._Ad[1, 1] * fdot + self._Bd[1] * u
+        new[2 * s:] = u
+        discrete_state.get_mutable_vector(self._state).SetFromVector(new)
+
+    def _calc_F_a(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._state).value()[:self._size])
+
+    def _calc_derivatives(self, context, output):
+        s = self._size
+        x = context.get_discrete_state(self._state).value()
+        f, fdot, u = x[:s], x[s:2 * s], x[2 * s:]
+        fddot = self._wn ** 2 * (u - f) - 2.0 * self._zeta * self._wn * fdot
+        output.SetFromVector(np.concatenate([fdot, fddot]))
+
+
+@dataclasses.dataclass
+class AdmittanceParams:
+    """Virtual mass, damping and stiffness of (3.21) (per axis; table 3.1: D = 1, S = 0).
+
+    The thesis does not print M; the default is the vehicle's mass (1.5 kg, table 3.1), so the admittance
+    reference accelerates under F_a as the real vehicle would. D and S "define a Hurwitz polynomial"
+    M s^2 + D s + S; S = 0 (a free mass with damping, sec 3.8.1) is allowed.
+
+    Args:
+        mass_kg: M [kg], > 0 (scalar or 3 values).
+        damping_Nspm: D [N s/m], >= 0 (scalar or 3 values).
+        stiffness_Npm: S [N/m], >= 0 (scalar or 3 values).
+        period_s: update period [s], > 0.
+    """
+
+    mass_kg: typing.Any = 1.5
+    damping_Nspm: typing.Any = 1.0
+    stiffness_Npm: typing.Any = 0.0
+    period_s: float = 0.008
+
+    def __post_init__(self):
+        self.mass = _per_axis(self.mass_kg, 3, "AdmittanceParams.mass_kg", allow_zero=False)
+        self.damping = _per_axis(self.damping_Nspm, 3, "AdmittanceParams.damping_Nspm", allow_zero=True)
+        self.stiffness = _per_axis(self.stiffness_Npm, 3, "AdmittanceParams.stiffness_Npm", allow_zero=True)
+        positive(self.period_s, "AdmittanceParams.period_s")
+
+
+class Admittance(LeafSystem):
+    """Mass-spring-damper shaping of a desired trajectory by the admittance force, (3.21) / (6.15).
+
+    .. pydrake_system::
+
+        name: Admittance
+        input_ports:
+        - position_reference
+        - F_a
+        - F_a_derivatives
+        output_ports:
+        - admittance_reference
+        - deviation
+
+    * ``position_reference`` (15): desired ``[p_d, pdot_d, pddot_d, jerk_d, snap_d]`` in W (m, s), the
+      layout of :class:`drake_hri.trajectories.ReferenceSource`.
+    * ``F_a`` (3): admittance force in W [N] (:class:`InteractionLowPass` output).
+    * ``F_a_derivatives`` (6, optional): ``[dF_a/dt, d^2F_a/dt^2]``; unconnected means zero (the jerk and
+      snap of the output then lack the force's contribution).
+    * ``admittance_reference`` (15): ``[p_a, pdot_a, pddot_a, jerk_a, snap_a]`` in W, the same layout, for
+      the tracking controller.
+    * ``deviation`` (6): ``[e, edot] = [p_a - p_d, pdot_a - pdot_d]`` [m, m/s].
+
+    State: ``[e, edot]`` (discrete, exact ZOH update with F_a held over the period). The outputs add the
+    state to the current desired trajectory (direct feedthrough from ``position_reference`` and the force
+    inputs, none through the state).
+
+    Args:
+        params: AdmittanceParams.
+    """
+
+    def __init__(self, params: AdmittanceParams = None):
+        super().__init__()
+        self._params = params or AdmittanceParams()
+        p = self._params
+        A = np.zeros((6, 6))
+        A[:3, 3:] = np.eye(3)
+        A[3:, :3] = -np.diag(p.stiffness / p.mass)
+        A[3:, 3:] = -np.diag(p.damping / p.mass)
+        B = np.vstack([np.zeros((3, 3)), np.diag(1.0 / p.mass)])
+        self._Ad, self._Bd = zoh_discretize(A, B, p.period_s)
+        self._state = self.DeclareDiscreteState(6)
+        self.DeclarePeriodicDiscreteUpdateEvent(p.period_s, 0.0, self._update)
+        self.position_reference_input = self.DeclareVectorInputPort("position_reference",
+                                                                    POSITION_REFERENCE_SIZE)
+        self.F_a_input = self.DeclareVectorInputPort("F_a", 3)
+        self.F_a_derivatives_input = self.DeclareVectorInputPort("F_a_derivatives", 6)
+        self.admittance_reference_output = self.DeclareVectorOutputPort(
+            "admittance_reference", POSITION_REFERENCE_SIZE, self._calc_reference)
+        self.deviation_output = self.DeclareVectorOutputPort(
+            "deviation", 6, lambda context, out: out.SetFromVector(
+                context.get_discrete_state(self._state).value()),
+            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
+
+    @property
+    def admittance_params(self) -> AdmittanceParams:
+        return self._params
+
+    def _update(self, context, discrete_state):
+        x = context.get_discrete_state(self._state).value()
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            self._Ad @ x + self._Bd @ self.F_a_input.Eval(context))
+
+    def deviation_derivatives(self, e, edot, F_a, F_a_dot, F_a_ddot) -> np.ndarray:
+        """(5, 3): e and its derivatives 1..4 from M eddot + D edot + S e = F_a and the force's derivatives."""
+        p = self._params
+        eddot = (F_a - p.damping * edot - p.stiffness * e) / p.mass
+        e3 = (F_a_dot - p.damping * eddot - p.stiffness * edot) / p.mass
+        e4 = (F_a_ddot - p.damping * e3 - p.stiffness * eddot) / p.mass
+        return np.array([e, edot, eddot, e3, e4])
+
+    def _calc_reference(self, context, output):
+        x = context.get_discrete_state(self._state).value()
+        F_a = self.F_a_input.Eval(context)
+        rates = (self.F_a_derivatives_input.Eval(context) if self.F_a_derivatives_input.HasValue(context)
+                 else np.zeros(6))
+        e = self.deviation_derivatives(x[:3], x[3:], F_a, rates[:3], rates[3:])
+        output.SetFromVector(self.position_reference_input.Eval(context) + e.reshape(-1))
