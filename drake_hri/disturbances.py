@@ -103,10 +103,17 @@ class ExternalWrenchSchedule(LeafSystem):
         return [s for s in self._steps if s.t_start_s <= t < s.t_end_s]
 
     def _world_components(self, context):
-        """(step, f_W, tau_W) for each active step."""
-        rpy = self.x_input.Eval(context)[RPY]
+        """(step, f_W, tau_W) for each active step.
+
+        The state is read only when an active step is in H or B: with nothing active (or only world-frame
+        steps) the plant's force input does not pull the state adapter at every integrator stage.
+        """
+        active = self._active(context.get_time())
+        if not active:
+            return []
+        rpy = self.x_input.Eval(context)[RPY] if any(s.frame != "W" for s in active) else None
         out = []
-        for s in self._active(context.get_time()):
+        for s in active:
             R_WF = frame_rotation(s.frame, rpy)
             out.append((s, R_WF.multiply(np.asarray(s.force_N, float)),
                         R_WF.multiply(np.asarray(s.torque_Nm, float))))

@@ -297,7 +297,7 @@ def _twin_type(tp):
         return _mutable_twin(tp)
     if origin in (tuple, list, typing.Tuple, typing.List):
         args = [a for a in typing.get_args(tp) if a is not Ellipsis]
-        return typing.List[_twin_type(args[0])] if args else list
+        return list[_twin_type(args[0])] if args else list
     if origin is typing.Union:
         args = typing.get_args(tp)
         return typing.Optional[_twin_type(next(a for a in args if a is not type(None)))]

@@ -44,6 +44,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_hri.geometry import rotor_positions, rotor_rotation
 from drake_hri.params import MultirotorParams
+from drake_hri.so3 import rpy_from_matrix
 
 #: Indices into the thesis state vector x (4.5).
 P_W = slice(0, 3)
@@ -54,15 +55,24 @@ STATE_SIZE = 12
 
 
 def thesis_state_from_plant_state(q_v: np.ndarray) -> np.ndarray:
-    """Free-body state [q_WB (wxyz), p_WB, w_WB_W, v_WB_W] (13) -> thesis x (12)."""
-    q_v = np.asarray(q_v)
-    quat = q_v[0:4] / np.linalg.norm(q_v[0:4])
-    R_WB = RotationMatrix(_quaternion(quat))
+    """Free-body state [q_WB (wxyz), p_WB, w_WB_W, v_WB_W] (13) -> thesis x (12).
+
+    Closed-form quaternion -> R_WB -> ZYX roll-pitch-yaw (the angles of Drake's RollPitchYaw, whose
+    class the tests compare against); written with scalars because the adapter runs at every
+    integrator stage that needs x.
+    """
+    qw, qx, qy, qz = q_v[0:4]
+    inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    qw, qx, qy, qz = qw * inv, qx * inv, qy * inv, qz * inv
+    R = np.array([
+        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+        [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+        [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)]])
     x = np.empty(STATE_SIZE)
     x[P_W] = q_v[4:7]
-    x[RPY] = RollPitchYaw(R_WB).vector()
+    x[RPY] = rpy_from_matrix(R)
     x[V_W] = q_v[10:13]
-    x[W_B] = R_WB.inverse().multiply(q_v[7:10])
+    x[W_B] = R.T @ q_v[7:10]
     return x
 
 
@@ -74,11 +84,6 @@ def plant_state_from_thesis_state(x: np.ndarray) -> np.ndarray:
     R_WB = RollPitchYaw(x[RPY]).ToRotationMatrix()
     q = R_WB.ToQuaternion()
     return np.concatenate([q.wxyz(), x[P_W], R_WB.multiply(x[W_B]), x[V_W]])
-
-
-def _quaternion(wxyz):
-    from pydrake.common.eigen_geometry import Quaternion
-    return Quaternion(wxyz)
 
 
 class ThesisStateAdapter(LeafSystem):

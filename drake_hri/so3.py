@@ -13,6 +13,8 @@ Conventions (see docs/architecture.md):
   ``rpy_dot = T(rpy) w_B`` with ``T = E^-1`` (:func:`euler_rate_matrix`, thesis (2.9) for ZYX).
 """
 
+import math
+
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
@@ -25,11 +27,16 @@ PITCH_SINGULARITY_MARGIN = 1e-3
 EULER_ORDERS = ("ZYX", "XYZ", "XZY", "YXZ", "YZX", "ZXY")
 _AXIS_INDEX = {"X": 0, "Y": 1, "Z": 2}
 _AXIS_NAME = ("roll", "pitch", "yaw")
-_ELEMENTARY_ROTATION = {
-    "X": RotationMatrix.MakeXRotation,
-    "Y": RotationMatrix.MakeYRotation,
-    "Z": RotationMatrix.MakeZRotation,
-}
+
+
+def _elementary_rotation(axis, angle):
+    """3x3 numpy Rx, Ry or Rz (numbers, not Drake objects: this runs inside kHz controller loops)."""
+    c, s = math.cos(angle), math.sin(angle)
+    if axis == "X":
+        return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    if axis == "Y":
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def as_rotation_matrix(R, name="R"):
@@ -83,24 +90,45 @@ def rotation_from_euler(rpy, order="ZYX"):
     check_euler_order(order)
     if order == "ZYX":
         return RollPitchYaw(rpy).ToRotationMatrix()
-    R = RotationMatrix()
+    return RotationMatrix(euler_matrix(rpy, order))
+
+
+def euler_matrix(rpy, order="ZYX"):
+    """The 3x3 numpy matrix of :func:`rotation_from_euler` (no validation: for validated hot paths)."""
+    R = np.eye(3)
     for axis in order:
-        R = R @ _ELEMENTARY_ROTATION[axis](rpy[_AXIS_INDEX[axis]])
+        R = R @ _elementary_rotation(axis, rpy[_AXIS_INDEX[axis]])
     return R
+
+
+def rpy_from_matrix(R):
+    """ZYX roll-pitch-yaw [rad] of a 3x3 rotation matrix, R = Rz(psi) Ry(theta) Rx(phi) (2.2).
+
+    The same angles as Drake's ``RollPitchYaw(RotationMatrix(R))`` away from |pitch| = pi/2, in closed
+    form with scalars (the state adapter and kHz references call it).
+    """
+    return np.array([math.atan2(R[2, 1], R[2, 2]),
+                     math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0])),
+                     math.atan2(R[1, 0], R[0, 0])])
 
 
 def _rate_matrix(rpy, order):
     """E(rpy) for a validated rpy and order.
 
     For ``R = R_1 R_2 R_3`` factor k contributes ``c_k qdot_k`` to w_B with ``c_k = (R_{k+1} ... R_3)^T e_k``,
-    the k-th row of ``R_{k+1} ... R_3``; column ``index(axis_k)`` of E is c_k.
+    the k-th row of ``R_{k+1} ... R_3``; column ``index(axis_k)`` of E is c_k. ZYX (the library's default,
+    evaluated in every controller step) uses the closed form of (2.9)'s inverse.
     """
+    if order == "ZYX":
+        sp, cp = math.sin(rpy[0]), math.cos(rpy[0])
+        st, ct = math.sin(rpy[1]), math.cos(rpy[1])
+        return np.array([[1.0, 0.0, -st], [0.0, cp, sp * ct], [0.0, -sp, cp * ct]])
     E = np.empty((3, 3))
     tail = np.eye(3)  # R_{k+1} ... R_3
     for axis in reversed(order):
         k = _AXIS_INDEX[axis]
         E[:, k] = tail[k]
-        tail = _ELEMENTARY_ROTATION[axis](rpy[k]).matrix() @ tail
+        tail = _elementary_rotation(axis, rpy[k]) @ tail
     return E
 
 
@@ -183,8 +211,14 @@ def euler_rates_from_angular_velocity(rpy, w_B, w_B_dot, order="ZYX"):
     check_euler_order(order)
     _check_singularity(rpy, order)
     E = _rate_matrix(rpy, order)
-    rpy_dot = np.linalg.solve(E, as_vector(w_B, 3, "w_B"))
-    rpy_ddot = np.linalg.solve(E, as_vector(w_B_dot, 3, "w_B_dot") - _rate_matrix_dot(E, rpy_dot, order) @ rpy_dot)
+    if order == "ZYX":  # T of (2.9) in closed form
+        sp, cp = math.sin(rpy[0]), math.cos(rpy[0])
+        tt, sec = math.tan(rpy[1]), 1.0 / math.cos(rpy[1])
+        T = np.array([[1.0, sp * tt, cp * tt], [0.0, cp, -sp], [0.0, sp * sec, cp * sec]])
+    else:
+        T = np.linalg.inv(E)
+    rpy_dot = T @ as_vector(w_B, 3, "w_B")
+    rpy_ddot = T @ (as_vector(w_B_dot, 3, "w_B_dot") - _rate_matrix_dot(E, rpy_dot, order) @ rpy_dot)
     return rpy_dot, rpy_ddot
 
 

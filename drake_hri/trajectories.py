@@ -34,15 +34,17 @@ from typing import Optional
 
 import numpy as np
 from numpy.polynomial import polynomial as npoly
-from pydrake.math import RollPitchYaw
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from drake_hri.so3 import (
     as_vector,
     body_rates_from_euler,
     check_euler_order,
+    euler_matrix,
     euler_rates_from_angular_velocity,
     rotation_from_euler,
+    rpy_from_matrix,
 )
 from drake_hri.validation import finite, non_negative, positive
 
@@ -125,9 +127,11 @@ def attitude_reference_from_rotation(R_d, w_d, w_d_dot):
     rpydot_d = T w_d, rpyddot_d = T (wdot_d - dE/dt rpydot_d). ``.reshape(-1)`` gives the port vector.
     Raises ValueError if R_d is within PITCH_SINGULARITY_MARGIN of |pitch| = pi/2.
     """
-    rpy = RollPitchYaw(R_d).vector()
+    rpy = rpy_from_matrix(R_d.matrix() if isinstance(R_d, RotationMatrix) else R_d)
     rpy_dot, rpy_ddot = euler_rates_from_angular_velocity(rpy, w_d, w_d_dot)
-    return np.vstack([rpy, rpy_dot, rpy_ddot, w_d, w_d_dot])
+    out = np.empty((5, 3))
+    out[0], out[1], out[2], out[3], out[4] = rpy, rpy_dot, rpy_ddot, w_d, w_d_dot
+    return out
 
 
 def _check_time(t):
@@ -165,8 +169,10 @@ class Reference(abc.ABC):
         w, w_dot = body_rates_from_euler(q, q_dot, q_ddot, self.euler_order)
         if self.euler_order == "ZYX":
             # Keep the defining angles as given (no wrapping of yaw into (-pi, pi]).
-            return np.vstack([q, q_dot, q_ddot, w, w_dot])
-        return attitude_reference_from_rotation(rotation_from_euler(q, self.euler_order), w, w_dot)
+            out = np.empty((5, 3))
+            out[0], out[1], out[2], out[3], out[4] = q, q_dot, q_ddot, w, w_dot
+            return out
+        return attitude_reference_from_rotation(euler_matrix(q, self.euler_order), w, w_dot)
 
     def rotation(self, t):
         """Desired attitude R_WD(t) as a RotationMatrix."""
@@ -331,8 +337,10 @@ class WaypointReference(Reference):
     @staticmethod
     def _blend(start, end, sigma, rows):
         """Rows 0..rows-1 of (1 - s) start + s end and its derivatives (exact at s = 0 and s = 1)."""
-        value = (1.0 - sigma[0]) * start + sigma[0] * end
-        return np.vstack([value, np.outer(sigma[1:rows], end - start)])
+        out = np.empty((rows, 3))
+        out[0] = (1.0 - sigma[0]) * start + sigma[0] * end
+        out[1:] = sigma[1:rows, None] * (end - start)
+        return out
 
     def position(self, t):
         i, sigma = self._segment(t)

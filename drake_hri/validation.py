@@ -1,6 +1,8 @@
 """Input checks shared by every dataclass and system: each raises ValueError naming the field, its value
 and what is allowed, so bad input fails where it enters, never as a NaN three systems later."""
 
+import math
+
 import numpy as np
 
 
@@ -35,6 +37,6 @@ def vector(value, size: int, name: str) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not math.isfinite(array.sum()):  # a NaN or inf entry makes the sum non-finite (cheap in kHz loops)
         raise ValueError(f"{name} must be finite, got {array}")
     return array

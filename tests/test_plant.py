@@ -255,3 +255,19 @@ def test_plant_ports_and_errors():
     assert m.state_output.size() == STATE_SIZE
     with pytest.raises(ValueError, match="num_external_force_inputs"):
         AddMultirotor(DiagramBuilder(), params, num_external_force_inputs=-1)
+
+
+def test_state_adapter_angles_are_drakes_roll_pitch_yaw():
+    """The adapter's closed-form conversion agrees with Drake's RotationMatrix/RollPitchYaw classes."""
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RotationMatrix
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        q = rng.normal(size=4)
+        q_v = np.concatenate([q, rng.normal(size=9)])
+        R = RotationMatrix(Quaternion(q / np.linalg.norm(q)))
+        x = thesis_state_from_plant_state(q_v)
+        np.testing.assert_allclose(x[RPY], RollPitchYaw(R).vector(), atol=1e-10)
+        np.testing.assert_allclose(x[W_B], R.inverse().multiply(q_v[7:10]), atol=1e-12)
+        np.testing.assert_array_equal(x[P_W], q_v[4:7])
+        np.testing.assert_array_equal(x[V_W], q_v[10:13])

@@ -223,3 +223,14 @@ def test_attitude_errors_reject_non_rotations():
         so3.attitude_error(-np.eye(3), np.eye(3))
     with pytest.raises(ValueError, match="w_d must have shape"):
         so3.angular_velocity_error(np.eye(3), np.eye(3), np.zeros(3), np.zeros(2))
+
+
+def test_rpy_from_matrix_and_euler_matrix_agree_with_drake():
+    from drake_hri.so3 import euler_matrix, rotation_from_euler, rpy_from_matrix
+    rng = np.random.default_rng(21)
+    for _ in range(100):
+        rpy = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi])
+        R = RollPitchYaw(rpy).ToRotationMatrix()
+        np.testing.assert_allclose(rpy_from_matrix(R.matrix()), RollPitchYaw(R).vector(), atol=1e-12)
+        np.testing.assert_allclose(euler_matrix(rpy, "ZYX"), R.matrix(), atol=1e-14)
+        np.testing.assert_allclose(euler_matrix(rpy, "XYZ"), rotation_from_euler(rpy, "XYZ").matrix(), atol=1e-15)

@@ -64,12 +64,15 @@ class RotorAllocation(LeafSystem):
         self.wrench_size = A.shape[0]
         self.fully_actuated = props.rank == 6
         self.wrench_cmd_input = self.DeclareVectorInputPort("wrench_cmd", self.wrench_size)
+        # Outputs depend on the command only (not on time or state): with a discrete controller upstream
+        # they are computed once per controller update, not at every integrator stage.
+        depends = {self.wrench_cmd_input.ticket()}
         self.rotor_command_output = self.DeclareVectorOutputPort(
-            "rotor_command", n, self._calc_rotor_command)
+            "rotor_command", n, self._calc_rotor_command, prerequisites_of_calc=depends)
         self.produced_wrench_output = self.DeclareVectorOutputPort(
-            "produced_wrench_B", 6, self._calc_produced_wrench)
+            "produced_wrench_B", 6, self._calc_produced_wrench, prerequisites_of_calc=depends)
         self.saturation_output = self.DeclareVectorOutputPort(
-            "saturation", n, self._calc_saturation)
+            "saturation", n, self._calc_saturation, prerequisites_of_calc=depends)
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """A^+ w before clipping (for analysis and tests)."""
