@@ -1,0 +1,129 @@
+"""Regression tests of the chapter-4 scenarios against the issue's checks (sec 4.4 of the thesis).
+
+``ch4_astc_vs_stc`` runs the ``ch4_astc_robustness`` configuration twice (ASTC and STC); the test runs it
+once and reads the robustness checks from its ASTC half, after checking that the two scenarios load the
+same configuration (so that half *is* the robustness run).
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from drake_hri import scenarios
+from drake_hri.params import save_dataclass
+from drake_hri.scenarios import ch4
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return scenarios.run("ch4_astc_nominal")
+
+
+@pytest.fixture(scope="module")
+def comparison():
+    return scenarios.run("ch4_astc_vs_stc")
+
+
+@pytest.fixture(scope="module")
+def config():
+    return scenarios.load_config(scenarios.find("ch4_astc_robustness"))
+
+
+def test_robustness_and_comparison_share_one_configuration(config):
+    other = scenarios.load_config(scenarios.find("ch4_astc_vs_stc"))
+    assert save_dataclass(config) == save_dataclass(other)
+    # The thesis' setup (sec 4.4.2): 10 % model error, 1 m initial z error, the three force steps.
+    assert config.model_mass_error == 0.1 and config.model_inertia_error == 0.1
+    assert config.initial_position_error_m == [0.0, 0.0, 1.0]
+    forces = sorted(np.abs(np.sum([s.force_N for s in config.force_steps], axis=0)))
+    assert forces == [1.0, 2.0, 3.0]
+    assert len({s.t_start_s for s in config.force_steps}) == 3 and len({s.t_end_s for s in config.force_steps}) == 3
+
+
+def test_noise_free_exact_model_tracks_the_sinusoid_within_a_millimetre(nominal):
+    """Issue check: feedforward carries the motion; error < 1e-3 m after the 4 s ramp-in (window [5, 8] s)."""
+    assert nominal.metrics["max_position_error_m"] < 1e-3
+    # The sinusoid is the thesis' aggressive one: about 20 deg of roll and pitch (atan(A w^2 / g) = 20.2).
+    assert 18.0 < nominal.metrics["max_tilt_deg"] < 23.0
+
+
+def test_astc_converges_from_the_initial_error_and_tracks_through_the_disturbances(comparison, config):
+    m = comparison.metrics
+    e = np.linalg.norm(ch4.position_error(_half(comparison, "astc")), axis=1)
+    assert e[0] == pytest.approx(1.0, abs=1e-6)
+    # Issue check: RMS error after the transient (window [6, 30] s) below 5 cm.
+    assert m["rms_position_error_m_astc"] < 0.05
+    assert m["max_position_error_m_astc"] < 0.2
+
+
+def _half(result, name):
+    return {k[:-len(name) - 1]: v for k, v in result.logs.items() if k.endswith("_" + name)}
+
+
+def test_adaptive_gains_rise_at_each_force_step_and_fall_back(comparison, config):
+    """At every application and removal of a force step, alpha of the step's axis at least doubles within
+    1 s (over its noise-driven baseline, the median before the first step) and is back below 1.5 times the
+    baseline 1 to 2 s later (median)."""
+    alpha = _half(comparison, "astc")["alpha"]
+    for step in config.force_steps:
+        axis = int(np.argmax(np.abs(step.force_N)))
+        baseline = comparison.metrics[f"alpha_baseline_{ch4.CHANNELS[axis]}_astc"]
+        for t_event in (step.t_start_s, step.t_end_s):
+            peak = np.max(alpha.window(t_event, t_event + 1.0).values[:, axis])
+            after = np.median(alpha.window(t_event + 1.0, t_event + 2.0).values[:, axis])
+            assert peak > 2.0 * baseline, (t_event, axis, peak, baseline)
+            assert after < 1.5 * baseline, (t_event, axis, after, baseline)
+
+
+def test_stc_chatters_at_least_three_times_more(comparison):
+    m = comparison.metrics
+    assert m["chattering_index_stc"] >= 3.0 * m["chattering_index_astc"]
+    assert m["alpha_peak_x_stc"] == 20.0 and m["alpha_peak_psi_stc"] == 2.0
+
+
+def test_every_metric_appears_for_both_controllers(comparison):
+    keys = set(comparison.metrics)
+    base = {"rms_position_error_m", "max_position_error_m", "yaw_rms_error_rad", "chattering_index",
+            "alpha_peak_x", "alpha_peak_y", "alpha_peak_z", "alpha_peak_psi"}
+    for name in ("astc", "stc"):
+        assert {f"{k}_{name}" for k in base} <= keys
+    assert set(comparison.figures) >= {"inputs_astc_vs_stc", "errors_astc_vs_stc"}
+
+
+@pytest.mark.xfail(strict=False, reason=(
+    "Thesis claim (fig 4.6) not reproduced: the RMS error is dominated by the responses to the force steps, "
+    "where the fixed alpha = 20 of the STC reaches the sliding surface sooner than the ASTC's alpha, which "
+    "adapts up from its noise-driven 2-4 at omega_alpha sqrt(gamma/2) = 126/s (RMS STC 0.039 m vs ASTC "
+    "0.046 m); with this noise the STC's chattering (6x the ASTC's) barely reaches the position."))
+def test_stc_tracking_error_is_not_smaller(comparison):
+    m = comparison.metrics
+    assert m["rms_position_error_m_stc"] >= m["rms_position_error_m_astc"]
+
+
+def test_chattering_index_of_a_known_signal():
+    """TV per second of a thrust ramp and a torque square wave, normalised by hand."""
+    plant = ch4.Ch4Config().plant_params()
+    t = np.arange(0.0, 2.0 + 1e-9, 1e-3)
+    values = np.zeros((len(t), 4))
+    values[:, 0] = plant.weight_N * (1.0 + 0.5 * t)          # TV = 0.5 m g per s
+    values[:, 1] = 0.01 * np.sign(np.sin(2 * np.pi * 5 * t + 0.1))  # 10 switches of 0.02 N m per s
+    series = scenarios.TimeSeries(t, values, ("rho", "tau_x", "tau_y", "tau_z"), "N")
+    rotor = plant.rotors[0]
+    tau_max = rotor.k_f * rotor.arm_length_m * float(np.max(plant.u_max))
+    expected = 0.5 + 10 * 0.02 / tau_max
+    assert ch4.chattering_index(series, plant, 0.0, 2.0) == pytest.approx(expected, rel=0.02)
+
+
+@pytest.mark.parametrize("field, value, message", [("model_mass_error", 1.0, "model_mass_error"),
+                                                   ("transient_s", 40.0, "transient_s"),
+                                                   ("stc_alpha", [20.0], "stc_alpha")])
+def test_config_rejects_bad_values(field, value, message):
+    config = dataclasses.replace(ch4.Ch4Config(), **{field: value})
+    with pytest.raises(ValueError, match=message):
+        config.validate()
+
+
+def test_reference_kind_is_checked():
+    with pytest.raises(ValueError, match="kind"):
+        ch4.Ch4ReferenceConfig(kind="spiral").build()
