@@ -1,0 +1,18 @@
+"""Thesis experiment ch3_push_hover (see scenarios/ch3.yaml): run it, write metrics.json, PNGs and replay.html."""
+
+import argparse
+
+import drake_hri.scenarios
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", default="out/ch3_push_hover", help="output folder")
+    args = parser.parse_args()
+    result = drake_hri.scenarios.run("ch3_push_hover", args.out)
+    for name, value in sorted(result.metrics.items()):
+        print(f"{name}: {value:.6g}")
+
+
+if __name__ == "__main__":
+    main()

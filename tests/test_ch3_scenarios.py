@@ -1,0 +1,129 @@
+"""Chapter 3 experiments (sec 3.7, 3.8.1, 3.8.2) on time-compressed versions of scenarios/ch3.yaml: the
+same diagram, forces and gains, with the button windows and pushes closer together so that each run takes
+seconds. The thesis' own numbers: HIL interaction forces [0, -2, 0], [2, -2, 0], [2, 0, 0], [2, -2, 0] N,
+and a small activation force with s7 (Fig. 3.6); S = 0.1 takes more than a lap, S = 0.5 "a small bump"."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_hri import scenarios
+from drake_hri.disturbances import ButtonPress, RingPush
+from drake_hri.params import MultirotorParams
+
+PARAMS = MultirotorParams.thesis_table_3_1()
+F_SA = 0.1  # InteractionConfig.activation_threshold_N
+T = 0.008
+
+
+@pytest.fixture(scope="module")
+def hil():
+    presses = [ButtonPress(4.0, 7.0, [3]), ButtonPress(8.0, 11.0, [4]), ButtonPress(12.0, 15.0, [5]),
+               ButtonPress(16.0, 19.0, [4, 5])]
+    presses += [ButtonPress(t, t + 0.2, [3]) for t in (20.0, 21.5, 23.0)]
+    presses.append(ButtonPress(25.0, 28.0, [7]))
+    return scenarios.run("ch3_hil", duration_s=28.5, force_start_s=1.0, presses=presses)
+
+
+# Fig. 3.6 / sec 3.7: the interaction force the thesis reports with each button held.
+HIL_EXPECTED_INT = {"s3": [0.0, -2.0, 0.0], "s4": [2.0, -2.0, 0.0], "s5": [2.0, 0.0, 0.0],
+                    "s4s5": [2.0, -2.0, 0.0]}
+
+
+def window_mean(m, window, key, frame=""):
+    return np.array([m[f"hil_{window}_{key}{frame}_{a}_N"] for a in "xyz"])
+
+
+def test_hil_no_button_all_disturbance(hil):
+    m = hil.metrics
+    np.testing.assert_allclose(window_mean(m, "none", "F_dis"), [2.0, -2.0, 0.0], atol=0.15)
+    np.testing.assert_array_equal(window_mean(m, "none", "F_int"), 0.0)
+    assert m["solver_failures"] == 0
+
+
+@pytest.mark.parametrize("window", sorted(HIL_EXPECTED_INT))
+def test_hil_interaction_force_per_window(hil, window):
+    m = hil.metrics
+    expected = np.array(HIL_EXPECTED_INT[window])
+    # In the sensors' frame B the estimate is the thesis' number within 0.15 N per component.
+    np.testing.assert_allclose(window_mean(m, window, "F_int", "_B"), expected, atol=0.15)
+    # In H (the thesis' plotting frame) x and y too; z carries the tilt of the ring: a force in the tilted
+    # x_B-y_B plane has the vertical component |F| sin(tilt) in H (the vehicle leans against the 2.8 N).
+    F_H = window_mean(m, window, "F_int")
+    np.testing.assert_allclose(F_H[:2], expected[:2], atol=0.15)
+    assert abs(F_H[2]) <= np.linalg.norm(expected) * math.sin(m[f"hil_{window}_max_tilt_rad"]) + 0.05
+    # Split consistency: interaction + disturbance is the external force.
+    np.testing.assert_allclose(F_H + window_mean(m, window, "F_dis"), [2.0, -2.0, 0.0], atol=0.05)
+
+
+def test_hil_s7_only_activation_force(hil):
+    m = hil.metrics
+    # s7 faces +Y against a -Y force: the bound f >= F_sa is active (interaction = F_sa along +Y) and the
+    # disturbance carries the external force (less that F_sa, which it must cancel).
+    np.testing.assert_allclose(window_mean(m, "s7", "F_int"), [0.0, F_SA, 0.0], atol=0.02)
+    np.testing.assert_allclose(window_mean(m, "s7", "F_dis"), [2.0, -2.0, 0.0], atol=0.15)
+
+
+def test_hil_impacts_switch_the_split(hil):
+    i = hil.logs["wrench_int_H"]
+    # During each 0.2 s impact on s3 the estimated interaction jumps to the s3 split (-Y force).
+    for t in (20.1, 21.6, 23.1):
+        assert i.at(t)[1] < -1.5
+        assert abs(i.at(t + 0.5)[1]) < 1e-9  # and back to zero after it
+
+
+@pytest.fixture(scope="module")
+def push_hover():
+    pushes = [RingPush(1.0, 3.0, angle_deg=45.0, inward_N=2.0, ramp_s=0.4),      # continuous at s2
+              RingPush(12.0, 12.3, angle_deg=180.0, inward_N=4.0, ramp_s=0.1),   # sudden impact at s5
+              RingPush(21.0, 23.0, angle_deg=135.0, inward_N=1.5, ramp_s=0.4),   # two points: s4 ...
+              RingPush(21.0, 23.0, angle_deg=225.0, inward_N=1.5, ramp_s=0.4)]   # ... and s6
+    return scenarios.run("ch3_push_hover", duration_s=32.0, pushes=pushes, settle_s=8.0), pushes
+
+
+def test_push_moves_the_vehicle_along_each_push_and_it_stays(push_hover):
+    result, _ = push_hover
+    m = result.metrics
+    for k in (1, 2, 3):
+        assert m[f"push{k}_displacement_along_m"] > 0.1
+        assert m[f"push{k}_displacement_across_m"] < 0.2 * m[f"push{k}_displacement_along_m"]
+        # S = 0: after the push the admittance velocity decays with M / D = 1.5 s; 8 s later what is left
+        # to coast is below v_max (M/D) exp(-8 D/M) < 2 m/s * 1.5 s * 0.005 = 1.5 cm.
+        assert m[f"push{k}_drift_after_m"] < 0.05
+    assert m["solver_failures"] == 0
+
+
+def test_push_commands_stay_continuous(push_hover):
+    result, pushes = push_hover
+    m = result.metrics
+    U = max(math.hypot(p.inward_N, p.tangential_N) for p in pushes)  # largest push [N]
+    M, D, tau = 1.5, 1.0, 0.35
+    # pddot_a = (F_a - D edot - S e)/M: the critically damped filter's slope is at most 2 U / (e tau) for
+    # |F_int| <= U (integral of |h'|), and |eddot| <= U / M, so per period |dpddot_a| <= T (2U/(e tau) + D U/M)/M.
+    assert m["max_step_pddot_a_mps2"] <= T * (2 * U / (math.e * tau) + D * U / M) / M
+    # Away from button changes the commanded tilt moves smoothly: < 0.02 rad per 8 ms (2.5 rad/s).
+    assert m["max_step_rpy_d_rad_elsewhere"] < 0.02
+    # At a button change the disturbance feedforward switches by at most the estimated external force,
+    # itself at most U (the observer (2.20) is a unit-gain first-order filter), tilting F_c by at most
+    # asin(U / (m g - U)).
+    assert m["max_step_rpy_d_rad_at_button_change"] <= math.asin(U / (PARAMS.weight_N - U)) + 0.02
+
+
+@pytest.fixture(scope="module")
+def circle():
+    pushes = [RingPush(8.0, 10.0, angle_deg=90.0, inward_N=2.0, ramp_s=0.4)]
+    return scenarios.run("ch3_circle_stiffness", duration_s=30.5, pushes=pushes, settle_after_push_s=20.0)
+
+
+def test_circle_stiffness(circle):
+    m = circle.metrics
+    # S = 0: the circle stays displaced (by meters for a 2 N, 2 s push with D = 1).
+    assert m["offset_after_push_m_S0"] > 0.5
+    # S = 0.5 is back on the original circle within 5 cm well before S = 0.1 is.
+    assert m["offset_after_push_m_S0_5"] < 0.05
+    assert m["return_time_s_S0_5"] < 20.0
+    assert m["offset_after_push_m_S0_1"] > 0.05
+    assert m["return_time_s_S0_1"] > 1.5 * m["return_time_s_S0_5"]  # inf here: not back within the run
+    for tag in ("S0", "S0_1", "S0_5"):
+        assert m[f"solver_failures_{tag}"] == 0
