@@ -113,24 +113,13 @@ def _check_pattern(params, pattern):
 def tilted_allocation_matrix(params: MultirotorParams, alpha_h, beta_h, pattern: SignPattern) -> np.ndarray:
     """Jbar = [F; H] (6 x n) of (5.10), (5.13) for alpha_i = s_i alpha_h, beta_i = t_i beta_h.
 
-    Works for float (returns a float array) and ``AutoDiffXd`` tilts (returns an object array): the rotor
-    axis is ``z_Pi = Rz(lambda_i) [sin b, -sin a cos b, cos a cos b]`` (third column of (5.2)/(A.9)),
-    ``F[:, i] = k_f z_Pi`` and ``H[:, i] = k_f p_i x z_Pi + s_i k_m z_Pi`` (5.6)-(5.8) with the drag sign
-    of (5.7). Equal to :func:`drake_hri.geometry.allocation_matrix` at float values.
+    Works for float (returns a float array) and ``AutoDiffXd`` tilts (returns an object array): it is
+    :func:`drake_hri.geometry.allocation_matrix` with the pattern's tilts.
     """
     _check_pattern(params, pattern)
-    columns = []
-    for rotor, sa, sb in zip(params.rotors, pattern.alpha_signs, pattern.beta_signs):
-        a, b = sa * alpha_h, sb * beta_h
-        c, s = math.cos(rotor.arm_angle_rad), math.sin(rotor.arm_angle_rad)
-        lx, ly, lz = np.sin(b), -np.sin(a) * np.cos(b), np.cos(a) * np.cos(b)
-        z = np.array([c * lx - s * ly, s * lx + c * ly, lz])
-        px, py = rotor.arm_length_m * c, rotor.arm_length_m * s  # p_i = (px, py, 0), (5.1)
-        p_cross_z = np.array([py * z[2], -px * z[2], px * z[1] - py * z[0]])
-        columns.append(np.concatenate([rotor.k_f * z,
-                                       rotor.k_f * p_cross_z + rotor.spin * rotor.k_m * z]))
-    J = np.array(columns).T
-    return J if J.dtype == object else J.astype(float)
+    alpha = [sa * alpha_h for sa in pattern.alpha_signs]
+    beta = [sb * beta_h for sb in pattern.beta_signs]
+    return allocation_matrix(params, alpha, beta)
 
 
 def tilted_allocation_matrix_with_gradient(params, alpha_h: float, beta_h: float, pattern: SignPattern):

@@ -15,6 +15,7 @@ A.58-A.63) once the drag sign (-1)^i of (5.7), which the appendix drops, is rest
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.math import RotationMatrix, RollPitchYaw
@@ -22,7 +23,6 @@ from pydrake.solvers import ClarabelSolver, MathematicalProgram
 
 from drake_hri.params import MultirotorParams
 
-_E3 = np.array([0.0, 0.0, 1.0])
 
 
 def rotor_rotation(rotor) -> RotationMatrix:
@@ -38,28 +38,46 @@ def rotor_positions(params: MultirotorParams) -> np.ndarray:
                      for r in params.rotors])
 
 
-def rotor_axes(params: MultirotorParams) -> np.ndarray:
-    """(n, 3) unit thrust directions z_Pi in B."""
-    return np.array([rotor_rotation(r).multiply(_E3) for r in params.rotors])
+def rotor_axes(params: MultirotorParams, alpha=None, beta=None) -> np.ndarray:
+    """(n, 3) unit thrust directions z_Pi = R_BPi e3 in B: the third column of (5.2) / (A.9),
+    ``Rz(lambda_i) [sin b, -sin a cos b, cos a cos b]``.
+
+    ``alpha``, ``beta`` (length n) override the rotors' tilts; they may hold ``AutoDiffXd`` (the result is
+    then an object array), which is how :mod:`drake_hri.design` gets exact gradients of Jbar.
+    """
+    n = params.num_rotors
+    alpha = [r.alpha_rad for r in params.rotors] if alpha is None else alpha
+    beta = [r.beta_rad for r in params.rotors] if beta is None else beta
+    rows = []
+    for rotor, a, b in zip(params.rotors, alpha, beta):
+        c, s = math.cos(rotor.arm_angle_rad), math.sin(rotor.arm_angle_rad)
+        lx, ly, lz = np.sin(b), -np.sin(a) * np.cos(b), np.cos(a) * np.cos(b)
+        rows.append([c * lx - s * ly, s * lx + c * ly, lz])
+    axes = np.array(rows)
+    return axes if axes.dtype == object else axes.astype(float).reshape(n, 3)
 
 
-def force_map(params: MultirotorParams) -> np.ndarray:
-    """F (3 x n) of (5.13): body-frame rotor force per unit u [N / (rad/s)^2]."""
+def force_map(params: MultirotorParams, alpha=None, beta=None) -> np.ndarray:
+    """F (3 x n) of (5.13): body-frame rotor force per unit u [N / (rad/s)^2] (tilts as in rotor_axes)."""
     k_f = np.array([r.k_f for r in params.rotors])
-    return rotor_axes(params).T * k_f
+    return rotor_axes(params, alpha, beta).T * k_f
 
 
-def torque_map(params: MultirotorParams) -> np.ndarray:
-    """H (3 x n) of (5.10): body-frame torque about the centre of mass per unit u [N m / (rad/s)^2]."""
-    axes = rotor_axes(params)
+def torque_map(params: MultirotorParams, alpha=None, beta=None) -> np.ndarray:
+    """H (3 x n) of (5.10): body-frame torque about the centre of mass per unit u [N m / (rad/s)^2],
+    ``k_f p_i x z_Pi + s_i k_m z_Pi`` (5.6)-(5.8) with the drag sign of (5.7)."""
+    axes = rotor_axes(params, alpha, beta)
     k_f = np.array([r.k_f for r in params.rotors])
     drag = np.array([r.spin * r.k_m for r in params.rotors])
     return (np.cross(rotor_positions(params), axes) * k_f[:, None] + axes * drag[:, None]).T
 
 
-def allocation_matrix(params: MultirotorParams) -> np.ndarray:
-    """Jbar = [F; H] (6 x n): u = omega^2 -> [f_B (N); tau_B (N m)], body frame, about the centre of mass."""
-    return np.vstack([force_map(params), torque_map(params)])
+def allocation_matrix(params: MultirotorParams, alpha=None, beta=None) -> np.ndarray:
+    """Jbar = [F; H] (6 x n): u = omega^2 -> [f_B (N); tau_B (N m)], body frame, about the centre of mass.
+
+    ``alpha``, ``beta`` optionally override the tilts (float or AutoDiffXd, see :func:`rotor_axes`).
+    """
+    return np.vstack([force_map(params, alpha, beta), torque_map(params, alpha, beta)])
 
 
 @dataclasses.dataclass(frozen=True)
