@@ -465,8 +465,7 @@ class AdaptiveSuperTwistingController(LeafSystem):
             self.position_reference_input.Eval(context), self.attitude_reference_input.Eval(context),
             rho, zeta)
         w, v_next, alpha_next = self.law.step(sigma, s[_V], s[_ALPHA])
-        u_ff = np.linalg.solve(b, nu - a)
-        u_sm = np.linalg.solve(b, w)
+        u_ff, u_sm = np.linalg.solve(b, np.column_stack([nu - a, w])).T
         u = u_ff + u_sm
         T_e = self._T_e
         out = np.empty(_STATE_SIZE)

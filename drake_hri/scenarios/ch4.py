@@ -39,7 +39,7 @@ import typing
 import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
+from pydrake.systems.primitives import MatrixGain
 
 from drake_hri.control.allocation import RotorAllocation
 from drake_hri.control.astc import AdaptiveSuperTwistingController, AdditiveNoise, AstcParams, wrap_angle
@@ -215,13 +215,7 @@ def simulate_closed_loop(config: Ch4Config, controller_params: AstcParams, meshc
     builder.Connect(source.GetOutputPort("attitude_reference"), ctrl.attitude_reference_input)
     builder.Connect(ctrl.wrench_cmd_output, alloc.wrench_cmd_input)
     builder.Connect(alloc.rotor_command_output, quad.rotor_command_input)
-    if all(s.frame == "W" and not np.any(s.point_B_m) for s in config.force_steps):
-        # World-frame forces at the centre of mass do not depend on the attitude: a constant x spares the
-        # schedule's x input (evaluated at every integrator stage) the plant-to-thesis state conversion.
-        level = builder.AddNamedSystem("force_steps_x", ConstantVectorSource(np.zeros(STATE_SIZE)))
-        builder.Connect(level.get_output_port(), disturbance.x_input)
-    else:
-        builder.Connect(quad.state_output, disturbance.x_input)
+    builder.Connect(quad.state_output, disturbance.x_input)
     builder.Connect(disturbance.spatial_forces_output, quad.external_force_inputs[0])
 
     period = config.log_period_s
