@@ -142,7 +142,9 @@ class WrenchSplitter(LeafSystem):
         n = layout.num_sensors
         self._n = n
         self._torque_axes = [0, 1, 2] if self.fully_actuated else [2]
+        self._torque_columns = 3 + np.array(self._torque_axes)
         self._per_sensor = 1 + len(self._torque_axes)
+        self._normals = layout.normals
         # Column of each sensor's [f_i, tau_i] in the CoM wrench: [N_i; P_i x N_i] and the torque axes.
         self._columns = []
         for p, nrm in zip(layout.positions, layout.normals):
@@ -170,7 +172,8 @@ class WrenchSplitter(LeafSystem):
         self._int_W = slice(12 + 6 * n, 18 + 6 * n)
         self._int_H = slice(18 + 6 * n, 24 + 6 * n)
         self._failures = 24 + 6 * n
-        self._state = self.DeclareDiscreteState(25 + 6 * n)
+        self._state_size = 25 + 6 * n
+        self._state = self.DeclareDiscreteState(self._state_size)
         self.DeclarePeriodicDiscreteUpdateEvent(self._params.period_s, 0.0, self._update)
 
         self.wrench_ext_input = self.DeclareVectorInputPort("wrench_ext_B", 6)
@@ -250,10 +253,10 @@ class WrenchSplitter(LeafSystem):
         self._solve_times.append(time.perf_counter() - t0)
         if not ok or not np.all(np.isfinite(z)):
             return r_B.copy(), per_sensor, False
-        for k, i in enumerate(active):
-            zi = z[6 + k * self._per_sensor: 6 + (k + 1) * self._per_sensor]
-            per_sensor[i, :3] = zi[0] * self._layout.normals[i]
-            per_sensor[i, 3 + np.array(self._torque_axes)] = zi[1:]
+        k = self._per_sensor
+        for m, i in enumerate(active):
+            per_sensor[i, :3] = z[6 + m * k] * self._normals[i]
+            per_sensor[i, self._torque_columns] = z[7 + m * k: 6 + (m + 1) * k]
         return z[:6].copy(), per_sensor, True
 
     def _update(self, context, discrete_state):
@@ -263,16 +266,15 @@ class WrenchSplitter(LeafSystem):
             raise ValueError(f"WrenchSplitter: non-finite input wrench_ext_B = {r_B} or x_measured = {x}")
         active = np.flatnonzero(self.buttons_input.Eval(context) > 0.5)
         dis, per_sensor, ok = self.split(r_B, active)
-        state = discrete_state.get_mutable_vector(self._state)
-        values = state.value().copy()
-        R_WB = RollPitchYaw(x[RPY]).ToRotationMatrix()
-        R_HB = RollPitchYaw(0.0, 0.0, x[RPY][2]).ToRotationMatrix().inverse() @ R_WB
-        F_int_B = per_sensor[:, :3].sum(axis=0)
-        tau_int_B = sum((shift_matrix(p) @ w)[3:] for p, w in zip(self._layout.positions, per_sensor))
+        interaction_B = r_B - dis  # the interaction resultant about the CoM, by constraint 1 (3.9)
+        R_WB = RollPitchYaw(x[RPY]).ToRotationMatrix().matrix()
+        c, s = np.cos(x[RPY][2]), np.sin(x[RPY][2])
+        R_HB = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ R_WB
+        values = np.empty(self._state_size)
         values[self._dis_B] = dis
-        values[self._dis_H] = np.concatenate([R_HB.multiply(dis[:3]), dis[3:]])
+        values[self._dis_H] = np.concatenate([R_HB @ dis[:3], dis[3:]])
         values[self._int_sensors] = per_sensor.reshape(-1)
-        values[self._int_W] = np.concatenate([R_WB.multiply(F_int_B), R_WB.multiply(tau_int_B)])
-        values[self._int_H] = np.concatenate([R_HB.multiply(F_int_B), tau_int_B])
-        values[self._failures] += 0.0 if ok else 1.0
-        state.SetFromVector(values)
+        values[self._int_W] = np.concatenate([R_WB @ interaction_B[:3], R_WB @ interaction_B[3:]])
+        values[self._int_H] = np.concatenate([R_HB @ interaction_B[:3], interaction_B[3:]])
+        values[self._failures] = context.get_discrete_state(self._state).value()[self._failures] + (not ok)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(values)

@@ -127,3 +127,21 @@ def test_circle_stiffness(circle):
     assert m["return_time_s_S0_1"] > 1.5 * m["return_time_s_S0_5"]  # inf here: not back within the run
     for tag in ("S0", "S0_1", "S0_5"):
         assert m[f"solver_failures_{tag}"] == 0
+
+
+def test_meshcat_overlay_draws_buttons_and_force():
+    from drake_hri.scenarios.ch3 import InteractionOverlay
+    from drake_hri.sensors import ContactSensorLayout
+    from drake_hri.viz import StartMeshcat
+
+    meshcat = StartMeshcat()
+    overlay = InteractionOverlay(meshcat, ContactSensorLayout.ring())
+    context = overlay.CreateDefaultContext()
+    x = np.zeros(12)
+    x[2] = 1.0
+    overlay.x_input.FixValue(context, x)
+    overlay.buttons_input.FixValue(context, np.eye(8)[2])
+    overlay.F_int_input.FixValue(context, [0.0, -2.0, 0.0])
+    overlay.ForcedPublish(context)
+    assert all(meshcat.HasPath(f"/drake/ch3_overlay/body/s{i}") for i in range(1, 9))
+    assert meshcat.HasPath("/drake/ch3_overlay/force/shaft")
