@@ -14,13 +14,20 @@ Builders:
 * ``ch3_hil`` (sec 3.7, Fig. 3.6): hover; a constant force in H from ``force_start_s``; buttons pressed by
   a timeline independent of the force (``ButtonPress``). Metrics ``hil_<window>_F_int_<axis>_N`` and
   ``hil_<window>_F_dis_<axis>_N``: mean estimated interaction and disturbance force in H over the last half
-  of each button window (window ``none`` is the time before the first press, after the force starts).
+  of each button window (window ``none`` is the time before the first press, after the force starts);
+  ``hil_<window>_F_int_B_<axis>_N`` the interaction force in B, ``hil_<window>_max_tilt_rad`` the largest
+  tilt of z_B in that half window.
 * ``ch3_push_hover`` (sec 3.8.1, Fig. 3.8): hover, S = 0, real pushes (continuous, impacts, two points);
-  buttons from the ring model. Metrics per push: displacement along the push direction and drift after it.
+  buttons from the ring model. Metrics per push group k (pushes sharing a window): ``push<k>_displacement_
+  along_m`` / ``_across_m`` (from the push's start to ``settle_s`` after its end, along / across the push
+  direction), ``push<k>_drift_after_m`` (from then to the next push); ``max_step_pddot_a_mps2`` (largest
+  per-period change of the admittance acceleration), ``max_step_rpy_d_rad_at_button_change`` and
+  ``max_step_rpy_d_rad_elsewhere`` (of the commanded roll/pitch).
 * ``ch3_circle_stiffness`` (sec 3.8.2, Fig. 3.10): a 3 m circle at 0.3 m/s, the same pushes for each
   stiffness S. Metrics ``offset_after_push_m_S<s>``: distance [m] of the vehicle from where the original
-  circle puts it (p_d(t)) ``settle_after_push_s`` after the last push; ``return_time_s_S<s>``: time after the
-  last push's end until that distance stays below ``return_tolerance_m`` (None in metrics.json if never).
+  circle puts it (p_d(t)) ``settle_after_push_s`` after the last push; ``return_time_s_S<s>`` (S > 0): time
+  after the last push's end from which that distance stays below ``return_tolerance_m`` (inf, None in
+  metrics.json, if not within the run); ``max_offset_m_S<s>``.
 
 Every scenario also reports ``solver_failures`` and the QP solve time (``qp_solve_time_us_median``,
 ``qp_solve_time_us_p99``) and ``real_time_factor``.
