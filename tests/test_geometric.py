@@ -125,3 +125,42 @@ def test_bad_input():
     x[0] = np.nan
     with pytest.raises(Exception, match="non-finite"):
         controller_outputs(x)
+
+
+def test_table_3_1_gains_need_the_desired_angular_velocity(monkeypatch):
+    """Negative test of the w_d design choice: with w_d = wdot_d = 0 the same loop is unstable (linearised
+    about hover a pair of poles at +0.68 +- 3.40j 1/s), so a 0.1 m offset grows instead of decaying."""
+    import drake_hri.control.geometric as geometric
+
+    exact = geometric.desired_attitude
+
+    def without_rates(*args):
+        R, _, _ = exact(*args)
+        return R, np.zeros(3), np.zeros(3)
+
+    monkeypatch.setattr(geometric, "desired_attitude", without_rates)
+    builder = DiagramBuilder()
+    vehicle = AddMultirotor(builder, PARAMS, num_external_force_inputs=0)
+    ctrl = builder.AddSystem(GeometricController(PARAMS))
+    alloc = builder.AddSystem(RotorAllocation(PARAMS))
+    source = builder.AddSystem(ReferenceSource(HoverReference([0.0, 0.0, 1.0])))
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(6)))
+    builder.Connect(source.get_output_port(0), ctrl.position_reference_input)
+    builder.Connect(source.get_output_port(1), ctrl.attitude_reference_input)
+    builder.Connect(vehicle.state_output, ctrl.x_measured_input)
+    builder.Connect(zero.get_output_port(), ctrl.wrench_dis_input)
+    builder.Connect(ctrl.wrench_cmd_output, alloc.wrench_cmd_input)
+    builder.Connect(alloc.rotor_command_output, vehicle.rotor_command_input)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    x0 = np.zeros(12)
+    x0[:3] = [0.1, 0.0, 1.0]
+    vehicle.set_thesis_state(simulator.get_mutable_context(), x0)
+    peak = 0.0
+    for t in np.arange(0.5, 6.01, 0.5):
+        simulator.AdvanceTo(t)
+        x = vehicle.state_output.Eval(diagram.GetSubsystemContext(vehicle.adapter, simulator.get_context()))
+        peak = max(peak, abs(x[0]))
+        if peak > 1.0:
+            break
+    assert peak > 1.0  # grew tenfold (e^{0.68 t}: about 60x by 6 s)
