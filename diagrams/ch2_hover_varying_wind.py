@@ -1,18 +1,12 @@
-"""Thesis chapter 2: scenario `ch2_hover_varying_wind` (scenarios/ch2.yaml); writes metrics.json, PNGs and replay.html."""
+"""Sec 2.5.2: hover at 1 m; gusts with each H-axis force between 0 and 1.5 N from t = 2 s.
 
-import argparse
+Scenario `ch2_hover_varying_wind` of scenarios/ch2.yaml (builder `ch2_near_hover`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-import drake_hri.scenarios
+    python diagrams/ch2_hover_varying_wind.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch2_hover_varying_wind", help="output folder")
-    args = parser.parse_args()
-    result = drake_hri.scenarios.run("ch2_hover_varying_wind", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch2_hover_varying_wind", __doc__)

@@ -1,18 +1,14 @@
-"""Thesis chapter 2: scenario `ch2_torque_experiment` (scenarios/ch2.yaml); writes metrics.json, PNGs and replay.html."""
+"""Sec 2.6.2 in simulation with measurement noise: 27 g hung 0.375 m out along -Y_B (tau_x = 0.099 N m,
+with its 0.265 N weight) over 10-30 s, then pulled along +X_H at the same point (tau_z = 0.099 N m,
+0.265 N along X_H) over 40-60 s.
 
-import argparse
+Scenario `ch2_torque_experiment` of scenarios/ch2.yaml (builder `ch2_near_hover`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-import drake_hri.scenarios
+    python diagrams/ch2_torque_experiment.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch2_torque_experiment", help="output folder")
-    args = parser.parse_args()
-    result = drake_hri.scenarios.run("ch2_torque_experiment", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch2_torque_experiment", __doc__)

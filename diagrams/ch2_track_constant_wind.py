@@ -1,18 +1,13 @@
-"""Thesis chapter 2: scenario `ch2_track_constant_wind` (scenarios/ch2.yaml); writes metrics.json, PNGs and replay.html."""
+"""Sec 2.5.3: waypoints [0 0 1], [2 0 2], [2 2 1], [0 2 2], [0 0 1]; F_ext = [1.38, 1.38, -0.42] N in H
+from t = 38.5 s. Thesis: error > 0.5 m -> < 0.05 m.
 
-import argparse
+Scenario `ch2_track_constant_wind` of scenarios/ch2.yaml (builder `ch2_near_hover`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-import drake_hri.scenarios
+    python diagrams/ch2_track_constant_wind.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch2_track_constant_wind", help="output folder")
-    args = parser.parse_args()
-    result = drake_hri.scenarios.run("ch2_track_constant_wind", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch2_track_constant_wind", __doc__)

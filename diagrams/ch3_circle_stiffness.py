@@ -1,18 +1,13 @@
-"""Thesis experiment ch3_circle_stiffness (see scenarios/ch3.yaml): run it, write metrics.json, PNGs and replay.html."""
+"""Sec 3.8.2 (Fig. 3.10): a 3 m diameter circle at 0.3 m/s, pushes at s3 (15-17 s) and s1 (30-32 s),
+run for S = 0, 0.1 and 0.5 N/m.
 
-import argparse
+Scenario `ch3_circle_stiffness` of scenarios/ch3.yaml (builder `ch3_circle_stiffness`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-import drake_hri.scenarios
+    python diagrams/ch3_circle_stiffness.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch3_circle_stiffness", help="output folder")
-    args = parser.parse_args()
-    result = drake_hri.scenarios.run("ch3_circle_stiffness", args.out)
-    for name, value in sorted(result.metrics.items()):
-        print(f"{name}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch3_circle_stiffness", __doc__)

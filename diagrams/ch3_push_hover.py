@@ -1,18 +1,13 @@
-"""Thesis experiment ch3_push_hover (see scenarios/ch3.yaml): run it, write metrics.json, PNGs and replay.html."""
+"""Sec 3.8.1 (Fig. 3.8): hover with S = 0 while a person pushes the ring: continuous pushes at s2, s6,
+s4, sudden impacts at s5 and s3, and a two-point push at s4 and s6; buttons from the ring model.
 
-import argparse
+Scenario `ch3_push_hover` of scenarios/ch3.yaml (builder `ch3_push_hover`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-import drake_hri.scenarios
+    python diagrams/ch3_push_hover.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch3_push_hover", help="output folder")
-    args = parser.parse_args()
-    result = drake_hri.scenarios.run("ch3_push_hover", args.out)
-    for name, value in sorted(result.metrics.items()):
-        print(f"{name}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch3_push_hover", __doc__)

@@ -1,20 +1,14 @@
-"""Sec 4.4.2: ASTC robustness run (initial error, force steps, 10 % model error, noise); figs 4.3-4.5."""
+"""Sec 4.4.2: ASTC on a sinusoid in X and Y (about 20 deg of tilt) from a 1 m initial z error, with
+force steps fx = 2 N, fy = 3 N, fz = 1 N applied and removed at different times, the controller's m
+and I_B 10 % off, and Gaussian noise on p, p', p'' and omega_B.
 
-import argparse
-import json
+Scenario `ch4_astc_robustness` of scenarios/ch4.yaml (builder `ch4_astc`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-from drake_hri import scenarios
+    python diagrams/ch4_astc_robustness.py [--out DIR] [--set "YAML overrides"]
+"""
 
-NAME = "ch4_astc_robustness"
-
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default=f"out/{NAME}", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run(NAME, args.out)
-    print(json.dumps(result.metrics, indent=2, sort_keys=True))
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch4_astc_robustness", __doc__)

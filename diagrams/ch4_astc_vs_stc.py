@@ -1,20 +1,13 @@
-"""Sec 4.4.3: the robustness run with the ASTC and the standard STC; figs 4.5, 4.6."""
+"""Sec 4.4.3: the ch4_astc_robustness run with the ASTC and with the standard STC (adaptation off,
+alpha = [20, 20, 20, 2]); metrics suffixed _astc and _stc.
 
-import argparse
-import json
+Scenario `ch4_astc_vs_stc` of scenarios/ch4.yaml (builder `ch4_astc_vs_stc`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-from drake_hri import scenarios
+    python diagrams/ch4_astc_vs_stc.py [--out DIR] [--set "YAML overrides"]
+"""
 
-NAME = "ch4_astc_vs_stc"
-
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default=f"out/{NAME}", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run(NAME, args.out)
-    print(json.dumps(result.metrics, indent=2, sort_keys=True))
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch4_astc_vs_stc", __doc__)

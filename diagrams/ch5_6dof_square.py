@@ -1,18 +1,13 @@
-"""Runs scenario ``ch5_6dof_square`` (thesis chapter 5) and writes metrics.json, PNGs and replay.html."""
+"""Sec 5.5.2 with the thesis' tilts (26.5, 19 deg), rotor lower bound lifted: V1..V7 rest-to-rest at
+0.3 m/s, 0.2 m/s^2, 15 deg/s, 5 deg/s^2.
 
-import argparse
+Scenario `ch5_6dof_square` of scenarios/ch5.yaml (builder `ch5_tracking`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-from drake_hri import scenarios
+    python diagrams/ch5_6dof_square.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch5_6dof_square", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run("ch5_6dof_square", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch5_6dof_square", __doc__)

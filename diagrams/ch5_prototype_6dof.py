@@ -1,18 +1,13 @@
-"""Runs scenario ``ch5_prototype_6dof`` (thesis chapter 5) and writes metrics.json, PNGs and replay.html."""
+"""Sec 5.7.2 (Fig. 5.13) in simulation: table 5.2 vehicle and gains, roll, x/y move, then pitch and yaw
+while flying (6-DoF), noisy state measurement at 100 Hz.
 
-import argparse
+Scenario `ch5_prototype_6dof` of scenarios/ch5.yaml (builder `ch5_tracking`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-from drake_hri import scenarios
+    python diagrams/ch5_prototype_6dof.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch5_prototype_6dof", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run("ch5_prototype_6dof", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch5_prototype_6dof", __doc__)

@@ -1,18 +1,13 @@
-"""Runs scenario ``ch5_prototype_hover_reorient`` (thesis chapter 5) and writes metrics.json, PNGs and replay.html."""
+"""Sec 5.7.1 (Fig. 5.12) in simulation: table 5.2 vehicle and gains, hover at 1 m, roll 12, pitch -12,
+yaw -30 deg and back, noisy state measurement at 100 Hz.
 
-import argparse
+Scenario `ch5_prototype_hover_reorient` of scenarios/ch5.yaml (builder `ch5_tracking`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-from drake_hri import scenarios
+    python diagrams/ch5_prototype_hover_reorient.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch5_prototype_hover_reorient", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run("ch5_prototype_hover_reorient", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch5_prototype_hover_reorient", __doc__)

@@ -1,18 +1,14 @@
-"""Runs scenario ``ch5_reorient_hover`` (thesis chapter 5) and writes metrics.json, PNGs and replay.html."""
+"""Sec 5.5.1 with the thesis' tilts (13.6, 10.6 deg) and the rotor lower bound lifted: hold p = 0 while
+reorienting to roll -12, pitch 12, yaw 15 deg (XYZ); force [4, 2, 1] N (B) during 4-9 s, torque
+[0.2, 0.175, 0.15] N m (B) during 12-18 s; controller at 1 kHz.
 
-import argparse
+Scenario `ch5_reorient_hover` of scenarios/ch5.yaml (builder `ch5_tracking`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-from drake_hri import scenarios
+    python diagrams/ch5_reorient_hover.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch5_reorient_hover", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run("ch5_reorient_hover", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch5_reorient_hover", __doc__)

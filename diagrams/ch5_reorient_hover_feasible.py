@@ -1,18 +1,13 @@
-"""Runs scenario ``ch5_reorient_hover_feasible`` (thesis chapter 5) and writes metrics.json, PNGs and replay.html."""
+"""Sec 5.5.1 flown with the least-effort configuration-(b) tilts for this trajectory and its
+disturbances, rotor bounds enforced (u >= 10 % of the hover share).
 
-import argparse
+Scenario `ch5_reorient_hover_feasible` of scenarios/ch5.yaml (builder `ch5_tracking`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-from drake_hri import scenarios
+    python diagrams/ch5_reorient_hover_feasible.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch5_reorient_hover_feasible", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run("ch5_reorient_hover_feasible", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch5_reorient_hover_feasible", __doc__)

@@ -1,18 +1,13 @@
-"""Runs scenario ``ch5_tilt_sweep`` (thesis chapter 5) and writes metrics.json, PNGs and replay.html."""
+"""Sec 5.4.2: det Jbar map (Fig. 5.6), sign patterns ranked on the 5.5.1 trajectory (table 5.1), roll =
+pitch sinusoid sweep up to 22.5 deg (Fig. 5.7) and its objective landscape (Fig. 5.8).
 
-import argparse
+Scenario `ch5_tilt_sweep` of scenarios/ch5.yaml (builder `ch5_tilt_sweep`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
 
-from drake_hri import scenarios
+    python diagrams/ch5_tilt_sweep.py [--out DIR] [--set "YAML overrides"]
+"""
 
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--out", default="out/ch5_tilt_sweep", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run("ch5_tilt_sweep", args.out)
-    for key, value in sorted(result.metrics.items()):
-        print(f"{key}: {value:.6g}")
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("ch5_tilt_sweep", __doc__)

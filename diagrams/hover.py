@@ -1,21 +1,12 @@
-"""Foundation check: both thesis vehicles hover open-loop under u_hover (writes metrics, plots, replay).
+"""The table-5.2 hexarotor and the table-2.1 quadrotor each hold a hover at 1 m under u_hover for 10 s.
 
-    python diagrams/hover.py --out out/hover
+Scenario `hover` of scenarios/hover.yaml (builder `hover`); writes metrics.json,
+one PNG per figure and replay.html (a Meshcat recording) into --out.
+
+    python diagrams/hover.py [--out DIR] [--set "YAML overrides"]
 """
 
-import argparse
-import json
-
-from drake_hri import scenarios
-
-
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="out/hover", help="output folder")
-    args = parser.parse_args()
-    result = scenarios.run("hover", args.out)
-    print(json.dumps(result.metrics, indent=2, sort_keys=True))
-
+from drake_hri.cli import run_scenario_script
 
 if __name__ == "__main__":
-    main()
+    run_scenario_script("hover", __doc__)

@@ -49,5 +49,16 @@ def main(argv=None) -> int:
     return 0
 
 
+def run_scenario_script(name: str, description: str = "") -> None:
+    """The body of every ``diagrams/<scenario>.py``: ``--out DIR`` (default ``out/<scenario>``), run the
+    scenario, write metrics.json, figures and replay.html, print the metrics."""
+    parser = argparse.ArgumentParser(description=description or f"Runs scenario {name}.",
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default=f"out/{name}", help="output folder (default: %(default)s)")
+    parser.add_argument("--set", dest="overrides", default="", help="YAML text merged over the config")
+    args = parser.parse_args()
+    sys.exit(main(["run", name, "--out", args.out, "--set", args.overrides]))
+
+
 if __name__ == "__main__":
     sys.exit(main())

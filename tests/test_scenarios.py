@@ -86,3 +86,13 @@ def test_cli_run_and_list(tmp_path):
     assert (out / "replay.html").exists()
     bad = subprocess.run(cli + ["run", "no_such_scenario"], capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown scenario" in bad.stderr
+
+
+def test_every_scenario_has_a_diagram_script_and_every_script_a_scenario():
+    import pathlib
+    import re
+    root = pathlib.Path(__file__).resolve().parents[1]
+    scripts = {p.stem: p.read_text() for p in (root / "diagrams").glob("*.py")}
+    assert set(scripts) == set(scenarios.catalog())
+    for name, text in scripts.items():
+        assert re.search(rf'run_scenario_script\("{name}"', text), name
