@@ -1,7 +1,6 @@
-"""Chapter 3 experiments (sec 3.7, 3.8.1, 3.8.2) on time-compressed versions of scenarios/ch3.yaml: the
-same diagram, forces and gains, with the button windows and pushes closer together so that each run takes
-seconds. The thesis' own numbers: HIL interaction forces [0, -2, 0], [2, -2, 0], [2, 0, 0], [2, -2, 0] N,
-and a small activation force with s7 (Fig. 3.6); S = 0.1 takes more than a lap, S = 0.5 "a small bump"."""
+"""Chapter 3 experiments (sec 3.7, 3.8.1, 3.8.2): the scenarios of scenarios/ch3.yaml as they are, against
+the thesis' own numbers: HIL interaction forces [0, -2, 0], [2, -2, 0], [2, 0, 0], [2, -2, 0] N and a small
+activation force with s7 (Fig. 3.6); S = 0.1 takes more than a lap, S = 0.5 "a small bump"."""
 
 import math
 
@@ -9,7 +8,6 @@ import numpy as np
 import pytest
 
 from drake_hri import scenarios
-from drake_hri.disturbances import ButtonPress, RingPush
 from drake_hri.params import MultirotorParams
 
 PARAMS = MultirotorParams.thesis_table_3_1()
@@ -19,11 +17,7 @@ T = 0.008
 
 @pytest.fixture(scope="module")
 def hil():
-    presses = [ButtonPress(4.0, 7.0, [3]), ButtonPress(8.0, 11.0, [4]), ButtonPress(12.0, 15.0, [5]),
-               ButtonPress(16.0, 19.0, [4, 5])]
-    presses += [ButtonPress(t, t + 0.2, [3]) for t in (20.0, 21.5, 23.0)]
-    presses.append(ButtonPress(25.0, 28.0, [7]))
-    return scenarios.run("ch3_hil", duration_s=28.5, force_start_s=1.0, presses=presses)
+    return scenarios.run("ch3_hil")
 
 
 # Fig. 3.6 / sec 3.7: the interaction force the thesis reports with each button held.
@@ -67,25 +61,22 @@ def test_hil_s7_only_activation_force(hil):
 
 def test_hil_impacts_switch_the_split(hil):
     i = hil.logs["wrench_int_H"]
-    # During each 0.2 s impact on s3 the estimated interaction jumps to the s3 split (-Y force).
-    for t in (20.1, 21.6, 23.1):
+    # During each 0.2 s impact on s3 (60, 63, ..., 72 s) the estimated interaction jumps to the s3 split.
+    for t in (60.1, 63.1, 66.1, 69.1, 72.1):
         assert i.at(t)[1] < -1.5
         assert abs(i.at(t + 0.5)[1]) < 1e-9  # and back to zero after it
 
 
 @pytest.fixture(scope="module")
 def push_hover():
-    pushes = [RingPush(1.0, 3.0, angle_deg=45.0, inward_N=2.0, ramp_s=0.4),      # continuous at s2
-              RingPush(12.0, 12.3, angle_deg=180.0, inward_N=4.0, ramp_s=0.1),   # sudden impact at s5
-              RingPush(21.0, 23.0, angle_deg=135.0, inward_N=1.5, ramp_s=0.4),   # two points: s4 ...
-              RingPush(21.0, 23.0, angle_deg=225.0, inward_N=1.5, ramp_s=0.4)]   # ... and s6
-    return scenarios.run("ch3_push_hover", duration_s=32.0, pushes=pushes, settle_s=8.0), pushes
+    result = scenarios.run("ch3_push_hover")
+    return result, scenarios.load_config(scenarios.find("ch3_push_hover")).pushes
 
 
 def test_push_moves_the_vehicle_along_each_push_and_it_stays(push_hover):
     result, _ = push_hover
     m = result.metrics
-    for k in (1, 2, 3):
+    for k in range(1, 7):  # continuous at s2 and s6, impacts at s5 and s3, continuous at s4, s4 + s6
         assert m[f"push{k}_displacement_along_m"] > 0.1
         assert m[f"push{k}_displacement_across_m"] < 0.2 * m[f"push{k}_displacement_along_m"]
         # S = 0: after the push the admittance velocity decays with M / D = 1.5 s; 8 s later what is left
@@ -112,8 +103,7 @@ def test_push_commands_stay_continuous(push_hover):
 
 @pytest.fixture(scope="module")
 def circle():
-    pushes = [RingPush(8.0, 10.0, angle_deg=90.0, inward_N=2.0, ramp_s=0.4)]
-    return scenarios.run("ch3_circle_stiffness", duration_s=30.5, pushes=pushes, settle_after_push_s=20.0)
+    return scenarios.run("ch3_circle_stiffness")
 
 
 def test_circle_stiffness(circle):
@@ -124,7 +114,9 @@ def test_circle_stiffness(circle):
     assert m["offset_after_push_m_S0_5"] < 0.05
     assert m["return_time_s_S0_5"] < 20.0
     assert m["offset_after_push_m_S0_1"] > 0.05
-    assert m["return_time_s_S0_1"] > 1.5 * m["return_time_s_S0_5"]  # inf here: not back within the run
+    assert m["return_time_s_S0_1"] > 1.5 * m["return_time_s_S0_5"]
+    # The thesis saw more than one lap (3 m diameter at 0.3 m/s: 31.4 s) before S = 0.1 was back.
+    assert m["return_time_s_S0_1"] > math.pi * 3.0 / 0.3
     for tag in ("S0", "S0_1", "S0_5"):
         assert m[f"solver_failures_{tag}"] == 0
 

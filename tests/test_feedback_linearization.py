@@ -11,9 +11,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_hri import design
 from drake_hri.control.allocation import RotorAllocation
-from drake_hri.control.feedback_linearization import (E_P, E_R, E_W, FeedbackLinearizationController,
+from drake_hri.control.feedback_linearization import (E_R, E_W, FeedbackLinearizationController,
                                                       FeedbackLinearizationGains)
-from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, RPY, STATE_SIZE, V_W, W_B
 from drake_hri.so3 import attitude_error, angular_velocity_error
@@ -106,7 +105,7 @@ def test_bad_inputs():
 
 
 def closed_loop(reference, *, period_s, duration, force_step=None, params=PARAMS):
-    from drake_hri.disturbances import ExternalWrenchSchedule, WrenchStep
+    from drake_hri.disturbances import ExternalWrenchSchedule
     builder = DiagramBuilder()
     vehicle = AddMultirotor(builder, params, name="hex")
     src = builder.AddSystem(ReferenceSource(reference))

@@ -4,7 +4,6 @@ and bad input."""
 
 import numpy as np
 import pytest
-from pydrake.math import RollPitchYaw
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource

@@ -1,6 +1,5 @@
 """Every notebook under notebooks/ executes headless (shortened runs: DRAKE_HRI_FAST=1)."""
 
-import os
 import pathlib
 
 import nbclient

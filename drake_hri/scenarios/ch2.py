@@ -46,7 +46,7 @@ from drake_hri.disturbances import ExternalWrenchSchedule, WindGust, WindGustCon
 from drake_hri.observers import MomentumObserver, MomentumObserverParams
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, STATE_SIZE
-from drake_hri.scenarios import (Builder, ScenarioResult, TimeSeries, collect_logs, default_simulator_config,
+from drake_hri.scenarios import (Builder, ScenarioResult, collect_logs, default_simulator_config,
                                  log_port, simulate)
 from drake_hri.sensors import MeasurementNoise, StateMeasurement
 from drake_hri.trajectories import HoverReference, ReferenceSource, WaypointReference
