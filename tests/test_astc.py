@@ -214,6 +214,27 @@ def test_standard_stc_keeps_its_gains():
     np.testing.assert_array_equal(alpha, [20.0, 20.0, 20.0, 2.0])
 
 
+def test_noise_alone_sets_the_adaptive_gain_at_the_median_of_sigma_over_4_T_e():
+    """(4.27)-(4.28) with sigma white Gaussian noise of std s: alpha rises while |sigma| > mu = 4 alpha T_e
+    and falls otherwise, so it settles where P(|sigma| > 4 alpha T_e) = 1/2, the median of |sigma|:
+    alpha* = 0.6745 s / (4 T_e), proportional to the noise (the mechanism behind the ch4 noise trade-off,
+    docs/deviations.md chapter 4)."""
+    s = np.array([0.02, 0.1, 0.3])
+    params = SuperTwistingParams(omega_alpha=(200.0,) * 3, gamma=(0.8,) * 3, eta=(0.1,) * 3,
+                                 epsilon=(1.0,) * 3, alpha_initial=(1.0,) * 3, u_m=(1e9,) * 3)
+    law = SuperTwistingLaw(params)
+    rng = np.random.default_rng(0)
+    v, alpha = np.zeros(3), law.initial_alpha()
+    history = []
+    for k in range(20000):
+        _, v, alpha = law.step(s * rng.standard_normal(3), v, alpha)
+        if k >= 5000:
+            history.append(alpha)
+    median_abs_gaussian = 0.6744897501960817  # Phi^-1(3/4)
+    np.testing.assert_allclose(np.median(history, axis=0),
+                               median_abs_gaussian * s / (4.0 * params.sampling_time_s), rtol=0.05)
+
+
 @pytest.mark.parametrize("adaptive", [True, False])
 def test_law_rejects_a_constant_matched_perturbation(adaptive):
     """sigma' = w + kappa: the STC drives sigma into a band of order mu and v estimates -kappa."""

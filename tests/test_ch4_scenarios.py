@@ -76,6 +76,19 @@ def test_adaptive_gains_rise_at_each_force_step_and_fall_back(comparison, config
             assert after < 1.5 * baseline, (t_event, axis, after, baseline)
 
 
+def test_noise_driven_gain_matches_the_median_of_the_sliding_variable_noise(comparison, config):
+    """Before the first force step the ASTC's z gain rests where mu = 4 alpha T_e (4.28) equals the median
+    of |sigma_z|, and the measurement noise sets it: sigma_z = e''' + l3 e'' + l2 e' + l1 e sees
+    l1 n_p + l2 n_v + l3 n_a (the gyro reaches the z jerk only through sin(tilt) <= 0.34, under 3 %), so
+    alpha* = 0.6745 std / (4 T_e). This couples the noise level to the chattering ratio."""
+    astc = config.astc
+    std = np.sqrt((astc.lambda_1[2] * config.noise.position_m) ** 2
+                  + (astc.lambda_2[2] * config.noise.velocity_mps) ** 2
+                  + (astc.lambda_3[2] * config.acceleration_noise_mps2) ** 2)
+    predicted = 0.6744897501960817 * std / (4.0 * astc.sampling_time_s)
+    assert comparison.metrics["alpha_baseline_z_astc"] == pytest.approx(predicted, rel=0.15)
+
+
 def test_stc_chatters_at_least_three_times_more(comparison):
     m = comparison.metrics
     assert m["chattering_index_stc"] >= 3.0 * m["chattering_index_astc"]
@@ -92,10 +105,12 @@ def test_every_metric_appears_for_both_controllers(comparison):
 
 
 @pytest.mark.xfail(strict=False, reason=(
-    "Thesis claim (fig 4.6) not reproduced: the RMS error is dominated by the responses to the force steps, "
-    "where the fixed alpha = 20 of the STC reaches the sliding surface sooner than the ASTC's alpha, which "
-    "adapts up from its noise-driven 2-4 at omega_alpha sqrt(gamma/2) = 126/s (RMS STC 0.039 m vs ASTC "
-    "0.046 m); with this noise the STC's chattering (6x the ASTC's) barely reaches the position."))
+    "Thesis claim (fig 4.6) not reproducible in this model at any noise level (docs/deviations.md, chapter "
+    "4): the RMS error after the transient is set by the responses to the force steps, which the STC's "
+    "fixed alpha = 20 rejects sooner than the ASTC's alpha adapting at 126/s from its noise-driven rest "
+    "median|sigma|/(4 T_e); the STC's chattering does not reach the position (4 integrations away). Raising "
+    "the noise raises that rest: the RMS order flips only once it exceeds ~15, where the STC no longer "
+    "chatters 3x more (ratio 1.2-1.4). Default noise: RMS STC 0.039 m vs ASTC 0.046 m."))
 def test_stc_tracking_error_is_not_smaller(comparison):
     m = comparison.metrics
     assert m["rms_position_error_m_stc"] >= m["rms_position_error_m_astc"]

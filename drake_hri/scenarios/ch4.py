@@ -100,8 +100,17 @@ class Ch4ReferenceConfig:
 
 
 def _default_noise():
-    """Noise on p, p', omega_B (sec 4.4.1; the thesis gives no levels): motion-capture-like 0.2 mm and
-    0.5 mm/s, gyro 1e-3 rad/s; attitude noise-free (the thesis lists none)."""
+    """Noise on p, p', omega_B (sec 4.4.1; the thesis gives no levels): 0.2 mm and 0.5 mm/s, gyro 1e-3 rad/s
+    (with ``acceleration_noise_mps2`` = 2e-3 m/s^2); attitude noise-free (the thesis lists none).
+
+    These are the levels of a filtered state estimate (motion capture fused with the IMU), not of raw
+    sensors: 0.2 mm is a good motion-capture position and 1e-3 rad/s a MEMS gyro behind a ~100 Hz low-pass,
+    but velocity and acceleration at 1 kHz are ~10x lower than differentiated motion capture (5-10 mm/s) or
+    a raw accelerometer (0.02-0.1 m/s^2). They cannot be raised to raw levels without losing the thesis'
+    chattering claim: the ASTC's gain rests where mu = 4 alpha T_e (4.28) equals the median of the
+    sigma noise, alpha ~ 0.67 std(l1 n_p + l2 n_v + l3 n_a + g n_gyro) / (4 T_e), i.e. 3.3 here but 23 at
+    0.5 mm, 5 mm/s, 2e-3 rad/s, 0.02 m/s^2, above the STC's 20, and the ASTC then chatters as much as the
+    STC (ratio 0.9; measured sweep in docs/deviations.md, chapter 4)."""
     return MeasurementNoise(position_m=2e-4, attitude_rad=0.0, velocity_mps=5e-4,
                             angular_velocity_radps=1e-3, seed=4)
 
@@ -119,7 +128,7 @@ class Ch4Config:
             level, at the reference yaw.
         reference: the desired trajectory.
         force_steps: external force steps (sec 4.4.2).
-        noise: Gaussian noise on the thesis state (p, p', omega_B; seeded).
+        noise: Gaussian noise on the thesis state (p, p', omega_B; seeded; levels: see ``_default_noise``).
         acceleration_noise_mps2: standard deviation of the noise on p'' [m/s^2] (seed: noise.seed + 1).
         astc: controller parameters (table 4.1).
         stc_alpha: the standard STC's fixed gains (sec 4.4.3: [20, 20, 20, 2]).
