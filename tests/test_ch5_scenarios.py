@@ -1,8 +1,7 @@
 """Chapter-5 scenario regression tests (issue #5 checks).
 
 The sec 5.5 runs are long for a Python controller at 1 kHz, so each module fixture runs two scenarios in
-two processes (the machine has 2 cores). ``ch5_6dof_square`` is run in the default suite up to shortly
-after V4 (t = 52 s of 98 s); the full runs and the sec 5.7 prototype scenarios are marked ``slow``.
+two processes (the machine has 2 cores). Every scenario runs as scenarios/ch5.yaml defines it.
 """
 
 import concurrent.futures
@@ -40,8 +39,7 @@ V4_TIME_S = float(ch5.make_reference("sec_5_5_2").segment_start_times[3])
 
 @pytest.fixture(scope="module")
 def square():
-    thesis, feasible = _run_pair(("ch5_6dof_square", {"duration_s": V4_TIME_S + 3.0}),
-                                 ("ch5_6dof_square_feasible", {"duration_s": V4_TIME_S + 3.0}))
+    thesis, feasible = _run_pair(("ch5_6dof_square", {}), ("ch5_6dof_square_feasible", {}))
     return {"thesis": thesis, "feasible": feasible}
 
 
@@ -147,7 +145,6 @@ def test_bad_config_raises():
                       vehicle=ch5.Ch5VehicleConfig(alpha_deg=0.0, beta_deg=0.0))
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ch5_prototype_hover_reorient", "ch5_prototype_6dof"])
 def test_prototype_scenarios(name):
     m = scenarios.run(name).metrics
@@ -155,9 +152,3 @@ def test_prototype_scenarios(name):
     assert m["max_position_error_m"] < 0.05
     assert m["max_orientation_error_rad"] < 0.1
     assert m["rotor_command_min"] >= 0
-
-
-@pytest.mark.slow
-def test_6dof_square_full_runs():
-    for metrics, _ in _run_pair(("ch5_6dof_square", {}), ("ch5_6dof_square_feasible", {})):
-        assert metrics["max_position_error_m"] < 1e-3 and metrics["max_orientation_error_rad"] < 1e-3
