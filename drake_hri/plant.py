@@ -41,6 +41,7 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import RigidBody, RotationalInertia, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import FirstOrderLowPassFilter
 
 from drake_hri.geometry import rotor_positions, rotor_rotation
 from drake_hri.params import MultirotorParams
@@ -122,11 +123,19 @@ class Multirotor:
     propellers: Propeller
     force_mux: typing.Optional[ExternallyAppliedSpatialForceMultiplexer]
     adapter: ThesisStateAdapter
+    rotor_lag: typing.Optional[FirstOrderLowPassFilter] = None
 
     @property
     def rotor_command_input(self):
-        """Input port: u = omega^2 per rotor (n) [(rad/s)^2]."""
+        """Input port: commanded u = omega^2 per rotor (n) [(rad/s)^2]."""
+        if self.rotor_lag is not None:
+            return self.rotor_lag.get_input_port()
         return self.propellers.get_command_input_port()
+
+    @property
+    def rotor_output(self):
+        """Output port: the u the rotors actually produce (n), after the motor lag; None without lag."""
+        return None if self.rotor_lag is None else self.rotor_lag.get_output_port()
 
     @property
     def external_force_inputs(self) -> list:
@@ -146,6 +155,12 @@ class Multirotor:
         plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
         self.plant.SetPositionsAndVelocities(plant_context, plant_state_from_thesis_state(x))
 
+    def set_rotor_output(self, root_context, u) -> None:
+        """Initial produced u of the motor lag (e.g. the hover command); no-op without lag."""
+        if self.rotor_lag is not None:
+            self.rotor_lag.set_initial_output_value(
+                self.rotor_lag.GetMyMutableContextFromRoot(root_context), np.asarray(u, dtype=float))
+
     def external_force(self, *, p_BoBq_B, F_W) -> ExternallyAppliedSpatialForce:
         """An ExternallyAppliedSpatialForce on the body: ``F_W = [tau_W; f_W]`` at point ``p_BoBq_B``."""
         from pydrake.multibody.math import SpatialForce
@@ -159,7 +174,8 @@ class Multirotor:
 
 def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
                   num_external_force_inputs: int = 1, show_ring: typing.Optional[bool] = None,
-                  time_step: float = 0.0, name: typing.Optional[str] = None) -> Multirotor:
+                  time_step: float = 0.0, name: typing.Optional[str] = None,
+                  rotor_time_constant_s: float = 0.0) -> Multirotor:
     """Adds the multirotor of ``params`` (plant, SceneGraph, propellers, adapter) to ``builder``.
 
     Args:
@@ -172,6 +188,10 @@ def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
             simulator's error-controlled integrator.
         name: prefix of the added systems' names (default ``params.name``); give each vehicle of one
             diagram its own.
+        rotor_time_constant_s: first-order motor lag between the commanded and the produced u [s]
+            (Drake's FirstOrderLowPassFilter); 0 (default) makes the rotors instantaneous, as the thesis'
+            controllers assume (Assumption 2.2 and sec 5.2.2). A real brushless motor with a 10-inch
+            propeller is in the 20-50 ms range.
 
     Returns:
         :class:`Multirotor` with the ports ``rotor_command_input``, ``external_force_inputs`` and
@@ -198,6 +218,13 @@ def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
              for r, p in zip(params.rotors, rotor_positions(params))]
     propellers = builder.AddNamedSystem(f"{prefix}_propellers", Propeller(infos))
     builder.Connect(plant.get_body_poses_output_port(), propellers.get_body_poses_input_port())
+    rotor_lag = None
+    if not (math.isfinite(rotor_time_constant_s) and rotor_time_constant_s >= 0):
+        raise ValueError(f"rotor_time_constant_s = {rotor_time_constant_s!r}: must be finite and >= 0")
+    if rotor_time_constant_s > 0:
+        rotor_lag = builder.AddNamedSystem(
+            f"{prefix}_rotor_lag", FirstOrderLowPassFilter(rotor_time_constant_s, params.num_rotors))
+        builder.Connect(rotor_lag.get_output_port(), propellers.get_command_input_port())
     force_mux = None
     if num_external_force_inputs == 0:
         builder.Connect(propellers.get_spatial_forces_output_port(),
@@ -211,7 +238,7 @@ def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
     adapter = builder.AddNamedSystem(f"{prefix}_state_adapter", ThesisStateAdapter())
     builder.Connect(plant.get_state_output_port(), adapter.plant_state_input)
     return Multirotor(params=params, plant=plant, scene_graph=scene_graph, body=body,
-                      propellers=propellers, force_mux=force_mux, adapter=adapter)
+                      propellers=propellers, force_mux=force_mux, adapter=adapter, rotor_lag=rotor_lag)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -271,3 +271,28 @@ def test_state_adapter_angles_are_drakes_roll_pitch_yaw():
         np.testing.assert_allclose(x[W_B], R.inverse().multiply(q_v[7:10]), atol=1e-12)
         np.testing.assert_array_equal(x[P_W], q_v[4:7])
         np.testing.assert_array_equal(x[V_W], q_v[10:13])
+
+
+def test_rotor_lag_is_a_first_order_response_and_starts_where_it_is_set():
+    params = MultirotorParams.thesis_table_4_1()
+    tau = 0.03
+    builder = DiagramBuilder()
+    m = AddMultirotor(builder, params, num_external_force_inputs=0, rotor_time_constant_s=tau)
+    u_hover = hover_command(params)
+    u_cmd = u_hover * np.array([1.2, 0.9, 1.1, 1.0])
+    src = builder.AddSystem(ConstantVectorSource(u_cmd))
+    builder.Connect(src.get_output_port(), m.rotor_command_input)
+    sim = Simulator(builder.Build())
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-10), sim)
+    context = sim.get_mutable_context()
+    m.set_thesis_state(context, np.zeros(STATE_SIZE))
+    m.set_rotor_output(context, u_hover)
+    lag_context = m.rotor_lag.GetMyContextFromRoot(context)
+    np.testing.assert_allclose(m.rotor_output.Eval(lag_context), u_hover)
+    sim.AdvanceTo(0.05)
+    expected = u_cmd + (u_hover - u_cmd) * math.exp(-0.05 / tau)
+    np.testing.assert_allclose(m.rotor_output.Eval(m.rotor_lag.GetMyContextFromRoot(sim.get_context())),
+                               expected, rtol=1e-8)
+    with pytest.raises(ValueError, match="rotor_time_constant_s"):
+        AddMultirotor(DiagramBuilder(), params, rotor_time_constant_s=-1.0)
+    assert AddMultirotor(DiagramBuilder(), params).rotor_output is None
