@@ -40,8 +40,8 @@ from pydrake.multibody.plant import (
     PropellerInfo,
 )
 from pydrake.multibody.tree import RigidBody, RotationalInertia, SpatialInertia
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import FirstOrderLowPassFilter
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import FirstOrderLowPassFilter, MatrixGain
 
 from drake_hri.geometry import rotor_positions, rotor_rotation
 from drake_hri.params import MultirotorParams
@@ -112,6 +112,46 @@ class ThesisStateAdapter(LeafSystem):
         output.SetFromVector(thesis_state_from_plant_state(self.plant_state_input.Eval(context)))
 
 
+class RotorLag(Diagram):
+    """First-order motor lag ``tau du/dt = u_cmd - u`` per rotor, on commands normalised by u_max.
+
+    .. pydrake_system::
+
+        name: RotorLag
+        input_ports:
+        - u_cmd
+        output_ports:
+        - u
+
+    ``u_cmd``, ``u`` (n) [(rad/s)^2]. The filter (Drake's FirstOrderLowPassFilter) integrates u / u_max, an
+    O(1) state, so the simulator's error control does not see 1e5-sized rotor states.
+
+    Args:
+        params: the vehicle (its u_max scales the state).
+        time_constant_s: tau [s], > 0.
+    """
+
+    def __init__(self, params: MultirotorParams, time_constant_s: float):
+        super().__init__()
+        builder = DiagramBuilder()
+        scale = params.u_max
+        to_unit = builder.AddNamedSystem("normalise", MatrixGain(np.diag(1.0 / scale)))
+        self._filter = builder.AddNamedSystem(
+            "filter", FirstOrderLowPassFilter(time_constant_s, params.num_rotors))
+        from_unit = builder.AddNamedSystem("denormalise", MatrixGain(np.diag(scale)))
+        builder.Connect(to_unit.get_output_port(), self._filter.get_input_port())
+        builder.Connect(self._filter.get_output_port(), from_unit.get_input_port())
+        builder.ExportInput(to_unit.get_input_port(), "u_cmd")
+        builder.ExportOutput(from_unit.get_output_port(), "u")
+        builder.BuildInto(self)
+        self._scale = scale
+
+    def set_initial_output(self, context, u) -> None:
+        """Sets the produced u (n) [(rad/s)^2] in this system's context."""
+        self._filter.set_initial_output_value(self.GetMutableSubsystemContext(self._filter, context),
+                                              np.asarray(u, dtype=float) / self._scale)
+
+
 @dataclasses.dataclass
 class Multirotor:
     """Handles to what :func:`AddMultirotor` added to a builder."""
@@ -123,7 +163,7 @@ class Multirotor:
     propellers: Propeller
     force_mux: typing.Optional[ExternallyAppliedSpatialForceMultiplexer]
     adapter: ThesisStateAdapter
-    rotor_lag: typing.Optional[FirstOrderLowPassFilter] = None
+    rotor_lag: typing.Optional["RotorLag"] = None
 
     @property
     def rotor_command_input(self):
@@ -158,8 +198,7 @@ class Multirotor:
     def set_rotor_output(self, root_context, u) -> None:
         """Initial produced u of the motor lag (e.g. the hover command); no-op without lag."""
         if self.rotor_lag is not None:
-            self.rotor_lag.set_initial_output_value(
-                self.rotor_lag.GetMyMutableContextFromRoot(root_context), np.asarray(u, dtype=float))
+            self.rotor_lag.set_initial_output(self.rotor_lag.GetMyMutableContextFromRoot(root_context), u)
 
     def external_force(self, *, p_BoBq_B, F_W) -> ExternallyAppliedSpatialForce:
         """An ExternallyAppliedSpatialForce on the body: ``F_W = [tau_W; f_W]`` at point ``p_BoBq_B``."""
@@ -223,7 +262,7 @@ def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
         raise ValueError(f"rotor_time_constant_s = {rotor_time_constant_s!r}: must be finite and >= 0")
     if rotor_time_constant_s > 0:
         rotor_lag = builder.AddNamedSystem(
-            f"{prefix}_rotor_lag", FirstOrderLowPassFilter(rotor_time_constant_s, params.num_rotors))
+            f"{prefix}_rotor_lag", RotorLag(params, rotor_time_constant_s))
         builder.Connect(rotor_lag.get_output_port(), propellers.get_command_input_port())
     force_mux = None
     if num_external_force_inputs == 0:
