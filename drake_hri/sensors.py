@@ -1,5 +1,6 @@
-"""Sensors: the state measurement that stands in for the thesis' EKF / Vicon estimates (and, below, the
-sensor ring of chapter 3).
+"""Sensors: measurement models that stand in for the thesis' EKF / Vicon / IMU estimates -- StateMeasurement
+(a sampled, zero-order-held estimate: one period of delay) and AdditiveNoise (noise without delay) -- and
+the sensor ring of push buttons of chapter 3.
 """
 
 from __future__ import annotations
@@ -88,6 +89,62 @@ class StateMeasurement(LeafSystem):
 
     def _sample(self, context, discrete_state):
         self._measure(context, discrete_state)
+
+
+class AdditiveNoise(LeafSystem):
+    """Adds seeded Gaussian noise, redrawn every ``period_s``, to a signal: ``y(t) = u(t) + n_k``.
+
+    .. pydrake_system::
+
+        name: AdditiveNoise
+        input_ports:
+        - u
+        output_ports:
+        - y
+
+    ``u`` and ``y`` have the size of ``std`` and the units and frame of the signal. ``n_k`` ~ N(0, diag(std^2))
+    is held in discrete state and redrawn every ``period_s`` (the generator is re-seeded at initialization,
+    so equal runs see equal noise, as in :class:`drake_hri.sensors.StateMeasurement`). Direct feedthrough
+    from ``u``: a discrete controller that samples ``y`` at t_k gets ``u(t_k)`` plus noise with no sample
+    of delay (StateMeasurement's zero-order hold delivers the sample of t_{k-1} to a controller updating at
+    the same instants; at 2-3 m/s that lag alone is a 2-3 mm tracking error).
+
+    Args:
+        std: per-entry standard deviations (>= 0), e.g. ``MeasurementNoise.std_vector()``.
+        period_s: redraw period [s], > 0 (the controller's T_e).
+        seed: generator seed.
+    """
+
+    def __init__(self, std, period_s: float, seed: int = 0):
+        super().__init__()
+        std = np.asarray(std, dtype=float).reshape(-1)
+        if std.size == 0 or not np.all(np.isfinite(std)) or np.any(std < 0):
+            raise ValueError(f"AdditiveNoise.std = {std.tolist()}: needs >= 1 finite entries, each >= 0")
+        if not (math.isfinite(period_s) and period_s > 0):
+            raise ValueError(f"AdditiveNoise.period_s = {period_s!r}: must be > 0")
+        self._std = std
+        self._seed = seed
+        self._rng = np.random.default_rng(seed)
+        self.period_s = period_s
+        self.u_input = self.DeclareVectorInputPort("u", std.size)
+        self._noise = self.DeclareDiscreteState(std.size)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._draw)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self.y_output = self.DeclareVectorOutputPort(
+            "y", std.size, self._calc_y,
+            prerequisites_of_calc={self.input_port_ticket(self.u_input.get_index()),
+                                   self.discrete_state_ticket(self._noise)})
+
+    def _draw(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._noise).SetFromVector(
+            self._std * self._rng.standard_normal(self._std.size))
+
+    def _initialize(self, context, discrete_state):
+        self._rng = np.random.default_rng(self._seed)
+        self._draw(context, discrete_state)
+
+    def _calc_y(self, context, output):
+        output.SetFromVector(self.u_input.Eval(context) + context.get_discrete_state(self._noise).value())
 
 
 # --------------------------------------------------------------------------------------------------

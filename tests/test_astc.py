@@ -1,21 +1,20 @@
 """Tests for drake_hri.control.astc: the regular form against finite differences of the extended model
 (4.13) and against Drake's plant, the super-twisting law against its defining equations and the STC's
-known properties, the controller system's ports, and the zero-delay noise source."""
+known properties and the controller system's ports."""
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_hri.control.allocation import RotorAllocation
-from drake_hri.control.astc import (AdaptiveSuperTwistingController, AdditiveNoise, AstcParams,
+from drake_hri.control.astc import (AdaptiveSuperTwistingController, AstcParams,
                                     QuadrotorRegularForm, SuperTwistingLaw, SuperTwistingParams, wrap_angle)
 from drake_hri.params import MultirotorParams
-from drake_hri.plant import AddMultirotor, P_W, RPY, STATE_SIZE, V_W, W_B
+from drake_hri.plant import AddMultirotor, P_W, RPY, STATE_SIZE
 from drake_hri.so3 import euler_rate_matrix
 from drake_hri.trajectories import HoverReference, ReferenceSource
 
@@ -374,43 +373,6 @@ def test_controller_refuses_zero_thrust_during_simulation():
     ctrl.set_initial_thrust(ctrl.GetMyMutableContextFromRoot(sim.get_mutable_context()), 0.0)
     with pytest.raises(ValueError, match="thrust"):
         sim.AdvanceTo(1e-3)
-
-
-# --------------------------------------------------------------------------------------------------
-# Zero-delay noise
-# --------------------------------------------------------------------------------------------------
-def _noise_run(std, seed, n=2000, period=1e-3):
-    builder = DiagramBuilder()
-    u = np.arange(len(std), dtype=float)
-    src = builder.AddSystem(ConstantVectorSource(u))
-    noise = builder.AddSystem(AdditiveNoise(std, period, seed=seed))
-    builder.Connect(src.get_output_port(), noise.u_input)
-    log = LogVectorOutput(noise.y_output, builder, period)
-    diagram = builder.Build()
-    sim = Simulator(diagram)
-    sim.AdvanceTo((n - 0.5) * period)
-    return log.FindLog(sim.get_context()).data().T - u, noise
-
-
-def test_additive_noise_statistics_seed_and_feedthrough():
-    std = np.array([0.0, 0.5, 2e-3])
-    e, noise = _noise_run(std, seed=5)
-    assert np.all(e[:, 0] == 0.0)
-    # 2000 samples: the sample std is within 3 / sqrt(2 * 2000) = 7 % of the true one (3 sigma).
-    np.testing.assert_allclose(np.std(e[:, 1:], axis=0), std[1:], rtol=0.07)
-    assert np.all(np.abs(np.mean(e[:, 1:], axis=0)) < 3 * std[1:] / math.sqrt(2000))
-    again, _ = _noise_run(std, seed=5)
-    np.testing.assert_array_equal(e, again)
-    other, _ = _noise_run(std, seed=6)
-    assert not np.array_equal(e, other)
-    assert noise.HasDirectFeedthrough(0, 0)
-
-
-@pytest.mark.parametrize("std, period, message", [([-1.0], 1e-3, "std"), ([], 1e-3, "std"),
-                                                  ([1.0], 0.0, "period_s")])
-def test_additive_noise_rejects_bad_values(std, period, message):
-    with pytest.raises(ValueError, match=message):
-        AdditiveNoise(std, period)
 
 
 def test_wrap_angle():

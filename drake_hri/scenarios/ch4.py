@@ -42,13 +42,14 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import MatrixGain
 
 from drake_hri.control.allocation import RotorAllocation
-from drake_hri.control.astc import AdaptiveSuperTwistingController, AdditiveNoise, AstcParams, wrap_angle
+from drake_hri.control.astc import AdaptiveSuperTwistingController, AstcParams, wrap_angle
 from drake_hri.disturbances import ExternalWrenchSchedule, WrenchStep
+from drake_hri.geometry import hover_command
 from drake_hri.params import MultirotorParams
-from drake_hri.plant import AddMultirotor, P_W, RPY, STATE_SIZE, V_W
+from drake_hri.plant import AddMultirotor, P_W, RPY, STATE_SIZE
 from drake_hri.scenarios import (Builder, ScenarioResult, collect_logs, default_simulator_config, log_port,
                                  simulate)
-from drake_hri.sensors import MeasurementNoise
+from drake_hri.sensors import AdditiveNoise, MeasurementNoise
 from drake_hri.trajectories import HoverReference, ReferenceSource, SinusoidReference
 from drake_hri.viz import AXIS_COLORS, AddMeshcatVisualizer, figure, plot_series
 
@@ -130,6 +131,8 @@ class Ch4Config:
         force_steps: external force steps (sec 4.4.2).
         noise: Gaussian noise on the thesis state (p, p', omega_B; seeded; levels: see ``_default_noise``).
         acceleration_noise_mps2: standard deviation of the noise on p'' [m/s^2] (seed: noise.seed + 1).
+        rotor_time_constant_s: first-order motor lag of the plant's rotors [s] (0: instantaneous, as the
+            controller's model assumes); a robustness option, see docs/deviations.md.
         astc: controller parameters (table 4.1).
         stc_alpha: the standard STC's fixed gains (sec 4.4.3: [20, 20, 20, 2]).
         transient_s: start of the metrics window [s] (the initial error has decayed by then).
@@ -146,6 +149,7 @@ class Ch4Config:
     force_steps: typing.List[WrenchStep] = dataclasses.field(default_factory=_default_force_steps)
     noise: MeasurementNoise = dataclasses.field(default_factory=_default_noise)
     acceleration_noise_mps2: float = 2e-3
+    rotor_time_constant_s: float = 0.0
     astc: AstcParams = dataclasses.field(default_factory=AstcParams)
     stc_alpha: typing.List[float] = dataclasses.field(default_factory=lambda: [20.0, 20.0, 20.0, 2.0])
     transient_s: float = 6.0
@@ -200,7 +204,8 @@ def simulate_closed_loop(config: Ch4Config, controller_params: AstcParams, meshc
     T_e = controller_params.sampling_time_s
     reference = config.reference.build()
     builder = DiagramBuilder()
-    quad = AddMultirotor(builder, plant_params, num_external_force_inputs=1, name="quadrotor")
+    quad = AddMultirotor(builder, plant_params, num_external_force_inputs=1, name="quadrotor",
+                         rotor_time_constant_s=config.rotor_time_constant_s)
     source = builder.AddNamedSystem("reference", ReferenceSource(reference))
     state_meas = builder.AddNamedSystem(
         "state_measurement", AdditiveNoise(config.noise.std_vector(), T_e, seed=config.noise.seed))
@@ -263,6 +268,7 @@ def simulate_closed_loop(config: Ch4Config, controller_params: AstcParams, meshc
 
     def initialize(context):
         quad.set_thesis_state(context, x0)
+        quad.set_rotor_output(context, hover_command(plant_params))
 
     sim = simulate(diagram, duration_s=config.duration_s, simulator_config=config.simulator_config,
                    initialize=initialize, visualizers=visualizers, label=f"ch4 {label}")
