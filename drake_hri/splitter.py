@@ -11,7 +11,8 @@ mass plus one interaction wrench ``Lambda_int_i = [F_i; tau_i]`` at each P_i (3.
 from P_i to the CoM). Among all such splits the QP (3.10)-(3.19) picks the one of least
 ``w |Lambda_dis|^2 + sum_i |Lambda_int_i|^2`` (3.12, w = 50) subject to
 
-* constraint 2 (3.13)-(3.15): F_i lies along N_i;
+* constraint 2 (3.13)-(3.15): F_i lies along N_i (or, with ``force_direction="horizontal"``, along the
+  horizontal projection of N_i in W: a push by a person standing on the ground);
 * constraint 3 (3.16), as intended: F_i points *into* the vehicle with magnitude >= F_sa. The printed
   component-wise bound (3.17) ``F_i >= F_sa [cos a, cos b, cos g]`` forbids, for a negative direction
   cosine, exactly the forces along N_i it means to allow (docs/deviations.md);
@@ -45,6 +46,7 @@ from drake_hri.sensors import ContactSensorLayout
 from drake_hri.validation import positive
 
 SOLVERS = ("osqp", "clarabel")
+FORCE_DIRECTIONS = ("body_normal", "horizontal")
 
 
 @dataclasses.dataclass
@@ -57,12 +59,18 @@ class WrenchSplitterParams:
         solver: ``"osqp"`` or ``"clarabel"``.
         tolerance: absolute and relative tolerance handed to the solver [-], in (0, 1e-2]; OSQP polishes
             its solution on the detected active set, which makes it exact far below this tolerance.
+        force_direction: the direction constraint 2 imposes on each interaction force:
+            ``"body_normal"`` (the thesis' (3.13)-(3.15): along N_i in B) or ``"horizontal"`` (along the
+            horizontal projection of N_i, in W: a person standing on the ground pushes horizontally, and a
+            button reports contact, not direction; with the vehicle tilted by theta, the body normal
+            would put |F| sin(theta) of the push on the vertical axis). The two coincide when level.
     """
 
     period_s: float = 0.008
     disturbance_weight: float = 50.0
     solver: str = "osqp"
     tolerance: float = 1e-5
+    force_direction: str = "body_normal"
 
     def __post_init__(self):
         positive(self.period_s, "WrenchSplitterParams.period_s")
@@ -71,6 +79,9 @@ class WrenchSplitterParams:
             raise ValueError(f"WrenchSplitterParams.solver = {self.solver!r}: must be one of {SOLVERS}")
         if not (np.isfinite(self.tolerance) and 0 < self.tolerance <= 1e-2):
             raise ValueError(f"WrenchSplitterParams.tolerance = {self.tolerance!r}: must lie in (0, 1e-2]")
+        if self.force_direction not in FORCE_DIRECTIONS:
+            raise ValueError(f"WrenchSplitterParams.force_direction = {self.force_direction!r}: must be one "
+                             f"of {FORCE_DIRECTIONS}")
 
 
 def shift_matrix(p_B) -> np.ndarray:
@@ -145,14 +156,8 @@ class WrenchSplitter(LeafSystem):
         self._torque_columns = 3 + np.array(self._torque_axes)
         self._per_sensor = 1 + len(self._torque_axes)
         self._normals = layout.normals
-        # Column of each sensor's [f_i, tau_i] in the CoM wrench: [N_i; P_i x N_i] and the torque axes.
-        self._columns = []
-        for p, nrm in zip(layout.positions, layout.normals):
-            cols = np.zeros((6, self._per_sensor))
-            cols[:, 0] = shift_matrix(p) @ np.concatenate([nrm, np.zeros(3)])
-            for k, axis in enumerate(self._torque_axes):
-                cols[3 + axis, 1 + k] = 1.0
-            self._columns.append(cols)
+        self._shifts = [shift_matrix(p) for p in layout.positions]
+        self._columns = self._sensor_columns(layout.normals)
         self._programs = {N: self._make_program(N) for N in range(1, n + 1)}
         self._solver = OsqpSolver() if self._params.solver == "osqp" else ClarabelSolver()
         self._options = SolverOptions()
@@ -222,14 +227,43 @@ class WrenchSplitter(LeafSystem):
         equality = prog.AddLinearEqualityConstraint(self._A1(active), np.zeros(6), np.concatenate([dis, z]))
         return _Program(prog=prog, equality=equality, active=active)
 
-    def _A1(self, active: tuple) -> np.ndarray:
-        """Constraint-1 matrix of (3.9) in B, ``[I_6, columns of S_1, ..., columns of S_N]``."""
-        return np.hstack([np.eye(6)] + [self._columns[i] for i in active])
+    def _sensor_columns(self, directions_B) -> list:
+        """Per sensor, the columns of its [f_i, tau_i] in the CoM wrench: [d_i; P_i x d_i] and the torque axes."""
+        columns = []
+        for G, d in zip(self._shifts, directions_B):
+            cols = np.zeros((6, self._per_sensor))
+            cols[:, 0] = G[:, :3] @ d
+            for k, axis in enumerate(self._torque_axes):
+                cols[3 + axis, 1 + k] = 1.0
+            columns.append(cols)
+        return columns
 
-    def split(self, r_B, active) -> typing.Tuple[np.ndarray, np.ndarray, bool]:
+    def force_directions_B(self, R_WB=None) -> np.ndarray:
+        """(n, 3) unit directions of the interaction forces in B at attitude R_WB (constraint 2).
+
+        ``"body_normal"``: the normals N_i. ``"horizontal"``: N_i rotated into W, its vertical component
+        dropped, normalised and rotated back (N_i itself where the projection vanishes).
+        """
+        if self._params.force_direction == "body_normal" or R_WB is None:
+            return self._normals
+        n_W = self._normals @ R_WB.T
+        n_W[:, 2] = 0.0
+        norms = np.linalg.norm(n_W, axis=1)
+        safe = norms > 1e-6
+        d_B = self._normals.copy()
+        d_B[safe] = (n_W[safe] / norms[safe, None]) @ R_WB
+        return d_B
+
+    def _A1(self, active: tuple, columns=None) -> np.ndarray:
+        """Constraint-1 matrix of (3.9) in B, ``[I_6, columns of S_1, ..., columns of S_N]``."""
+        columns = self._columns if columns is None else columns
+        return np.hstack([np.eye(6)] + [columns[i] for i in active])
+
+    def split(self, r_B, active, R_WB=None) -> typing.Tuple[np.ndarray, np.ndarray, bool]:
         """(Lambda_dis_B (6), per-sensor Lambda_int_i^B (n, 6), success) for residual r_B and active sensors.
 
-        ``active`` lists 0-based sensor indices. On solver failure returns the all-disturbance split and
+        ``active`` lists 0-based sensor indices; ``R_WB`` (3x3, the attitude) is needed by the
+        ``"horizontal"`` force direction only. On solver failure returns the all-disturbance split and
         False.
         """
         r_B = np.asarray(r_B, dtype=float)
@@ -238,7 +272,14 @@ class WrenchSplitter(LeafSystem):
         if not active:
             return r_B.copy(), per_sensor, True
         program = self._programs[len(active)]
-        if program.active != active:
+        directions = self._normals
+        if self._params.force_direction == "horizontal" and R_WB is not None:
+            # The directions follow the attitude: new coefficients every solve (still no new program).
+            directions = self.force_directions_B(R_WB)
+            program.equality.evaluator().UpdateCoefficients(
+                self._A1(active, self._sensor_columns(directions)), r_B)
+            program.active = None
+        elif program.active != active:
             program.equality.evaluator().UpdateCoefficients(self._A1(active), r_B)
             program.active = active
         else:
@@ -255,7 +296,7 @@ class WrenchSplitter(LeafSystem):
             return r_B.copy(), per_sensor, False
         k = self._per_sensor
         for m, i in enumerate(active):
-            per_sensor[i, :3] = z[6 + m * k] * self._normals[i]
+            per_sensor[i, :3] = z[6 + m * k] * directions[i]
             per_sensor[i, self._torque_columns] = z[7 + m * k: 6 + (m + 1) * k]
         return z[:6].copy(), per_sensor, True
 
@@ -265,9 +306,9 @@ class WrenchSplitter(LeafSystem):
         if not (np.all(np.isfinite(r_B)) and np.all(np.isfinite(x))):
             raise ValueError(f"WrenchSplitter: non-finite input wrench_ext_B = {r_B} or x_measured = {x}")
         active = np.flatnonzero(self.buttons_input.Eval(context) > 0.5)
-        dis, per_sensor, ok = self.split(r_B, active)
-        interaction_B = r_B - dis  # the interaction resultant about the CoM, by constraint 1 (3.9)
         R_WB = RollPitchYaw(x[RPY]).ToRotationMatrix().matrix()
+        dis, per_sensor, ok = self.split(r_B, active, R_WB)
+        interaction_B = r_B - dis  # the interaction resultant about the CoM, by constraint 1 (3.9)
         c, s = np.cos(x[RPY][2]), np.sin(x[RPY][2])
         R_HB = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ R_WB
         values = np.empty(self._state_size)

@@ -40,13 +40,9 @@ def test_hil_no_button_all_disturbance(hil):
 def test_hil_interaction_force_per_window(hil, window):
     m = hil.metrics
     expected = np.array(HIL_EXPECTED_INT[window])
-    # In the sensors' frame B the estimate is the thesis' number within 0.15 N per component.
-    np.testing.assert_allclose(window_mean(m, window, "F_int", "_B"), expected, atol=0.15)
-    # In H (the thesis' plotting frame) x and y too; z carries the tilt of the ring: a force in the tilted
-    # x_B-y_B plane has the vertical component |F| sin(tilt) in H (the vehicle leans against the 2.8 N).
+    # In H, the frame the thesis reports (F_int = sum J_Hi F_int_i^B), every component within 0.15 N.
     F_H = window_mean(m, window, "F_int")
-    np.testing.assert_allclose(F_H[:2], expected[:2], atol=0.15)
-    assert abs(F_H[2]) <= np.linalg.norm(expected) * math.sin(m[f"hil_{window}_max_tilt_rad"]) + 0.05
+    np.testing.assert_allclose(F_H, expected, atol=0.15)
     # Split consistency: interaction + disturbance is the external force.
     np.testing.assert_allclose(F_H + window_mean(m, window, "F_dis"), [2.0, -2.0, 0.0], atol=0.05)
 

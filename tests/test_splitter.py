@@ -195,3 +195,34 @@ def test_bad_input():
         WrenchSplitterParams(solver="cgal")
     with pytest.raises(ValueError, match="tolerance"):
         WrenchSplitterParams(tolerance=0.5)
+
+
+def test_horizontal_force_direction_is_the_thesis_qp_with_projected_normals():
+    """force_direction="horizontal": each force lies along the horizontal projection of N_i (unit,
+    horizontal in W, in the vertical plane through N_i), the QP is otherwise (3.19), and at a level
+    attitude it equals the body-normal split."""
+    from pydrake.math import RollPitchYaw
+    R_WB = RollPitchYaw(0.2, -0.15, 0.7).ToRotationMatrix().matrix()
+    splitter = WrenchSplitter(LAYOUT, WrenchSplitterParams(force_direction="horizontal"))
+    d_B = splitter.force_directions_B(R_WB)
+    d_W, n_W = d_B @ R_WB.T, np.asarray(LAYOUT.normals) @ R_WB.T
+    np.testing.assert_allclose(np.linalg.norm(d_B, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(d_W[:, 2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.cross(d_W, n_W)[:, 2], 0.0, atol=1e-12)  # same azimuth as N_i
+    assert np.all(np.sum(d_W * n_W, axis=1) > 0)
+    projected = ContactSensorLayout(positions_B_m=LAYOUT.positions_B_m, normals_B=d_B,
+                                    activation_threshold_N=F_SA)
+    rng = np.random.default_rng(7)
+    for trial in range(40):
+        active = tuple(sorted(rng.choice(8, 1 + trial % 8, replace=False)))
+        r = rng.normal(size=6) * [3, 3, 3, 0.3, 0.3, 0.3]
+        dis, per, ok = splitter.split(r, active, R_WB)
+        dis_ref, per_ref = kkt_split(projected, active, r)
+        assert ok
+        np.testing.assert_allclose(dis, dis_ref, atol=1e-6)
+        np.testing.assert_allclose(per, per_ref, atol=1e-6)
+    level = WrenchSplitter(LAYOUT)
+    r = np.array([2.0, -2.0, 0.3, 0.01, -0.02, 0.05])
+    np.testing.assert_allclose(splitter.split(r, (2, 3), np.eye(3))[0], level.split(r, (2, 3))[0], atol=1e-9)
+    with pytest.raises(ValueError, match="force_direction"):
+        WrenchSplitterParams(force_direction="sideways")

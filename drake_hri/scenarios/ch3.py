@@ -77,6 +77,9 @@ class InteractionConfig:
         num_sensors: buttons on the ring (sec 3.4: 8).
         activation_threshold_N: F_sa [N] (not in the thesis; see docs/deviations.md).
         disturbance_weight: w of (3.12) (50).
+        interaction_force_direction: constraint 2 of the split: "horizontal" (default: the person stands on
+            the ground and pushes horizontally; a button reports contact, not direction) or
+            "body_normal" (the thesis' (3.13)-(3.15) literally); see docs/deviations.md.
         filter_time_constant_s: t_fi [s] of (3.20) (0.35 s).
         virtual_mass_kg, damping_Nspm, stiffness_Npm: M, D, S of (3.21) (M not printed: the vehicle
             mass; D = 1; S = 0).
@@ -90,6 +93,7 @@ class InteractionConfig:
     num_sensors: int = 8
     activation_threshold_N: float = 0.1
     disturbance_weight: float = 50.0
+    interaction_force_direction: str = "horizontal"
     filter_time_constant_s: float = 0.35
     virtual_mass_kg: float = 1.5
     damping_Nspm: float = 1.0
@@ -304,7 +308,8 @@ def MakeInteractionDiagram(interaction: InteractionConfig, *, reference, force_s
     observer = builder.AddNamedSystem("observer", MomentumObserver(
         params, MomentumObserverParams(period_s=T, gains_per_s=[c.observer_gain_per_s] * 6)))
     splitter = builder.AddNamedSystem("splitter", WrenchSplitter(
-        layout, WrenchSplitterParams(period_s=T, disturbance_weight=c.disturbance_weight)))
+        layout, WrenchSplitterParams(period_s=T, disturbance_weight=c.disturbance_weight,
+                                     force_direction=c.interaction_force_direction)))
     demux = builder.AddNamedSystem("int_force_torque", Demultiplexer([3, 3]))
     lowpass = builder.AddNamedSystem("lowpass", InteractionLowPass(InteractionLowPassParams(
         time_constant_s=c.filter_time_constant_s, period_s=T)))
