@@ -87,12 +87,13 @@ def test_table_3_1_gains_are_the_default():
             assert not ctrl.HasDirectFeedthrough(i, o)
 
 
-def test_closed_loop_step_with_the_drake_plant():
+def hover_loop(reference, p0):
+    """The geometric controller flying the Drake plant (no disturbance estimate), from rest at p0."""
     builder = DiagramBuilder()
     vehicle = AddMultirotor(builder, PARAMS, num_external_force_inputs=0)
     ctrl = builder.AddSystem(GeometricController(PARAMS))
     alloc = builder.AddSystem(RotorAllocation(PARAMS))
-    source = builder.AddSystem(ReferenceSource(HoverReference([0.0, 0.0, 1.0], yaw=0.3)))
+    source = builder.AddSystem(ReferenceSource(reference))
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(6)))
     builder.Connect(source.get_output_port(0), ctrl.position_reference_input)
     builder.Connect(source.get_output_port(1), ctrl.attitude_reference_input)
@@ -103,8 +104,13 @@ def test_closed_loop_step_with_the_drake_plant():
     diagram = builder.Build()
     simulator = Simulator(diagram)
     x0 = np.zeros(12)
-    x0[:3] = [0.3, -0.2, 0.8]
+    x0[:3] = p0
     vehicle.set_thesis_state(simulator.get_mutable_context(), x0)
+    return diagram, vehicle, simulator
+
+
+def test_closed_loop_step_with_the_drake_plant():
+    diagram, vehicle, simulator = hover_loop(HoverReference([0.0, 0.0, 1.0], yaw=0.3), [0.3, -0.2, 0.8])
     simulator.AdvanceTo(8.0)
     x = vehicle.state_output.Eval(diagram.GetSubsystemContext(vehicle.adapter, simulator.get_context()))
     # Linearised about hover with these gains the slowest position mode decays at 1.7 1/s (and the integral
@@ -138,23 +144,7 @@ def test_table_3_1_gains_need_the_desired_angular_velocity(monkeypatch):
         return R, np.zeros(3), np.zeros(3)
 
     monkeypatch.setattr(geometric, "desired_attitude", without_rates)
-    builder = DiagramBuilder()
-    vehicle = AddMultirotor(builder, PARAMS, num_external_force_inputs=0)
-    ctrl = builder.AddSystem(GeometricController(PARAMS))
-    alloc = builder.AddSystem(RotorAllocation(PARAMS))
-    source = builder.AddSystem(ReferenceSource(HoverReference([0.0, 0.0, 1.0])))
-    zero = builder.AddSystem(ConstantVectorSource(np.zeros(6)))
-    builder.Connect(source.get_output_port(0), ctrl.position_reference_input)
-    builder.Connect(source.get_output_port(1), ctrl.attitude_reference_input)
-    builder.Connect(vehicle.state_output, ctrl.x_measured_input)
-    builder.Connect(zero.get_output_port(), ctrl.wrench_dis_input)
-    builder.Connect(ctrl.wrench_cmd_output, alloc.wrench_cmd_input)
-    builder.Connect(alloc.rotor_command_output, vehicle.rotor_command_input)
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    x0 = np.zeros(12)
-    x0[:3] = [0.1, 0.0, 1.0]
-    vehicle.set_thesis_state(simulator.get_mutable_context(), x0)
+    diagram, vehicle, simulator = hover_loop(HoverReference([0.0, 0.0, 1.0]), [0.1, 0.0, 1.0])
     peak = 0.0
     for t in np.arange(0.5, 6.01, 0.5):
         simulator.AdvanceTo(t)
