@@ -33,16 +33,17 @@ failed solve (or a non-finite solution) returns the all-disturbance split and in
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 import typing
 
 import numpy as np
-from pydrake.math import RollPitchYaw
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
 from pydrake.systems.framework import LeafSystem
 
 from drake_hri.plant import RPY, STATE_SIZE
 from drake_hri.sensors import ContactSensorLayout
+from drake_hri.so3 import euler_matrix
 from drake_hri.validation import positive
 
 SOLVERS = ("osqp", "clarabel")
@@ -303,19 +304,21 @@ class WrenchSplitter(LeafSystem):
     def _update(self, context, discrete_state):
         r_B = self.wrench_ext_input.Eval(context)
         x = self.x_measured_input.Eval(context)
-        if not (np.all(np.isfinite(r_B)) and np.all(np.isfinite(x))):
+        if not math.isfinite(r_B.sum() + x.sum()):
             raise ValueError(f"WrenchSplitter: non-finite input wrench_ext_B = {r_B} or x_measured = {x}")
         active = np.flatnonzero(self.buttons_input.Eval(context) > 0.5)
-        R_WB = RollPitchYaw(x[RPY]).ToRotationMatrix().matrix()
+        R_WB = euler_matrix(x[RPY])
         dis, per_sensor, ok = self.split(r_B, active, R_WB)
         interaction_B = r_B - dis  # the interaction resultant about the CoM, by constraint 1 (3.9)
-        c, s = np.cos(x[RPY][2]), np.sin(x[RPY][2])
-        R_HB = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ R_WB
+        R_HB = euler_matrix(x[RPY] * (1.0, 1.0, 0.0))  # R_WH^T R_WB = Ry(theta) Rx(phi)
         values = np.empty(self._state_size)
         values[self._dis_B] = dis
-        values[self._dis_H] = np.concatenate([R_HB @ dis[:3], dis[3:]])
+        values[self._dis_H][:3] = R_HB @ dis[:3]
+        values[self._dis_H][3:] = dis[3:]
         values[self._int_sensors] = per_sensor.reshape(-1)
-        values[self._int_W] = np.concatenate([R_WB @ interaction_B[:3], R_WB @ interaction_B[3:]])
-        values[self._int_H] = np.concatenate([R_HB @ interaction_B[:3], interaction_B[3:]])
+        values[self._int_W][:3] = R_WB @ interaction_B[:3]
+        values[self._int_W][3:] = R_WB @ interaction_B[3:]
+        values[self._int_H][:3] = R_HB @ interaction_B[:3]
+        values[self._int_H][3:] = interaction_B[3:]
         values[self._failures] = context.get_discrete_state(self._state).value()[self._failures] + (not ok)
         discrete_state.get_mutable_vector(self._state).SetFromVector(values)
