@@ -261,3 +261,121 @@ class Admittance(LeafSystem):
                  else np.zeros(6))
         e = self.deviation_derivatives(x[:3], x[3:], F_a, rates[:3], rates[3:])
         output.SetFromVector(self.position_reference_input.Eval(context) + e.reshape(-1))
+
+
+# --------------------------------------------------------------------------------------------------
+# Chapter 6: orientation admittance (6.16)
+# --------------------------------------------------------------------------------------------------
+@dataclasses.dataclass
+class OrientationAdmittanceParams:
+    """Virtual inertia, damping and stiffness of the orientation admittance (6.16) (table 6.1: 1, 1, 0).
+
+    (6.16) acts on the roll-pitch-yaw angles: ``M_tau Theta_a'' = tau_a + D_tau (Theta_d' - Theta_a')
+    + S_tau (Theta_d - Theta_a) + M_tau Theta_d''``. M_tau > 0; D_tau, S_tau >= 0 (S_tau = 0, a free
+    rotor with damping, is the thesis' choice). The thesis prints them without units; with tau in N m
+    and Theta in rad they are kg m^2, N m s/rad and N m/rad.
+
+    Args:
+        inertia_kgm2: M_tau, > 0 (scalar or 3 values, per roll / pitch / yaw).
+        damping_Nmsprad: D_tau, >= 0 (scalar or 3 values).
+        stiffness_Nmprad: S_tau, >= 0 (scalar or 3 values).
+        period_s: update period [s], > 0 (the estimator's).
+    """
+
+    inertia_kgm2: typing.Any = 1.0
+    damping_Nmsprad: typing.Any = 1.0
+    stiffness_Nmprad: typing.Any = 0.0
+    period_s: float = 0.001
+
+    def __post_init__(self):
+        self.inertia = _per_axis(self.inertia_kgm2, 3, "OrientationAdmittanceParams.inertia_kgm2",
+                                 allow_zero=False)
+        self.damping = _per_axis(self.damping_Nmsprad, 3, "OrientationAdmittanceParams.damping_Nmsprad",
+                                 allow_zero=True)
+        self.stiffness = _per_axis(self.stiffness_Nmprad, 3, "OrientationAdmittanceParams.stiffness_Nmprad",
+                                   allow_zero=True)
+        positive(self.period_s, "OrientationAdmittanceParams.period_s")
+
+
+class OrientationAdmittance(LeafSystem):
+    """Mass-spring-damper shaping of a desired attitude by the interaction torque, (6.14), (6.16).
+
+    .. pydrake_system::
+
+        name: OrientationAdmittance
+        input_ports:
+        - attitude_reference
+        - tau_a
+        output_ports:
+        - admittance_attitude_reference
+        - deviation
+
+    * ``attitude_reference`` (15): desired ``[rpy_d, rpydot_d, rpyddot_d, w_d, wdot_d]`` (ZYX, rad, s;
+      w in the desired frame D), the layout of :class:`drake_hri.trajectories.ReferenceSource`.
+    * ``tau_a`` (3): admittance torque [N m], the estimated interaction torque in the body frame B
+      (6.14: ``tau_a = tau_int_hat``, e.g. ``MomentumObserver.tau_ext_B``).
+    * ``admittance_attitude_reference`` (15): ``[Theta_a, Theta_a', Theta_a'', w_a, w_a']`` in the same
+      layout, with ``w_a = vee(R_a^T R_a')`` and its derivative from the Euler rates (2.9), R_a = R(Theta_a)
+      (ZYX), for the tracking controller's (6.28)-(6.29).
+    * ``deviation`` (6): ``[e, e'] = [Theta_a - Theta_d, Theta_a' - Theta_d']`` [rad, rad/s].
+
+    In deviation coordinates e = Theta_a - Theta_d, (6.16) is exactly ``M e'' + D e' + S e = tau_a``,
+    integrated with the zero-order-hold discretisation (:func:`zoh_discretize`) of tau_a held over the
+    period; Theta_a = Theta_d + e, so with tau_a = 0 the output is the desired attitude itself. The
+    outputs add the state to the current desired attitude (direct feedthrough from both inputs, none
+    through the state). ValueError if Theta_a comes within ``so3.PITCH_SINGULARITY_MARGIN`` of
+    |pitch| = pi/2 (the Euler rates are singular there).
+
+    Args:
+        params: OrientationAdmittanceParams.
+    """
+
+    def __init__(self, params: OrientationAdmittanceParams = None):
+        super().__init__()
+        from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE
+        self._params = params or OrientationAdmittanceParams()
+        p = self._params
+        A = np.zeros((6, 6))
+        A[:3, 3:] = np.eye(3)
+        A[3:, :3] = -np.diag(p.stiffness / p.inertia)
+        A[3:, 3:] = -np.diag(p.damping / p.inertia)
+        B = np.vstack([np.zeros((3, 3)), np.diag(1.0 / p.inertia)])
+        self._Ad, self._Bd = zoh_discretize(A, B, p.period_s)
+        self._state = self.DeclareDiscreteState(6)
+        self.DeclarePeriodicDiscreteUpdateEvent(p.period_s, 0.0, self._update)
+        self.attitude_reference_input = self.DeclareVectorInputPort("attitude_reference",
+                                                                    ATTITUDE_REFERENCE_SIZE)
+        self.tau_a_input = self.DeclareVectorInputPort("tau_a", 3)
+        self.admittance_attitude_reference_output = self.DeclareVectorOutputPort(
+            "admittance_attitude_reference", ATTITUDE_REFERENCE_SIZE, self._calc_reference)
+        self.deviation_output = self.DeclareVectorOutputPort(
+            "deviation", 6, lambda context, out: out.SetFromVector(
+                context.get_discrete_state(self._state).value()),
+            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
+
+    @property
+    def admittance_params(self) -> OrientationAdmittanceParams:
+        return self._params
+
+    def _update(self, context, discrete_state):
+        tau = self.tau_a_input.Eval(context)
+        if not np.all(np.isfinite(tau)):
+            raise ValueError(f"OrientationAdmittance.tau_a = {tau}: non-finite entry at t = "
+                             f"{context.get_time()} s")
+        x = context.get_discrete_state(self._state).value()
+        discrete_state.get_mutable_vector(self._state).SetFromVector(self._Ad @ x + self._Bd @ tau)
+
+    def reference_from_deviation(self, attitude_reference, e, edot, tau_a) -> np.ndarray:
+        """The (15,) admittance attitude reference for deviation (e, e') and torque tau_a (see class doc)."""
+        from drake_hri.so3 import body_rates_from_euler
+        p = self._params
+        ref = np.asarray(attitude_reference, dtype=float).reshape(5, 3)
+        eddot = (np.asarray(tau_a, dtype=float) - p.damping * edot - p.stiffness * e) / p.inertia
+        rpy, rpy_dot, rpy_ddot = ref[0] + e, ref[1] + edot, ref[2] + eddot
+        w, w_dot = body_rates_from_euler(rpy, rpy_dot, rpy_ddot)
+        return np.concatenate([rpy, rpy_dot, rpy_ddot, w, w_dot])
+
+    def _calc_reference(self, context, output):
+        x = context.get_discrete_state(self._state).value()
+        output.SetFromVector(self.reference_from_deviation(
+            self.attitude_reference_input.Eval(context), x[:3], x[3:], self.tau_a_input.Eval(context)))

@@ -478,3 +478,275 @@ class AdaptiveSuperTwistingController(LeafSystem):
         out[_U_FF] = u_ff
         out[_U_SM] = u_sm
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(out)
+
+
+# --------------------------------------------------------------------------------------------------
+# Chapter 6: ASTC of the fully actuated multirotor (6.17)-(6.35)
+# --------------------------------------------------------------------------------------------------
+class FullyActuatedRegularForm:
+    """Regular form (6.17)-(6.24) of a fully actuated multirotor, in the body wrench Lambda = [f_B; tau_B].
+
+    Every output has relative degree 2 (6.21)-(6.24). With R = R_WB(Theta), w = omega_B, T(Theta) the
+    Euler-rate matrix (2.9) (Theta' = T w) and wdot0 = -I^-1 (w x I w)::
+
+        p''     = -g e3 + R f_B / m                          a_p = -g e3,          b_p = [R / m, 0]
+        w'      = wdot0 + I^-1 tau_B                         a_w = wdot0,          b_w = [0, I^-1]
+        Theta'' = T' w + T w'                                a_Theta = T' w + T wdot0,  b_Theta = [0, T I^-1]
+
+    The thesis writes b(z) = J = diag(R / m, I^-1) [F; H] on the rotor commands u (6.7), (6.23); here the
+    constant allocation [F; H] = Jbar is left to :class:`RotorAllocation`, so b(z) acts on the wrench
+    (the same law: u = Jbar^-1 Lambda). Theta' uses the correct second row of T, ``q cos(phi) - r sin(phi)``
+    (the printed f(5,1) of (6.19) has ``r cos(phi)``, DESIGN.md). b is singular only where T is, at
+    |theta| = pi/2 (Assumption 6.2); :meth:`evaluate` refuses pitches within
+    ``so3.PITCH_SINGULARITY_MARGIN`` of it with a ValueError.
+
+    Args:
+        mass_kg: m [kg] of the model, > 0.
+        inertia_matrix: I_B [kg m^2] (3x3, symmetric positive definite) of the model.
+        gravity_mps2: g [m/s^2], > 0.
+    """
+
+    def __init__(self, mass_kg: float, inertia_matrix, gravity_mps2: float):
+        # The same checks (and messages) as the quadrotor's regular form.
+        QuadrotorRegularForm(mass_kg, inertia_matrix, gravity_mps2)
+        self.mass_kg = float(mass_kg)
+        self.gravity_mps2 = float(gravity_mps2)
+        self.inertia_matrix = np.asarray(inertia_matrix, dtype=float)
+        self._I_inv = np.linalg.inv(self.inertia_matrix)
+        self._cos_limit = math.sin(PITCH_SINGULARITY_MARGIN)
+
+    @classmethod
+    def from_params(cls, params: MultirotorParams) -> "FullyActuatedRegularForm":
+        return cls(params.mass_kg, params.inertia_matrix, params.gravity_mps2)
+
+    def body_rate_form(self, rpy, w_B):
+        """``(a (6), b (6x6), R_WB)`` of ``[p''; w'] = a + b Lambda`` (m/s^2 in W, rad/s^2 in B)."""
+        R = RollPitchYaw(rpy).ToRotationMatrix().matrix()
+        w = np.asarray(w_B, dtype=float)
+        a = np.empty(6)
+        a[:3] = (0.0, 0.0, -self.gravity_mps2)
+        a[3:] = -self._I_inv @ np.cross(w, self.inertia_matrix @ w)
+        b = np.zeros((6, 6))
+        b[:3, :3] = R / self.mass_kg
+        b[3:, 3:] = self._I_inv
+        return a, b, R
+
+    def evaluate(self, rpy, w_B):
+        """``(a (6), b (6x6))`` of (6.24), ``[p''; Theta''] = a(z) + b(z) Lambda``, at rpy (ZYX) [rad] and
+        omega_B [rad/s]; a in [m/s^2 (W) x3, rad/s^2 x3], b maps [N (B), N m (B)] to them."""
+        phi, theta = float(rpy[0]), float(rpy[1])
+        cphi, sphi = math.cos(phi), math.sin(phi)
+        cth, sth = math.cos(theta), math.sin(theta)
+        if abs(cth) < self._cos_limit:
+            raise ValueError(f"FullyActuatedRegularForm: pitch {theta!r} rad makes b(z) singular "
+                             f"(Assumption 6.2 needs it in (-pi/2, pi/2), margin {PITCH_SINGULARITY_MARGIN})")
+        a_w, b_w, _ = self.body_rate_form(rpy, w_B)
+        p, q, r = w_B
+        T = np.array([[1.0, sphi * sth / cth, cphi * sth / cth],
+                      [0.0, cphi, -sphi],
+                      [0.0, sphi / cth, cphi / cth]])
+        phi_dot, theta_dot = T[0] @ w_B, T[1] @ w_B
+        # dT/dt along (phi_dot, theta_dot).
+        T_dot = np.array([
+            [0.0, (cphi * sth * phi_dot * cth + sphi * theta_dot) / cth ** 2,
+             (-sphi * sth * phi_dot * cth + cphi * theta_dot) / cth ** 2],
+            [0.0, -sphi * phi_dot, -cphi * phi_dot],
+            [0.0, (cphi * phi_dot * cth + sphi * sth * theta_dot) / cth ** 2,
+             (-sphi * phi_dot * cth + cphi * sth * theta_dot) / cth ** 2]])
+        a = a_w.copy()
+        a[3:] = T_dot @ w_B + T @ a_w[3:]
+        b = b_w.copy()
+        b[3:, 3:] = T @ self._I_inv
+        return a, b
+
+
+def _table_6_1_super_twisting() -> SuperTwistingParams:
+    return SuperTwistingParams(
+        sampling_time_s=1e-3, omega_alpha=(200.0,) * 3 + (20.0,) * 3, gamma=(0.8,) * 6, eta=(0.1,) * 6,
+        epsilon=(1.0,) * 6, alpha_min=0.1, alpha_initial=(1.0,) * 6, u_m=(20.0,) * 3 + (50.0,) * 3)
+
+
+@dataclasses.dataclass(frozen=True)
+class FullyActuatedAstcParams:
+    """Parameters of :class:`FullyActuatedAstcController` (table 6.1).
+
+    Args:
+        lambda_position: (l_x1, l_y1, l_z1) of (6.30) [1/s], > 0 (table 6.1: 15, 15, 15).
+        lambda_orientation: (l_phi1, l_theta1, l_psi1) of (6.30) [1/s], > 0 (8, 8, 8).
+        super_twisting: the 6-channel law (x, y, z, then the body axes of e_R): :class:`SuperTwistingParams`
+            in virtual-control units (m/s^2, rad/s^2); its sampling_time_s is T_e. The default takes
+            table 6.1's gamma, alpha_m, eta, epsilon and T_e = 1 ms, and omega_alpha = (200, 20) per
+            position / orientation channel (table 6.1 prints "[200, 200, 200] * 100" and
+            "[20, 20, 20] * 100"; see docs/deviations.md, chapter 6, for why the factor 100 is not used by
+            default). u_m (20 m/s^2, 50 rad/s^2) and alpha(0) = 1 are not printed.
+    """
+
+    lambda_position: typing.Tuple[float, float, float] = (15.0, 15.0, 15.0)
+    lambda_orientation: typing.Tuple[float, float, float] = (8.0, 8.0, 8.0)
+    super_twisting: SuperTwistingParams = dataclasses.field(default_factory=_table_6_1_super_twisting)
+
+    def __post_init__(self):
+        for name in ("lambda_position", "lambda_orientation"):
+            values = _tuple_of(f"FullyActuatedAstcParams.{name}", getattr(self, name), 3)
+            _all_positive(f"FullyActuatedAstcParams.{name}", values)
+            object.__setattr__(self, name, values)
+        if not isinstance(self.super_twisting, SuperTwistingParams):
+            raise ValueError(f"FullyActuatedAstcParams.super_twisting = {self.super_twisting!r}: must be "
+                             "SuperTwistingParams")
+        if self.super_twisting.num_channels != 6:
+            raise ValueError(f"FullyActuatedAstcParams.super_twisting has {self.super_twisting.num_channels} "
+                             "channels: the fully actuated vehicle needs 6 (x, y, z, roll, pitch, yaw)")
+
+    @property
+    def sampling_time_s(self) -> float:
+        return self.super_twisting.sampling_time_s
+
+
+# Layout of the fully actuated controller's discrete state.
+_FA_WRENCH = slice(0, 6)
+_FA_V = slice(6, 12)
+_FA_ALPHA = slice(12, 18)
+_FA_SIGMA = slice(18, 24)
+_FA_U_FF = slice(24, 30)
+_FA_U_SM = slice(30, 36)
+_FA_STATE_SIZE = 36
+
+
+class FullyActuatedAstcController(LeafSystem):
+    """Adaptive super-twisting 6-DoF tracking controller of a fully actuated multirotor (6.27)-(6.35), at T_e.
+
+    .. pydrake_system::
+
+        name: FullyActuatedAstcController
+        input_ports:
+        - x_measured
+        - position_reference
+        - attitude_reference
+        output_ports:
+        - wrench_cmd
+        - sigma
+        - alpha
+        - u_ff
+        - u_sm
+
+    Inputs:
+
+    * ``x_measured`` (12): thesis state ``[p_W (m), rpy (rad, ZYX), pdot_W (m/s), omega_B (rad/s, B)]``.
+    * ``position_reference`` (15): ``[p_a, p_a', p_a'', ...]`` in W (m, s); p_a, p_a', p_a'' are used
+      (relative degree 2: no jerk, no acceleration measurement).
+    * ``attitude_reference`` (15): the trajectories layout; R_a = R(rpy_a), w_a and w_a' (in the reference
+      frame A) are used.
+
+    Every T_e, with e_p = p - p_a, e_R = 1/2 vee(R_a^T R - R^T R_a) (6.28), e_w = w - R^T R_a w_a (6.29)::
+
+        sigma  = [e_p' + l_p e_p;  e_w + l_R e_R]                                              (6.30)
+        nu     = [p_a'' - l_p e_p';  -w x (R^T R_a w_a) + R^T R_a w_a' - l_R E(R, R_a) e_w]
+                 with E = 1/2 (tr(R^T R_a) I - R^T R_a), so that e_R' = E e_w
+        u_ff   = b^-1 (nu - a)            nominal inversion, sigma' = 0 for the model           (6.35)
+        u_sm   = b^-1 w,  w = SuperTwistingLaw(sigma)                                           (6.32)-(6.34)
+        Lambda = u_ff + u_sm = [f_B; tau_B]                                                     (6.27)
+
+    where ``[p''; w'] = a + b Lambda`` is :meth:`FullyActuatedRegularForm.body_rate_form`. The orientation
+    channels are written in body rates because (6.30) uses e_w, whose derivative is w' (not Theta''); the
+    Euler form (6.24) is :meth:`FullyActuatedRegularForm.evaluate`. The two forms have the same b up to
+    the invertible T(Theta), so the law is the same away from |pitch| = pi/2.
+
+    Outputs (copies of the discrete state, no direct feedthrough; held between samples):
+
+    * ``wrench_cmd`` (6): ``[f_B (N); tau_B (N m)]`` in B, for a fully actuated :class:`RotorAllocation`.
+    * ``sigma`` (6): sliding variables [m/s x3, rad/s x3]. ``alpha`` (6): super-twisting gains.
+    * ``u_ff`` (6), ``u_sm`` (6): the two terms of Lambda [N, N m].
+
+    The wrench starts at hover (f_B = m g e3 at zero attitude), v at 0, alpha at ``alpha_initial``.
+
+    Args:
+        model: the controller's vehicle model (mass, inertia, gravity); the plant may differ (6.26).
+        params: :class:`FullyActuatedAstcParams` (table 6.1 by default).
+    """
+
+    def __init__(self, model: MultirotorParams, params: FullyActuatedAstcParams = None):
+        super().__init__()
+        params = params or FullyActuatedAstcParams()
+        if not isinstance(params, FullyActuatedAstcParams):
+            raise ValueError(f"FullyActuatedAstcController params = {params!r}: must be "
+                             "FullyActuatedAstcParams")
+        self.params = params
+        self.model = model
+        self.regular_form = FullyActuatedRegularForm.from_params(model)
+        self.law = SuperTwistingLaw(params.super_twisting)
+        self.sampling_time_s = params.sampling_time_s
+        self._l_p = np.asarray(params.lambda_position)
+        self._l_R = np.asarray(params.lambda_orientation)
+        self._I = model.inertia_matrix
+
+        self.x_measured_input = self.DeclareVectorInputPort("x_measured", STATE_SIZE)
+        self.position_reference_input = self.DeclareVectorInputPort(
+            "position_reference", POSITION_REFERENCE_SIZE)
+        self.attitude_reference_input = self.DeclareVectorInputPort(
+            "attitude_reference", ATTITUDE_REFERENCE_SIZE)
+
+        initial = np.zeros(_FA_STATE_SIZE)
+        initial[2] = model.weight_N
+        initial[_FA_ALPHA] = self.law.initial_alpha()
+        self._state_index = self.DeclareDiscreteState(initial)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.sampling_time_s, 0.0, self._update)
+        ticket = {self.discrete_state_ticket(self._state_index)}
+
+        def declare(name, block):
+            size = len(range(_FA_STATE_SIZE)[block])
+            return self.DeclareVectorOutputPort(
+                name, BasicVector(size),
+                lambda context, out: out.SetFromVector(
+                    context.get_discrete_state(self._state_index).value()[block]),
+                prerequisites_of_calc=ticket)
+
+        self.wrench_cmd_output = declare("wrench_cmd", _FA_WRENCH)
+        self.sigma_output = declare("sigma", _FA_SIGMA)
+        self.alpha_output = declare("alpha", _FA_ALPHA)
+        self.u_ff_output = declare("u_ff", _FA_U_FF)
+        self.u_sm_output = declare("u_sm", _FA_U_SM)
+
+    def sliding_variables(self, x, position_reference, attitude_reference):
+        """``(sigma (6), nu (6), a (6), b (6x6))`` of (6.30) at one sample (see the class doc)."""
+        from drake_hri.trajectories import RPY_D, W_D, WDOT_D
+        x = np.asarray(x, dtype=float)
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f"FullyActuatedAstcController.x_measured = {x}: non-finite entry")
+        ref = np.asarray(position_reference, dtype=float)
+        att = np.asarray(attitude_reference, dtype=float)
+        w = x[W_B]
+        a, b, R = self.regular_form.body_rate_form(x[RPY], w)
+        R_a = RollPitchYaw(att[RPY_D]).ToRotationMatrix().matrix()
+        e_p = x[P_W] - ref[P_D]
+        e_v = x[V_W] - ref[PDOT_D]
+        Rt_Ra = R.T @ R_a
+        S = R_a.T @ R - Rt_Ra
+        e_R = 0.5 * np.array([S[2, 1], S[0, 2], S[1, 0]])
+        w_a_B = Rt_Ra @ att[W_D]
+        e_w = w - w_a_B
+        E = 0.5 * (np.trace(Rt_Ra) * np.eye(3) - Rt_Ra)
+        sigma = np.concatenate([e_v + self._l_p * e_p, e_w + self._l_R * e_R])
+        nu = np.concatenate([ref[PDDOT_D] - self._l_p * e_v,
+                             -np.cross(w, w_a_B) + Rt_Ra @ att[WDOT_D] - self._l_R * (E @ e_w)])
+        return sigma, nu, a, b
+
+    def _update(self, context, discrete_state):
+        s = context.get_discrete_state(self._state_index).value()
+        sigma, nu, a, b = self.sliding_variables(
+            self.x_measured_input.Eval(context), self.position_reference_input.Eval(context),
+            self.attitude_reference_input.Eval(context))
+        w, v_next, alpha_next = self.law.step(sigma, s[_FA_V], s[_FA_ALPHA])
+        # b = diag(R / m, I^-1): its inverse is diag(m R^T, I).
+        b_inv = np.zeros((6, 6))
+        b_inv[:3, :3] = self.model.mass_kg * b[:3, :3].T * self.model.mass_kg
+        b_inv[3:, 3:] = self._I
+        u_ff = b_inv @ (nu - a)
+        u_sm = b_inv @ w
+        out = np.empty(_FA_STATE_SIZE)
+        out[_FA_WRENCH] = u_ff + u_sm
+        out[_FA_V] = v_next
+        out[_FA_ALPHA] = alpha_next
+        out[_FA_SIGMA] = sigma
+        out[_FA_U_FF] = u_ff
+        out[_FA_U_SM] = u_sm
+        discrete_state.get_mutable_vector(self._state_index).SetFromVector(out)
