@@ -1,0 +1,176 @@
+"""Chapter-6 scenario regression tests: the claims of sec 6.4.1 and 6.4.2 on the scenarios of ch6.yaml.
+
+Both scenarios run as ch6.yaml defines them, in two processes (the machine has 2 cores). Oracles are
+computed here from the configuration (the admittance driven by a first-order estimate of the applied
+step, (6.11) with (6.15)/(6.16)), never pasted from a run.
+"""
+
+import concurrent.futures
+import math
+
+import numpy as np
+import pytest
+
+from drake_hri import scenarios
+from drake_hri.scenarios import ch6
+
+K = 5.0  # observer gain K_h of table 6.1 (1/s)
+
+
+def _run(name):
+    r = scenarios.run(name)
+    keep = [k for k in r.logs if k.split("/")[1] in ("x", "position_deviation", "attitude_reference",
+                                                     "desired_attitude", "position_reference")]
+    return r.metrics, {k: r.logs[k] for k in keep}
+
+
+@pytest.fixture(scope="module")
+def runs():
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
+        hri, cmp = pool.map(_run, ["ch6_hri_fully_actuated", "ch6_fully_vs_underactuated"])
+    return {"hri": hri, "cmp": cmp}
+
+
+def _config(name):
+    return scenarios.load_config(scenarios.find(name))
+
+
+def admittance_oracle(magnitude, M, D, t_push, t_total, dt=1e-4):
+    """(e(t_push), e'(t_push), e(t_total) - e(t_push)) of M e'' + D e' = r, r' = K (A 1[t < t_push] - r),
+    from rest: the deviation of (6.15)/(6.16) driven by the observer's estimate (6.11) of a step."""
+    e = v = r = 0.0
+    out = None
+    n = int(round(t_total / dt))
+    for k in range(n + 1):
+        t = k * dt
+        if out is None and t >= t_push - 1e-12:
+            out = (e, v)
+        if k == n:
+            break
+        applied = magnitude if t < t_push else 0.0
+        # Exact updates of the first-order estimate; semi-implicit Euler of the mass-damper (dt = 0.1 ms).
+        r = applied + (r - applied) * math.exp(-K * dt)
+        v += dt * (r - D * v) / M
+        e += dt * v
+    return out[0], out[1], e - out[0]
+
+
+def _change(values, t, t0, t1):
+    return values[np.argmax(t >= t1)] - values[np.argmax(t >= t0)]
+
+
+def test_force_window_moves_position_reference_only(runs):
+    metrics, logs = runs["hri"]
+    cfg = _config("ch6_hri_fully_actuated")
+    step = cfg.interactions[0]
+    t = logs["hexarotor/x"].t
+    dev_p = logs["hexarotor/position_deviation"].values[:, :3]
+    dev_theta = logs["hexarotor/attitude_reference"].values[:, :3] - logs["hexarotor/desired_attitude"].values[:, :3]
+    F = float(np.linalg.norm(step.force_N))
+    e_push, _, _ = admittance_oracle(F, cfg.admittance_mass_kg, cfg.admittance_damping_Nspm,
+                                     step.t_end_s - step.t_start_s, step.t_end_s - step.t_start_s)
+    dp = np.linalg.norm(_change(dev_p, t, step.t_start_s, step.t_end_s))
+    # The attitude is constant during this window, so F_W = R F_B is constant and every component of the
+    # deviation follows the scalar oracle; 2 % covers the estimator's sampling (1 ms) and the 10 ms log.
+    assert dp == pytest.approx(e_push, rel=0.02)
+    assert metrics["force_delta_p_ref_m"] == pytest.approx(dp, rel=1e-6)
+    # "the reference orientation does not change": a spurious torque estimate of the observer's quadrature
+    # error only; 1e-3 rad is 0.2 % of the change one torque window produces (next test).
+    dtheta = np.abs(_change(dev_theta, t, step.t_start_s, step.t_end_s + 5.0)).max()
+    assert dtheta < 1e-3
+
+
+def test_torque_window_moves_orientation_reference_only(runs):
+    metrics, logs = runs["hri"]
+    cfg = _config("ch6_hri_fully_actuated")
+    force, torque = cfg.interactions[0], cfg.interactions[1]
+    t = logs["hexarotor/x"].t
+    dev_p = logs["hexarotor/position_deviation"].values[:, :3]
+    dev_theta = logs["hexarotor/attitude_reference"].values[:, :3] - logs["hexarotor/desired_attitude"].values[:, :3]
+    T_push = torque.t_end_s - torque.t_start_s
+    dtheta = _change(dev_theta, t, torque.t_start_s, torque.t_end_s)
+    for k, tau in enumerate(torque.torque_Nm):
+        expected, _, _ = admittance_oracle(tau, cfg.admittance_inertia_kgm2, cfg.admittance_damping_Nmsprad,
+                                           T_push, T_push)
+        assert dtheta[k] == pytest.approx(expected, rel=0.02)
+    # "the reference position remains unchanged": it only coasts on the velocity the force window left,
+    # decaying as exp(-D t / M) -- the oracle's drift from t_off(force) + gap to + T_push, +10 % and 2 mm.
+    F = float(np.linalg.norm(force.force_N))
+    gap = torque.t_start_s - force.t_end_s
+    _, _, drift_to_start = admittance_oracle(F, cfg.admittance_mass_kg, cfg.admittance_damping_Nspm,
+                                             force.t_end_s - force.t_start_s, force.t_end_s - force.t_start_s + gap)
+    _, _, drift_to_end = admittance_oracle(F, cfg.admittance_mass_kg, cfg.admittance_damping_Nspm,
+                                           force.t_end_s - force.t_start_s,
+                                           force.t_end_s - force.t_start_s + gap + T_push)
+    dp = np.linalg.norm(_change(dev_p, t, torque.t_start_s, torque.t_end_s))
+    assert dp < 1.1 * (drift_to_end - drift_to_start) + 2e-3
+    assert dp < 0.01 * metrics["force_delta_p_ref_m"]
+
+
+def test_both_window_moves_both_references(runs):
+    metrics, _ = runs["hri"]
+    assert metrics["both_delta_p_ref_m"] > 0.25 * metrics["force_delta_p_ref_m"]
+    assert metrics["both_delta_theta_ref_rad"] > 0.5 * metrics["torque_delta_theta_ref_rad"]
+
+
+def test_estimate_reaches_95_percent_and_converges_within_1s(runs):
+    metrics, logs = runs["hri"]
+    t = logs["hexarotor/x"].t
+    rates = logs["hexarotor/attitude_reference"].values[:, 3:6]
+    # (6.11) is a first-order lag of gain K: 95 % after ln(20) / K = 0.60 s (the thesis' "suddenly > 95 %"
+    # needs K >> 5; docs/deviations.md); + 2 estimator periods and one 10 ms log sample.
+    slack = 0.002 + 0.01
+    for w in ("force", "torque"):
+        assert metrics[f"{w}_estimate_t95_s"] <= math.log(20.0) / K + slack, w
+    # In the "both" window the body-fixed force turns with the vehicle (|w| up to w_max), which the estimate
+    # follows with a lag of about |w| |F| / K (a few % of each component): 95 % within the thesis' 1 s.
+    cfg = _config("ch6_hri_fully_actuated")
+    both = cfg.interactions[2]
+    inside = (t >= both.t_start_s) & (t < both.t_end_s)
+    w_max = np.linalg.norm(rates[inside], axis=1).max()
+    assert metrics["both_estimate_t95_s"] < 1.0
+    # After 1 s the lag leaves exp(-K) = 0.7 % of a constant step (+ the rotation lag in "both").
+    assert metrics["force_estimate_rel_error_after_1s"] < math.exp(-K) + 0.005
+    assert metrics["torque_estimate_rel_error_after_1s"] < math.exp(-K) + 0.005
+    assert metrics["both_estimate_rel_error_after_1s"] < math.exp(-K) + w_max / K + 0.005
+
+
+def test_tracking_errors_remain_limited(runs):
+    metrics, _ = runs["hri"]
+    # "the errors remain very limited" (no number printed): below 1 % of the 27 m the force window moves the
+    # reference, and below 10 % of the 0.5 rad one torque window turns it.
+    assert metrics["max_position_error_m"] < 0.01 * metrics["force_delta_p_ref_m"]
+    assert metrics["max_orientation_error_rad"] < 0.1 * metrics["torque_delta_theta_ref_rad"]
+
+
+def test_fully_actuated_attitude_stays_still_while_the_quadrotor_tilts(runs):
+    metrics, logs = runs["cmp"]
+    cfg = _config("ch6_fully_vs_underactuated")
+    step = cfg.interactions[0]
+    # Both references move the same way under the same force (same admittance, same observer).
+    assert metrics["quadrotor_force_delta_p_ref_m"] == pytest.approx(metrics["hexarotor_force_delta_p_ref_m"],
+                                                                     rel=0.02)
+    # Hexarotor: attitude held by a fully actuated vehicle (0.06 deg).
+    assert metrics["hexarotor_max_tilt_change_rad"] < 1e-3
+    # Quadrotor: to follow the reference it must itself produce the admittance's horizontal damping force
+    # D p_a' (the push is absorbed by M p_a'' = F_a, M = m), i.e. tilt by about atan(D |p_a'_h| / (m g)):
+    # roll for y, pitch for x. Require at least half of that from the reference velocity alone.
+    t = logs["quadrotor/x"].t
+    v_a = logs["quadrotor/position_reference"].values[:, 3:6]
+    win = (t >= step.t_start_s) & (t <= step.t_end_s + 5.0)
+    m, g, D = 1.0, 9.81, cfg.admittance_damping_Nspm
+    expected_roll = math.atan(D * np.abs(v_a[win, 1]).max() / (m * g))
+    expected_pitch = math.atan(D * np.abs(v_a[win, 0]).max() / (m * g))
+    assert metrics["quadrotor_max_roll_change_rad"] > 0.5 * expected_roll
+    assert metrics["quadrotor_max_pitch_change_rad"] > 0.5 * expected_pitch
+    assert metrics["quadrotor_max_tilt_change_rad"] > 100 * metrics["hexarotor_max_tilt_change_rad"]
+
+
+def test_window_names_and_config_validation():
+    steps = _config("ch6_hri_fully_actuated").interactions
+    assert ch6.window_names(steps) == ["force", "torque", "both"]
+    cfg = ch6.Ch6Config(observer_gain_per_s=-1.0)
+    with pytest.raises(ValueError, match="observer_gain_per_s"):
+        cfg.validate()
+    with pytest.raises(ValueError, match="damping"):
+        ch6.Ch6Config(admittance_damping_Nmsprad=-1.0).validate()
