@@ -383,6 +383,8 @@ def loop_metrics(logs, config: Ch6Config, name: str, *, fully_actuated: bool) ->
         reached = np.all(ratio >= 0.95, axis=1)
         m[f"{wname}_estimate_t95_s"] = float(t[inside][np.argmax(reached)] - t_on) if reached.any() else math.inf
         late = t[inside] >= t_on + 1.0
+        if not np.any(late):
+            continue
         norm = np.linalg.norm(ref[late][:, cols], axis=1)
         err = np.linalg.norm(est[inside][late][:, cols] - ref[late][:, cols], axis=1)
         m[f"{wname}_estimate_rel_error_after_1s"] = float(np.max(err / norm))
