@@ -30,11 +30,14 @@ Metrics (times in s, angles in rad, forces in N, torques in N m):
   (p_a - p_d, Theta_a - Theta_d) over the window; ``<w>_max_position_error_m``,
   ``<w>_max_orientation_error_rad``: tracking errors (|p - p_a|, angle of R_a^T R) in the window;
 * ``max_position_error_m``, ``max_orientation_error_rad``, ``rms_...`` over the whole run after the
-  first second, ``saturated_fraction``;
-* comparison only: ``hexarotor_max_tilt_change_rad`` / ``quadrotor_max_tilt_change_rad`` -- max over the
-  force window and the 5 s after it of max(|roll - roll(t_on)|, |pitch - pitch(t_on)|), and
-  ``<vehicle>_max_roll_change_rad``, ``<vehicle>_max_pitch_change_rad``,
-  ``<vehicle>_delta_p_ref_m``; ``real_time_factor``.
+  first second, ``saturated_fraction``; ``rotor_command_min``, ``rotor_command_max_over_u_max`` and
+  ``outside_physical_bounds_fraction`` (fraction of samples with some u < 0 or u > u_max of the real
+  rotors, whatever bounds are flown: see ``Ch6Config.lift_rotor_bounds``);
+* comparison: every metric above prefixed ``hexarotor_`` / ``quadrotor_`` (the quadrotor's orientation
+  error is against its reference roll = pitch = 0, i.e. its tilt), and ``<vehicle>_max_roll_change_rad``,
+  ``<vehicle>_max_pitch_change_rad``, ``<vehicle>_max_tilt_change_rad`` -- max over the interaction
+  windows and the 5 s after them of |roll - roll(t_on)|, |pitch - pitch(t_on)| and the larger of the two;
+* ``real_time_factor``.
 """
 
 from __future__ import annotations
