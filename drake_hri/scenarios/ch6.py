@@ -443,6 +443,11 @@ def comparison_figure(logs, names, title: str):
         x = logs[f"{name}/x"].values
         plot_series(axes[row, 0], t, x[:, P_W], labels=["x", "y", "z"], ylabel=f"{name} p [m]")
         plot_series(axes[row, 1], t, x[:, RPY], labels=["roll", "pitch", "yaw"], ylabel=f"{name} Theta [rad]")
+    # One attitude scale for all vehicles, so that a still attitude looks still (as in Fig. 6.7).
+    low = min(ax.get_ylim()[0] for ax in axes[:, 1])
+    high = max(ax.get_ylim()[1] for ax in axes[:, 1])
+    for ax in axes[:, 1]:
+        ax.set_ylim(low, high)
     return fig
 
 
