@@ -1,7 +1,6 @@
 """Fully actuated ASTC of chapter 6 (6.17)-(6.35): regular form vs Drake and finite differences, the
 super-twisting step against its defining equations, the feedforward's sigma' = 0, validation."""
 
-import dataclasses
 import math
 
 import numpy as np
@@ -185,7 +184,7 @@ def test_feedforward_makes_sigma_stationary_on_the_nominal_model():
         angle = np.linalg.norm(phi)
         K = hat(phi / angle) if angle > 0 else np.zeros((3, 3))
         Rs = R @ (np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K)
-        y[RPY] = RollPitchYaw(Rs).vector() if False else _rpy(Rs)
+        y[RPY] = _rpy(Rs)
         y[W_B] = x[W_B] + s * acc[3:]
         return ctrl.sliding_variables(y, ref.position(t + s).reshape(-1), ref.attitude(t + s).reshape(-1))[0]
 
@@ -210,7 +209,7 @@ def test_negative_control_wrong_feedforward_is_detected():
 
 def test_bad_model_and_state_are_refused():
     with pytest.raises(ValueError, match="FullyActuatedAstcParams"):
-        FullyActuatedAstcController(PARAMS, dataclasses.replace)  # not a params object
+        FullyActuatedAstcController(PARAMS, object())  # not a params object
     ctrl, ctx, ref = _controller_context()
     x = _state()
     x[0] = math.nan
