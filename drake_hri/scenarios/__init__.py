@@ -203,16 +203,14 @@ def run(name_or_path: str, out_dir=None, *, meshcat=None, overrides_yaml: str = 
     """
     entry = find(name_or_path)
     config = load_config(entry, overrides_yaml, **overrides)
-    own_meshcat = None
     if meshcat is None and out_dir is not None:
         from drake_hri.viz import StartMeshcat
-        own_meshcat = meshcat = StartMeshcat()
+        meshcat = StartMeshcat()
     result = builders()[entry.builder].run(config, meshcat)
     result.name = entry.name
     result.meshcat = meshcat
     if out_dir is not None:
         write_outputs(result, out_dir, meshcat=meshcat)
-    del own_meshcat
     return result
 
 
