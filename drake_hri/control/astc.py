@@ -324,6 +324,23 @@ def wrap_angle(angle):
     return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
+def _declare_published_state(system, initial, period_s, update, **blocks):
+    """Declares one discrete state group updated every ``period_s`` by ``update`` and an output port per
+    named block that copies it (no direct feedthrough). Returns (state index, ports in ``blocks`` order)."""
+    index = system.DeclareDiscreteState(initial)
+    system.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, update)
+    ticket = {system.discrete_state_ticket(index)}
+    ports = []
+    for name, block in blocks.items():
+        size = len(range(len(initial))[block])
+        ports.append(system.DeclareVectorOutputPort(
+            name, BasicVector(size),
+            lambda context, out, block=block: out.SetFromVector(
+                context.get_discrete_state(index).value()[block]),
+            prerequisites_of_calc=ticket))
+    return index, ports
+
+
 # Layout of the controller's discrete state (one group, so the update writes it once).
 _RHO = 0            # thrust rho [N]               (dynamic extension, 4.12)
 _TAU = slice(1, 4)  # body torque tau_B [N m]
@@ -414,23 +431,11 @@ class AdaptiveSuperTwistingController(LeafSystem):
         initial = np.zeros(_STATE_SIZE)
         initial[_RHO] = model.weight_N
         initial[_ALPHA] = self.law.initial_alpha()
-        self._state_index = self.DeclareDiscreteState(initial)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._T_e, 0.0, self._update)
-        ticket = {self.discrete_state_ticket(self._state_index)}
-
-        def declare(name, block):
-            size = len(range(_STATE_SIZE)[block])
-            return self.DeclareVectorOutputPort(
-                name, BasicVector(size),
-                lambda context, out: out.SetFromVector(
-                    context.get_discrete_state(self._state_index).value()[block]),
-                prerequisites_of_calc=ticket)
-
-        self.wrench_cmd_output = declare("wrench_cmd", slice(0, 4))
-        self.sigma_output = declare("sigma", _SIGMA)
-        self.alpha_output = declare("alpha", _ALPHA)
-        self.u_ff_output = declare("u_ff", _U_FF)
-        self.u_sm_output = declare("u_sm", _U_SM)
+        self._state_index, ports = _declare_published_state(
+            self, initial, self._T_e, self._update,
+            wrench_cmd=slice(0, 4), sigma=_SIGMA, alpha=_ALPHA, u_ff=_U_FF, u_sm=_U_SM)
+        (self.wrench_cmd_output, self.sigma_output, self.alpha_output, self.u_ff_output,
+         self.u_sm_output) = ports
 
     def set_initial_thrust(self, context, rho_N: float, zeta_Nps: float = 0.0) -> None:
         """Sets rho and zeta of the dynamic extension in this system's context."""
@@ -694,23 +699,11 @@ class FullyActuatedAstcController(LeafSystem):
         initial = np.zeros(_FA_STATE_SIZE)
         initial[2] = model.weight_N
         initial[_FA_ALPHA] = self.law.initial_alpha()
-        self._state_index = self.DeclareDiscreteState(initial)
-        self.DeclarePeriodicDiscreteUpdateEvent(self.sampling_time_s, 0.0, self._update)
-        ticket = {self.discrete_state_ticket(self._state_index)}
-
-        def declare(name, block):
-            size = len(range(_FA_STATE_SIZE)[block])
-            return self.DeclareVectorOutputPort(
-                name, BasicVector(size),
-                lambda context, out: out.SetFromVector(
-                    context.get_discrete_state(self._state_index).value()[block]),
-                prerequisites_of_calc=ticket)
-
-        self.wrench_cmd_output = declare("wrench_cmd", _FA_WRENCH)
-        self.sigma_output = declare("sigma", _FA_SIGMA)
-        self.alpha_output = declare("alpha", _FA_ALPHA)
-        self.u_ff_output = declare("u_ff", _FA_U_FF)
-        self.u_sm_output = declare("u_sm", _FA_U_SM)
+        self._state_index, ports = _declare_published_state(
+            self, initial, self.sampling_time_s, self._update,
+            wrench_cmd=_FA_WRENCH, sigma=_FA_SIGMA, alpha=_FA_ALPHA, u_ff=_FA_U_FF, u_sm=_FA_U_SM)
+        (self.wrench_cmd_output, self.sigma_output, self.alpha_output, self.u_ff_output,
+         self.u_sm_output) = ports
 
     def sliding_variables(self, x, position_reference, attitude_reference):
         """``(sigma (6), nu (6), a (6), b (6x6))`` of (6.30) at one sample (see the class doc)."""
