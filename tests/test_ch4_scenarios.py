@@ -98,22 +98,44 @@ def test_stc_chatters_at_least_three_times_more(comparison):
 def test_every_metric_appears_for_both_controllers(comparison):
     keys = set(comparison.metrics)
     base = {"rms_position_error_m", "max_position_error_m", "yaw_rms_error_rad", "chattering_index",
-            "alpha_peak_x", "alpha_peak_y", "alpha_peak_z", "alpha_peak_psi"}
+            "alpha_peak_x", "alpha_peak_y", "alpha_peak_z", "alpha_peak_psi", "position_error_hf_rms_m"}
     for name in ("astc", "stc"):
         assert {f"{k}_{name}" for k in base} <= keys
     assert set(comparison.figures) >= {"inputs_astc_vs_stc", "errors_astc_vs_stc"}
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "Thesis claim (fig 4.6) not reproducible in this model at any noise level (docs/deviations.md, chapter "
-    "4): the RMS error after the transient is set by the responses to the force steps, which the STC's "
-    "fixed alpha = 20 rejects sooner than the ASTC's alpha adapting at 126/s from its noise-driven rest "
-    "median|sigma|/(4 T_e); the STC's chattering does not reach the position (4 integrations away). Raising "
-    "the noise raises that rest: the RMS order flips only once it exceeds ~15, where the STC no longer "
-    "chatters 3x more (ratio 1.2-1.4). Default noise: RMS STC 0.039 m vs ASTC 0.046 m."))
-def test_stc_tracking_error_is_not_smaller(comparison):
+def test_astc_tracking_error_within_a_quarter_of_the_stc(comparison):
+    """Sec 4.4.3 as the model supports it (docs/deviations.md, chapter 4): the RMS errors over [6, 30] s are
+    set by the responses to the force steps, which both controllers reject; the ASTC's is within 25 % of
+    the STC's (the thesis' "the STC's error is not smaller" cannot hold together with the chattering)."""
     m = comparison.metrics
-    assert m["rms_position_error_m_stc"] >= m["rms_position_error_m_astc"]
+    assert abs(m["rms_position_error_m_astc"] / m["rms_position_error_m_stc"] - 1.0) <= 0.25
+
+
+def test_high_frequency_tracking_error_is_reported_for_both(comparison):
+    """The "noisy tracking" of sec 4.4.3 as a number for each controller, whatever it shows: finite, and
+    (being the part above ~30 Hz of e_p) far below the RMS error the force steps leave."""
+    m = comparison.metrics
+    for name in ("astc", "stc"):
+        hf = m[f"position_error_hf_rms_m_{name}"]
+        assert np.isfinite(hf) and 0.0 < hf < 0.01 * m[f"rms_position_error_m_{name}"]
+
+
+def test_high_frequency_part_of_known_signals():
+    """A cubic has no high-frequency part (the quadratic fit on a symmetric window is exact for it); a
+    250 Hz sinusoid, 12.5 periods per 50 ms window, passes (RMS within 5 %); 5 Hz is removed (< 1 %)."""
+    t = np.arange(0.0, 1.0, 1e-3)
+    cubic = 1.0 + 2.0 * t - 3.0 * t ** 2 + 0.5 * t ** 3
+    fast = 0.01 * np.sin(2 * np.pi * 250.0 * t)
+    slow = np.sin(2 * np.pi * 5.0 * t)
+    hf = ch4.high_frequency_part(np.column_stack([cubic, fast, slow]), 51)
+    assert hf.shape == (len(t) - 50, 3)
+    assert np.max(np.abs(hf[:, 0])) < 1e-12
+    assert np.sqrt(np.mean(hf[:, 1] ** 2)) == pytest.approx(0.01 / np.sqrt(2.0), rel=0.05)
+    assert np.sqrt(np.mean(hf[:, 2] ** 2)) < 0.01 / np.sqrt(2.0)
+    for bad in (4, 50, 2.0):
+        with pytest.raises(ValueError, match="span_samples"):
+            ch4.high_frequency_part(np.zeros((100, 1)), bad)
 
 
 def test_chattering_index_of_a_known_signal():

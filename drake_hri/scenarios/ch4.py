@@ -27,6 +27,12 @@ plant state against the reference, sampled every ``log_period_s``):
 * ``alpha_peak_<axis>`` (x, y, z, psi): max of the super-twisting gain alpha over W;
   ``alpha_baseline_<axis>``: its median over [transient_s, first force step) (the noise-driven level).
 * ``max_tilt_deg``: max over W of |roll| and |pitch| (the thesis' trajectory reaches about 20 deg).
+* ``position_error_hf_rms_m``: RMS over W of the norm of the high-frequency part of e_p = p - p_d (the
+  "noisy tracking" of sec 4.4.3): e_p sampled every T_e minus its Savitzky-Golay smoothing (least-squares
+  quadratic over a centred window of ``HF_WINDOW_S`` = 50 ms, 51 samples; the smoothing's gain is 0.98
+  at 10 Hz, 0.5 at 25 Hz and below 0.21 in magnitude from 30 Hz up). The motion (the sinusoid, the
+  force-step responses, below a few Hz) is removed; what the chattering leaves in the position above
+  about 30 Hz remains (:func:`high_frequency_part`). The window drops the half-span at each end of W.
 * ``real_time_factor``: simulated over wall-clock time.
 """
 
@@ -55,6 +61,8 @@ from drake_hri.viz import AXIS_COLORS, AddMeshcatVisualizer, figure, plot_series
 
 STATE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw", "xdot", "ydot", "zdot", "p", "q", "r")
 CHANNELS = ("x", "y", "z", "psi")
+#: Span of the centred smoothing window that defines the high-frequency part of e_p [s].
+HF_WINDOW_S = 0.05
 REFERENCE_KINDS = ("sinusoid", "hover")
 
 
@@ -242,6 +250,11 @@ def simulate_closed_loop(config: Ch4Config, controller_params: AstcParams, meshc
             builder, source.GetOutputPort("attitude_reference"), unit="rad, s",
             labels=[f"{d}{a}_d" for d in ("", "rate_", "acc_", "w_", "wdot_") for a in ("roll", "pitch", "yaw")],
             period_s=period),
+        # p and p_d at every controller sample, for the high-frequency part of e_p.
+        "x_fast": log_port(builder, quad.state_output, labels=STATE_LABELS, unit="SI", period_s=T_e),
+        "position_reference_fast": log_port(
+            builder, source.GetOutputPort("position_reference"), unit="m, s",
+            labels=[f"{d}{a}_d" for d in ("", "v", "a", "j", "s") for a in "xyz"], period_s=T_e),
         "wrench_cmd": log_port(builder, ctrl.wrench_cmd_output, labels=("rho", "tau_x", "tau_y", "tau_z"),
                                unit="N, N m", period_s=T_e),
         "sigma": log_port(builder, ctrl.sigma_output, labels=[f"sigma_{c}" for c in CHANNELS],
@@ -278,9 +291,43 @@ def simulate_closed_loop(config: Ch4Config, controller_params: AstcParams, meshc
     return ClosedLoopRun(logs=logs, metrics=metrics, real_time_factor=sim.real_time_factor)
 
 
-def position_error(logs) -> np.ndarray:
-    """(N, 3) p - p_d [m] at the log samples."""
-    return logs["x"].values[:, P_W] - logs["position_reference"].values[:, 0:3]
+def position_error(logs, fast: bool = False) -> np.ndarray:
+    """(N, 3) p - p_d [m] at the log samples (``fast``: at every controller sample)."""
+    suffix = "_fast" if fast else ""
+    return logs["x" + suffix].values[:, P_W] - logs["position_reference" + suffix].values[:, 0:3]
+
+
+def high_frequency_part(values, span_samples: int) -> np.ndarray:
+    """``values`` minus its Savitzky-Golay smoothing (least-squares quadratic over ``span_samples``, odd).
+
+    ``values`` (N, m) are uniformly sampled; the result (N - span + 1, m) is aligned with
+    ``values[h:N - h]``, h = span // 2 (no padding at the ends). A quadratic fit is exact for every
+    polynomial of degree <= 3 on a symmetric window, so the residual of a slow signal is of order
+    h^4 times its fourth derivative, and a component whose period is much shorter than the span passes
+    almost whole."""
+    if not (isinstance(span_samples, (int, np.integer)) and span_samples >= 5 and span_samples % 2 == 1):
+        raise ValueError(f"high_frequency_part span_samples = {span_samples!r}: must be an odd integer >= 5")
+    values = np.asarray(values, dtype=float)
+    values = values.reshape(len(values), -1)
+    if len(values) < span_samples:
+        raise ValueError(f"high_frequency_part: {len(values)} samples, fewer than span_samples = "
+                         f"{span_samples}")
+    h = span_samples // 2
+    offsets = np.arange(-h, h + 1, dtype=float)
+    kernel = np.linalg.pinv(np.vander(offsets, 3, increasing=True))[0]  # the fit's value at offset 0
+    windows = np.lib.stride_tricks.sliding_window_view(values, span_samples, axis=0)  # (N - 2h, m, span)
+    return values[h:len(values) - h] - windows @ kernel
+
+
+def position_error_hf_rms(logs, t0: float, t1: float, period_s: float) -> float:
+    """RMS over [t0, t1] of |high-frequency part of e_p| (module doc), e_p sampled every ``period_s``."""
+    t = logs["x_fast"].t
+    span = 2 * int(round(HF_WINDOW_S / (2.0 * period_s))) + 1
+    hf = np.linalg.norm(high_frequency_part(position_error(logs, fast=True), span), axis=1)
+    h = span // 2
+    t_hf = t[h:len(t) - h]
+    inside = (t_hf >= t0) & (t_hf <= t1)
+    return float(np.sqrt(np.mean(hf[inside] ** 2)))
 
 
 def yaw_error(logs) -> np.ndarray:
@@ -312,6 +359,8 @@ def evaluate_metrics(logs, config: Ch4Config, plant_params: MultirotorParams) ->
         "chattering_index": chattering_index(logs["wrench_cmd"], plant_params, config.transient_s,
                                              config.duration_s),
         "max_tilt_deg": float(np.degrees(np.max(tilt))),
+        "position_error_hf_rms_m": position_error_hf_rms(logs, config.transient_s, config.duration_s,
+                                                          config.astc.sampling_time_s),
     }
     alpha = logs["alpha"]
     first_step = min([s.t_start_s for s in config.force_steps], default=config.duration_s)
