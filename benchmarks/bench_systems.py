@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Microseconds per discrete update of each thesis system, on a context with fixed inputs.
+
+    python benchmarks/bench_systems.py [--calls N] [--repeats K] [SYSTEM ...]
+
+Each system gets a default context whose input ports are FixValue'd to a plausible flight sample (near
+hover, small attitude, rate and tracking errors, a 2 N external force), then
+``system.EvalUniquePeriodicDiscreteUpdate(context)`` (the periodic update the Simulator runs, computed
+into the context's cache) runs ``--calls`` times per repeat, each after ``context.SetTime`` moved the time
+on so that the cached result is stale;
+the printed number is the median over ``--repeats`` repeats of the mean time per call. ``framework`` is a
+LeafSystem whose update copies one input into its state: Drake's own cost of one update, included in
+every other row. Fixed inputs are cached, so this measures the update itself, not the systems upstream.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuatedAstcController
+from drake_hri.control.feedback_linearization import FeedbackLinearizationController
+from drake_hri.control.geometric import GeometricController
+from drake_hri.control.near_hover import NearHoverController
+from drake_hri.observers import MomentumObserver, MomentumObserverParams
+from drake_hri.params import MultirotorParams
+from drake_hri.sensors import ContactSensorLayout
+from drake_hri.splitter import WrenchSplitter
+
+#: A flight sample: [p, rpy, pdot, w_B].
+X = np.array([0.1, -0.05, 1.02, 0.03, -0.02, 0.3, 0.2, -0.1, 0.05, 0.1, -0.2, 0.05])
+
+
+def _reference(rpy=(0.0, 0.0, 0.25)):
+    """(position_reference (15), attitude_reference (15)) with nonzero derivatives."""
+    position = np.array([0.0, 0.0, 1.0, 0.3, 0.0, 0.0, 0.0, 0.2, 0.0, -0.1, 0.0, 0.0, 0.0, -0.05, 0.0])
+    attitude = np.zeros(15)
+    attitude[0:3] = rpy
+    attitude[3:6] = (0.0, 0.0, 0.1)
+    attitude[9:12] = (0.0, 0.0, 0.1)
+    return position, attitude
+
+
+class _Copy(LeafSystem):
+    """The framework's cost: one periodic update copying a 12-vector input into the state."""
+
+    def __init__(self):
+        super().__init__()
+        self.u = self.DeclareVectorInputPort("u", 12)
+        self._state = self.DeclareDiscreteState(12)
+        self.DeclarePeriodicDiscreteUpdateEvent(1e-3, 0.0, self._update)
+
+    def _update(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._state).SetFromVector(self.u.Eval(context))
+
+
+def _fixed(system, values: dict, warm: bool = False):
+    """(system, context) with every input FixValue'd; ``warm`` advances the state by three updates (the
+    geometric controller's and the observer's memories fill)."""
+    context = system.CreateDefaultContext()
+    for name, value in values.items():
+        system.GetInputPort(name).FixValue(context, np.asarray(value, dtype=float))
+    if warm:
+        for k in range(3):
+            context.SetTime(k * 1e-3)
+            context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    return system, context
+
+
+def cases():
+    """(name, factory of (system, context)) of every benchmarked system."""
+    quad = MultirotorParams.thesis_table_3_1()
+    hexa = MultirotorParams.thesis_table_6_1()
+    position, attitude = _reference()
+    wrench = np.array([2.0, -1.0, 0.3, 0.01, -0.02, 0.005])
+    rows = [
+        ("framework", lambda: _fixed(_Copy(), {"u": X})),
+        ("geometric", lambda: _fixed(GeometricController(quad), {
+            "position_reference": position, "attitude_reference": attitude, "x_measured": X,
+            "wrench_dis_B": wrench}, warm=True)),
+        ("feedback_linearization", lambda: _fixed(FeedbackLinearizationController(hexa), {
+            "x": X, "position_reference": position, "attitude_reference": attitude})),
+        ("near_hover", lambda: _fixed(NearHoverController(MultirotorParams.thesis_table_2_1()), {
+            "x_measured": X, "position_reference": position, "attitude_reference": attitude,
+            "wrench_ext_H": wrench})),
+        ("astc", lambda: _fixed(AdaptiveSuperTwistingController(MultirotorParams.thesis_table_4_1()), {
+            "x_measured": X, "pddot_measured_W": [0.1, -0.2, 0.05], "position_reference": position,
+            "attitude_reference": attitude})),
+        ("astc_fully_actuated", lambda: _fixed(FullyActuatedAstcController(hexa), {
+            "x_measured": X, "position_reference": position, "attitude_reference": attitude})),
+        ("observer", lambda: _fixed(MomentumObserver(quad, MomentumObserverParams(period_s=1e-3)), {
+            "x_measured": X, "produced_wrench_B": [0.0, 0.0, quad.weight_N, 0.01, 0.0, 0.0]}, warm=True)),
+    ]
+    layout = ContactSensorLayout.ring(num_sensors=8)
+    for active in (0, 1, 2, 8):
+        buttons = np.zeros(8)
+        buttons[:active] = 1.0
+        rows.append((f"splitter_{active}_active", lambda buttons=buttons: _fixed(WrenchSplitter(layout), {
+            "wrench_ext_B": wrench, "buttons": buttons, "x_measured": X}, warm=True)))
+    return rows
+
+
+def measure(system, context, calls: int, repeats: int) -> float:
+    """Median over ``repeats`` of the mean microseconds per update over ``calls`` updates."""
+    t = context.get_time()
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            t += 1e-3
+            context.SetTime(t)  # a new time invalidates the cached update, so the next Eval recomputes it
+            system.EvalUniquePeriodicDiscreteUpdate(context)
+        samples.append((time.perf_counter() - t0) / calls * 1e6)
+    return float(np.median(samples))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("systems", nargs="*", help="names to run (default: all)")
+    parser.add_argument("--calls", type=int, default=500)
+    parser.add_argument("--repeats", type=int, default=15)
+    args = parser.parse_args(argv)
+    print(f"{'system':28s} {'us/update':>10s}")
+    for name, make in cases():
+        if args.systems and name not in args.systems:
+            continue
+        system, context = make()
+        us = measure(system, context, args.calls, args.repeats)
+        print(f"{name:28s} {us:10.1f}" if math.isfinite(us) else f"{name:28s} failed", flush=True)
+
+
+if __name__ == "__main__":
+    main()
