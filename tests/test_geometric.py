@@ -137,13 +137,15 @@ def test_table_3_1_gains_need_the_desired_angular_velocity(monkeypatch):
     about hover a pair of poles at +0.68 +- 3.40j 1/s), so a 0.1 m offset grows instead of decaying."""
     import drake_hri.control.geometric as geometric
 
-    exact = geometric.desired_attitude
+    exact = geometric._desired_frame
 
     def without_rates(*args):
-        R, _, _ = exact(*args)
-        return R, np.zeros(3), np.zeros(3)
+        b1, b2, b3, _, _ = exact(*args)
+        return b1, b2, b3, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
 
-    monkeypatch.setattr(geometric, "desired_attitude", without_rates)
+    # The compiled tick cannot call a Python function: run its Python original, which looks the frame up.
+    monkeypatch.setattr(geometric, "_desired_frame", without_rates)
+    monkeypatch.setattr(geometric, "_step", geometric._step.py_func)
     diagram, vehicle, simulator = hover_loop(HoverReference([0.0, 0.0, 1.0]), [0.1, 0.0, 1.0])
     peak = 0.0
     for t in np.arange(0.5, 6.01, 0.5):

@@ -25,19 +25,17 @@ are stable (slowest oscillatory pair -1.7 +- 4.0j); see docs/deviations.md.
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 
 import numpy as np
-from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from drake_hri.params import MultirotorParams
-from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
-from drake_hri.so3 import angular_velocity_error, attitude_error, hat
+from drake_hri.plant import STATE_SIZE
+from drake_hri.systems_util import declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDDOT_D, YAWDOT_D
 from drake_hri.validation import positive
-
-_E3 = np.array([0.0, 0.0, 1.0])
 
 
 @dataclasses.dataclass
@@ -76,51 +74,159 @@ class GeometricControllerParams:
                                  f"values {'>= 0' if allow_zero else '> 0'}")
 
 
+@kernel
 def _cross(a, b):
-    """a x b for 3-vectors (numpy.cross costs ~30x more for this size)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    """a x b for 3-tuples."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
+@kernel
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@kernel
 def _normalized_derivatives(v, v1, v2):
-    """u = v/|v| and its first two time derivatives from v and its derivatives."""
-    n = np.linalg.norm(v)
-    u = v / n
-    n1 = u @ v1
-    u1 = (v1 - u * n1) / n
-    n2 = u1 @ v1 + u @ v2
-    u2 = (v2 - 2.0 * u1 * n1 - u * n2) / n
+    """u = v/|v| and its first two time derivatives from v and its derivatives (3-tuples)."""
+    n = math.sqrt(_dot(v, v))
+    u = (v[0] / n, v[1] / n, v[2] / n)
+    n1 = _dot(u, v1)
+    u1 = ((v1[0] - u[0] * n1) / n, (v1[1] - u[1] * n1) / n, (v1[2] - u[2] * n1) / n)
+    n2 = _dot(u1, v1) + _dot(u, v2)
+    u2 = ((v2[0] - 2.0 * u1[0] * n1 - u[0] * n2) / n, (v2[1] - 2.0 * u1[1] * n1 - u[1] * n2) / n,
+          (v2[2] - 2.0 * u1[2] * n1 - u[2] * n2) / n)
     return u, u1, u2
+
+
+@kernel
+def _desired_frame(F, F1, F2, psi, psi1, psi2):
+    """(b1, b2, b3, w_d, wdot_d): the columns of R_d and its rates (in D), (3.23)-(3.24), all 3-tuples.
+
+    With R_d = [b1 b2 b3], (R_d^T R_d')_ij = b_i . b_j' and (R_d^T R_d'')_ij = b_i . b_j''; w_d is the vee
+    of the skew part of the first, wdot_d of the second (R^T R'' = [w]^2 + [wdot]^, [w]^2 symmetric)."""
+    b3, b3_1, b3_2 = _normalized_derivatives(F, F1, F2)
+    c, s = math.cos(psi), math.sin(psi)
+    xc = (c, s, 0.0)
+    xc1 = (-s * psi1, c * psi1, 0.0)
+    xc2 = (-s * psi2 - psi1 * psi1 * c, c * psi2 - psi1 * psi1 * s, 0.0)
+    v = _cross(b3, xc)
+    p, q = _cross(b3_1, xc), _cross(b3, xc1)
+    v1 = (p[0] + q[0], p[1] + q[1], p[2] + q[2])
+    p, q, r = _cross(b3_2, xc), _cross(b3_1, xc1), _cross(b3, xc2)
+    v2 = (p[0] + 2.0 * q[0] + r[0], p[1] + 2.0 * q[1] + r[1], p[2] + 2.0 * q[2] + r[2])
+    b2, b2_1, b2_2 = _normalized_derivatives(v, v1, v2)
+    b1 = _cross(b2, b3)
+    p, q = _cross(b2_1, b3), _cross(b2, b3_1)
+    b1_1 = (p[0] + q[0], p[1] + q[1], p[2] + q[2])
+    p, q, r = _cross(b2_2, b3), _cross(b2_1, b3_1), _cross(b2, b3_2)
+    b1_2 = (p[0] + 2.0 * q[0] + r[0], p[1] + 2.0 * q[1] + r[1], p[2] + 2.0 * q[2] + r[2])
+    w = (0.5 * (_dot(b3, b2_1) - _dot(b2, b3_1)), 0.5 * (_dot(b1, b3_1) - _dot(b3, b1_1)),
+         0.5 * (_dot(b2, b1_1) - _dot(b1, b2_1)))
+    wdot = (0.5 * (_dot(b3, b2_2) - _dot(b2, b3_2)), 0.5 * (_dot(b1, b3_2) - _dot(b3, b1_2)),
+            0.5 * (_dot(b2, b1_2) - _dot(b1, b2_2)))
+    return b1, b2, b3, w, wdot
 
 
 def desired_attitude(F, F1, F2, psi, psi1, psi2):
     """(R_d (3x3), w_d (3, in D), wdot_d (3, in D)) from the force direction F (and its derivatives) and
     the heading psi_d (and its derivatives), (3.23)-(3.24)."""
-    b3, b3_1, b3_2 = _normalized_derivatives(F, F1, F2)
-    c, s = np.cos(psi), np.sin(psi)
-    xc = np.array([c, s, 0.0])
-    xc1 = psi1 * np.array([-s, c, 0.0])
-    xc2 = psi2 * np.array([-s, c, 0.0]) - psi1 ** 2 * xc
-    v = _cross(b3, xc)
-    v1 = _cross(b3_1, xc) + _cross(b3, xc1)
-    v2 = _cross(b3_2, xc) + 2.0 * _cross(b3_1, xc1) + _cross(b3, xc2)
-    b2, b2_1, b2_2 = _normalized_derivatives(v, v1, v2)
-    b1 = _cross(b2, b3)
-    b1_1 = _cross(b2_1, b3) + _cross(b2, b3_1)
-    b1_2 = _cross(b2_2, b3) + 2.0 * _cross(b2_1, b3_1) + _cross(b2, b3_2)
-    R = np.column_stack([b1, b2, b3])
-    R1 = np.column_stack([b1_1, b2_1, b3_1])
-    R2 = np.column_stack([b1_2, b2_2, b3_2])
-    W = R.T @ R1
-    w = 0.5 * np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]])
-    A = R.T @ R2 - hat(w) @ hat(w)  # R^T R'' = [w]^2 + [wdot]^
-    wdot = 0.5 * np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
-    return R, w, wdot
+    b1, b2, b3, w, wdot = _desired_frame(tuple(map(float, F)), tuple(map(float, F1)), tuple(map(float, F2)),
+                                         float(psi), float(psi1), float(psi2))
+    return np.column_stack([b1, b2, b3]), np.array(w), np.array(wdot)
 
 
 # Discrete state layout.
 _WRENCH, _RPY_D, _F_C = slice(0, 4), slice(4, 7), slice(7, 10)
 _INT_P, _INT_R, _V_PREV, _STARTED = slice(10, 13), slice(13, 16), slice(16, 19), 19
 _STATE_SIZE = 20
+# Layout of the kernel's parameter vector.
+_P_T, _P_M, _P_G, _P_KP, _P_KD, _P_KI, _P_KR, _P_KW, _P_KIR, _P_I = 0, 1, 2, 3, 6, 9, 12, 15, 18, 21
+_PARAMS_SIZE = 30
+
+
+@kernel
+def _force_axis(i, x, ref, s, k, started, dis_W_i, out):
+    """Axis i of F_c - m g e3 (3.22) and of its first two derivatives; writes int e_p into ``out``."""
+    T, m = k[_P_T], k[_P_M]
+    v, a_a = x[6 + i], ref[6 + i]
+    a = (v - s[16 + i]) / T if started else a_a  # vehicle acceleration from two measurements
+    e_p = x[i] - ref[i]
+    e_v = v - ref[3 + i]
+    int_p = s[10 + i] + e_p * T
+    out[10 + i] = int_p
+    Kp, Kd, Ki = k[_P_KP + i], k[_P_KD + i], k[_P_KI + i]
+    F = m * a_a - Kd * e_v - Kp * e_p - Ki * int_p - dis_W_i
+    F1 = m * ref[9 + i] - Kd * (a - a_a) - Kp * e_v - Ki * e_p
+    F2 = m * ref[12 + i] - Kp * (a - a_a) - Ki * e_v
+    return F, F1, F2
+
+
+@kernel
+def _step(x, ref, att, dis, s, k, out):
+    """One period of (3.22)-(3.27): writes the next state (the layout above) into ``out``; returns False
+    (and writes nothing) when x, ref or dis has a non-finite entry."""
+    total = 0.0
+    for i in range(12):
+        total += x[i]
+    for i in range(15):
+        total += ref[i]
+    for i in range(6):
+        total += dis[i]
+    if not math.isfinite(total):
+        return False
+    T, m, g = k[_P_T], k[_P_M], k[_P_G]
+    cr, sr = math.cos(x[3]), math.sin(x[3])
+    cp, sp = math.cos(x[4]), math.sin(x[4])
+    cy, sy = math.cos(x[5]), math.sin(x[5])
+    # Columns of R_WB = Rz(psi) Ry(theta) Rx(phi) (2.2).
+    r1 = (cy * cp, sy * cp, -sp)
+    r2 = (cy * sp * sr - sy * cr, sy * sp * sr + cy * cr, cp * sr)
+    r3 = (cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr)
+    started = s[_STARTED] != 0.0
+    dis_W = (r1[0] * dis[0] + r2[0] * dis[1] + r3[0] * dis[2], r1[1] * dis[0] + r2[1] * dis[1] + r3[1] * dis[2],
+             r1[2] * dis[0] + r2[2] * dis[1] + r3[2] * dis[2])
+    Fx, Fx1, Fx2 = _force_axis(0, x, ref, s, k, started, dis_W[0], out)
+    Fy, Fy1, Fy2 = _force_axis(1, x, ref, s, k, started, dis_W[1], out)
+    Fz, Fz1, Fz2 = _force_axis(2, x, ref, s, k, started, dis_W[2], out)
+    Fz += m * g
+    if not math.sqrt(Fx * Fx + Fy * Fy + Fz * Fz) > 1e-6 * m * g:
+        Fx, Fy, Fz = 0.0, 0.0, m * g  # a zero force has no direction (3.23): aim z_d up
+    F = (Fx, Fy, Fz)
+    b1, b2, b3, w_d, wdot_d = _desired_frame(F, (Fx1, Fy1, Fz1), (Fx2, Fy2, Fz2),
+                                             att[YAW_D], att[YAWDOT_D], att[YAWDDOT_D])
+    out[0] = F[0] * r3[0] + F[1] * r3[1] + F[2] * r3[2]                                  # rho (3.22)
+    # e_R = 1/2 vee(R_d^T R - R^T R_d) (3.25): (R_d^T R)_ij = b_i . r_j.
+    e_R = (0.5 * (_dot(b3, r2) - _dot(b2, r3)), 0.5 * (_dot(b1, r3) - _dot(b3, r1)),
+           0.5 * (_dot(b2, r1) - _dot(b1, r2)))
+    # R^T R_d w_d and R^T R_d wdot_d: (R^T R_d)_ij = r_i . b_j.
+    Rd_w = (b1[0] * w_d[0] + b2[0] * w_d[1] + b3[0] * w_d[2], b1[1] * w_d[0] + b2[1] * w_d[1] + b3[1] * w_d[2],
+            b1[2] * w_d[0] + b2[2] * w_d[1] + b3[2] * w_d[2])
+    Rd_wdot = (b1[0] * wdot_d[0] + b2[0] * wdot_d[1] + b3[0] * wdot_d[2],
+               b1[1] * wdot_d[0] + b2[1] * wdot_d[1] + b3[1] * wdot_d[2],
+               b1[2] * wdot_d[0] + b2[2] * wdot_d[1] + b3[2] * wdot_d[2])
+    w_dB = (_dot(r1, Rd_w), _dot(r2, Rd_w), _dot(r3, Rd_w))
+    wdot_dB = (_dot(r1, Rd_wdot), _dot(r2, Rd_wdot), _dot(r3, Rd_wdot))
+    w = (x[9], x[10], x[11])
+    I = k[_P_I:_P_I + 9]
+    Iw = (I[0] * w[0] + I[1] * w[1] + I[2] * w[2], I[3] * w[0] + I[4] * w[1] + I[5] * w[2],
+          I[6] * w[0] + I[7] * w[1] + I[8] * w[2])
+    gyro = _cross(w, Iw)
+    c = _cross(w, w_dB)
+    d = (c[0] - wdot_dB[0], c[1] - wdot_dB[1], c[2] - wdot_dB[2])
+    for i in range(3):
+        int_R = s[13 + i] + e_R[i] * T
+        out[13 + i] = int_R
+        out[1 + i] = (-k[_P_KW + i] * (w[i] - w_dB[i]) - k[_P_KR + i] * e_R[i] - k[_P_KIR + i] * int_R
+                      + gyro[i] - (I[3 * i] * d[0] + I[3 * i + 1] * d[1] + I[3 * i + 2] * d[2])
+                      - dis[3 + i])                                                    # (3.27)
+        out[7 + i] = F[i]
+        out[16 + i] = x[6 + i]
+    # ZYX roll-pitch-yaw of R_d (so3.rpy_from_matrix).
+    out[4] = math.atan2(b2[2], b3[2])
+    out[5] = math.atan2(-b1[2], math.hypot(b1[0], b1[1]))
+    out[6] = math.atan2(b1[1], b1[0])
+    out[_STARTED] = 1.0
+    return True
 
 
 class GeometricController(LeafSystem):
@@ -168,73 +274,36 @@ class GeometricController(LeafSystem):
         self._m = params.mass_kg
         self._g = params.gravity_mps2
         self._I = params.inertia_matrix
-        self._Kp, self._Kd, self._Ki = (np.asarray(v, float) for v in (g.K_p_Npm, g.K_d_Nspm, g.K_i_Npms))
-        self._Kr, self._Kw, self._Kir = (np.asarray(v, float) for v in (g.K_r_Nm, g.K_w_Nms, g.K_ir_Nmps))
-        initial = np.zeros(_STATE_SIZE)
-        initial[0] = params.weight_N
-        initial[_F_C] = [0.0, 0.0, params.weight_N]
-        self._state = self.DeclareDiscreteState(initial)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._T, 0.0, self._update)
+        k = np.zeros(_PARAMS_SIZE)
+        k[_P_T], k[_P_M], k[_P_G] = self._T, self._m, self._g
+        for start, gain in ((_P_KP, g.K_p_Npm), (_P_KD, g.K_d_Nspm), (_P_KI, g.K_i_Npms), (_P_KR, g.K_r_Nm),
+                            (_P_KW, g.K_w_Nms), (_P_KIR, g.K_ir_Nmps)):
+            k[start:start + 3] = gain
+        k[_P_I:] = self._I.reshape(9)
+        self._k = k
+        self._no_disturbance = np.zeros(6)
         self.position_reference_input = self.DeclareVectorInputPort("position_reference",
                                                                     POSITION_REFERENCE_SIZE)
         self.attitude_reference_input = self.DeclareVectorInputPort("attitude_reference",
                                                                     ATTITUDE_REFERENCE_SIZE)
         self.x_measured_input = self.DeclareVectorInputPort("x_measured", STATE_SIZE)
         self.wrench_dis_input = self.DeclareVectorInputPort("wrench_dis_B", 6)
-        ticket = {self.discrete_state_ticket(self._state)}
-
-        def output(name, sl):
-            return self.DeclareVectorOutputPort(
-                name, sl.stop - sl.start,
-                lambda context, out: out.SetFromVector(context.get_discrete_state(self._state).value()[sl]),
-                prerequisites_of_calc=ticket)
-
-        self.wrench_cmd_output = output("wrench_cmd", _WRENCH)
-        self.rpy_d_output = output("rpy_d", _RPY_D)
-        self.F_cmd_W_output = output("F_cmd_W", _F_C)
+        initial = np.zeros(_STATE_SIZE)
+        initial[0] = params.weight_N
+        initial[_F_C] = [0.0, 0.0, params.weight_N]
+        self._state, (self.wrench_cmd_output, self.rpy_d_output, self.F_cmd_W_output) = declare_published_state(
+            self, initial, self._T, self._update, wrench_cmd=_WRENCH, rpy_d=_RPY_D, F_cmd_W=_F_C)
 
     @property
     def gains(self) -> GeometricControllerParams:
         return self._gains
 
     def _update(self, context, discrete_state):
-        s = context.get_discrete_state(self._state).value()
-        new = s.copy()
         x = self.x_measured_input.Eval(context)
-        ref = self.position_reference_input.Eval(context).reshape(5, 3)
-        att = self.attitude_reference_input.Eval(context)
-        dis = (self.wrench_dis_input.Eval(context) if self._gains.disturbance_feedforward else np.zeros(6))
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(ref)) and np.all(np.isfinite(dis))):
+        ref = self.position_reference_input.Eval(context)
+        dis = self.wrench_dis_input.Eval(context) if self._gains.disturbance_feedforward else self._no_disturbance
+        if not _step(x, ref, self.attitude_reference_input.Eval(context), dis,
+                     context.get_discrete_state(self._state).value(), self._k,
+                     discrete_state.get_mutable_value(self._state)):
             raise ValueError(f"GeometricController: non-finite input x_measured = {x}, reference = {ref}, "
                              f"wrench_dis_B = {dis}")
-        R_WB = RollPitchYaw(x[RPY]).ToRotationMatrix()
-        R = R_WB.matrix()
-        p, v, w = x[P_W], x[V_W], x[W_B]
-        p_a, v_a, a_a, j_a, s_a = ref
-        T, m = self._T, self._m
-        a = (v - s[_V_PREV]) / T if s[_STARTED] else a_a  # vehicle acceleration from two measurements
-        e_p, e_v = p - p_a, v - v_a
-        new[_INT_P] = s[_INT_P] + e_p * T
-        F_dis_W = R @ dis[:3]
-        F = (m * a_a - self._Kd * e_v - self._Kp * e_p - self._Ki * new[_INT_P]
-             + m * self._g * _E3 - F_dis_W)                                              # (3.22)
-        F1 = m * j_a - self._Kd * (a - a_a) - self._Kp * e_v - self._Ki * e_p
-        F2 = m * s_a - self._Kp * (a - a_a) - self._Ki * e_v
-        if not np.linalg.norm(F) > 1e-6 * m * self._g:
-            F = m * self._g * _E3  # a zero force has no direction (3.23): aim z_d up
-        R_d, w_d, wdot_d = desired_attitude(F, F1, F2, att[YAW_D], att[YAWDOT_D], att[YAWDDOT_D])
-        rho = F @ R[:, 2]                                                                 # (3.22)
-        R_WD = RotationMatrix(R_d)
-        e_R = attitude_error(R_WB, R_WD)                                                  # (3.25)
-        e_w = angular_velocity_error(R_WB, R_WD, w, w_d)                                  # (3.26)
-        new[_INT_R] = s[_INT_R] + e_R * T
-        RtRd = R.T @ R_d
-        I = self._I
-        tau = (-self._Kw * e_w - self._Kr * e_R - self._Kir * new[_INT_R] + _cross(w, I @ w)
-               - I @ (_cross(w, RtRd @ w_d) - RtRd @ wdot_d) - dis[3:])                # (3.27)
-        new[_WRENCH] = np.concatenate([[rho], tau])
-        new[_RPY_D] = RollPitchYaw(R_WD).vector()
-        new[_F_C] = F
-        new[_V_PREV] = v
-        new[_STARTED] = 1.0
-        discrete_state.get_mutable_vector(self._state).SetFromVector(new)

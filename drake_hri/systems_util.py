@@ -1,0 +1,41 @@
+"""Scaffolding shared by the library's periodic systems: discrete state published as output ports, and the
+compiled per-tick kernels.
+
+Every controller, observer and splitter of the thesis runs its law in one periodic discrete update and
+publishes blocks of that discrete state as outputs (no direct feedthrough): :func:`declare_published_state`
+declares both. The arithmetic of each 1 kHz update is a ``numba`` kernel (:func:`kernel`), compiled once
+and cached on disk (``__pycache__``), so a tick pays neither Python's per-operation cost on 3-vectors nor
+the allocation of small numpy arrays; benchmarks/README.md gives the numbers behind that choice.
+"""
+
+from __future__ import annotations
+
+import numba
+from pydrake.systems.framework import BasicVector
+
+
+def kernel(function):
+    """Compiles ``function`` with numba (nopython, cached on disk, IEEE arithmetic: no fastmath).
+
+    The compiled function keeps the Python original as ``.py_func`` (benchmarks time both)."""
+    return numba.njit(cache=True, fastmath=False)(function)
+
+
+def declare_published_state(system, initial, period_s: float, update, **blocks):
+    """Declares one discrete state group, initialised to ``initial`` and updated every ``period_s`` by
+    ``update(context, discrete_state)``, and one output port per keyword ``name=slice`` that copies that
+    block of it (prerequisite: the state only, so no direct feedthrough).
+
+    Returns (state index, output ports in ``blocks`` order)."""
+    index = system.DeclareDiscreteState(initial)
+    system.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, update)
+    ticket = {system.discrete_state_ticket(index)}
+    size = len(initial)
+    ports = []
+    for name, block in blocks.items():
+        ports.append(system.DeclareVectorOutputPort(
+            name, BasicVector(len(range(size)[block])),
+            lambda context, out, block=block: out.SetFromVector(
+                context.get_discrete_state(index).value()[block]),
+            prerequisites_of_calc=ticket))
+    return index, ports
