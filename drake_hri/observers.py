@@ -41,11 +41,11 @@ import math
 import typing
 
 import numpy as np
-from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from drake_hri.params import MultirotorParams
-from drake_hri.plant import RPY, STATE_SIZE, V_W, W_B
+from drake_hri.plant import STATE_SIZE
+from drake_hri.systems_util import declare_published_state, kernel
 
 DISCRETIZATIONS = ("exponential", "forward_euler")
 
@@ -106,12 +106,87 @@ class MomentumObserverParams:
         return -self.period_s / np.log(self.pole)
 
 
-# Layout of the observer's discrete state.
-_ESTIMATE_SIZE = 12  # [F_ext_W, tau_ext_B, F_ext_H, F_ext_B]
-_F_W, _TAU_B, _F_H, _F_B = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12)
+# Layout of the observer's discrete state: the estimate, stored so that every output is one block of it
+# (tau_ext_B twice), and the memory of the previous sample.
+_ESTIMATE_SIZE = 15  # [F_ext_H, tau_ext_B, F_ext_B, tau_ext_B, F_ext_W]
+_WRENCH_H, _WRENCH_B, _F_W, _TAU_B = slice(0, 6), slice(6, 12), slice(12, 15), slice(3, 6)
 # memory: [Q_prev (6), R_WB_prev row-major (9), gyro_prev (3), wrench_prev (6), updates so far (1)]
-_Q, _R, _GYRO, _WRENCH, _COUNT = slice(0, 6), slice(6, 15), slice(15, 18), slice(18, 24), 24
 _MEMORY_SIZE = 25
+# Layout of the kernel's parameter vector: [T, m, m g, paired with the previous wrench, I_B (9, row-major),
+# pole a (6), 1 - a (6)].
+_P_I, _P_A, _P_B = 4, 13, 19
+_PARAMS_SIZE = 25
+
+
+@kernel
+def _residual(Q, R, gyro, f, memory, estimate, k):
+    """r_{k+1} = a r_k + (1 - a) ((Q - Q_prev) / T - b) with b of (2.17) averaged over the two samples
+    (trapezoid rule for R_WB f_B and the gyroscopic term), as a 6-tuple [F_ext_W; tau_ext_B]."""
+    T, mg = k[0], k[2]
+    b = (0.5 * ((memory[6] + R[0]) * f[0] + (memory[7] + R[1]) * f[1] + (memory[8] + R[2]) * f[2]),
+         0.5 * ((memory[9] + R[3]) * f[0] + (memory[10] + R[4]) * f[1] + (memory[11] + R[5]) * f[2]),
+         0.5 * ((memory[12] + R[6]) * f[0] + (memory[13] + R[7]) * f[1] + (memory[14] + R[8]) * f[2]) - mg,
+         f[3] - 0.5 * (memory[15] + gyro[0]), f[4] - 0.5 * (memory[16] + gyro[1]),
+         f[5] - 0.5 * (memory[17] + gyro[2]))
+    previous = (estimate[12], estimate[13], estimate[14], estimate[3], estimate[4], estimate[5])
+    return (_filtered(0, Q, b, previous, memory, k), _filtered(1, Q, b, previous, memory, k),
+            _filtered(2, Q, b, previous, memory, k), _filtered(3, Q, b, previous, memory, k),
+            _filtered(4, Q, b, previous, memory, k), _filtered(5, Q, b, previous, memory, k))
+
+
+@kernel
+def _filtered(i, Q, b, previous, memory, k):
+    """Component i of the residual update: a r + (1 - a) lambda, lambda = (Q - Q_prev) / T - b."""
+    return k[_P_A + i] * previous[i] + k[_P_B + i] * ((Q[i] - memory[i]) / k[0] - b[i])
+
+
+@kernel
+def _step(x, wrench, memory, estimate, k, new_memory, new_estimate):
+    """One period of the residual update (module docstring): writes the next memory and, from the third
+    update on, the next estimate. Returns False (writing nothing) when x or wrench has a non-finite entry."""
+    total = 0.0
+    for i in range(12):
+        total += x[i]
+    for i in range(6):
+        total += wrench[i]
+    if not math.isfinite(total):
+        return False
+    m = k[1]
+    cr, sr = math.cos(x[3]), math.sin(x[3])
+    cp, sp = math.cos(x[4]), math.sin(x[4])
+    cy, sy = math.cos(x[5]), math.sin(x[5])
+    # R_WB = Rz(psi) Ry(theta) Rx(phi) (2.2), row-major.
+    R = (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+         sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+         -sp, cp * sr, cp * cr)
+    w0, w1, w2 = x[9], x[10], x[11]
+    Iw0 = k[_P_I] * w0 + k[_P_I + 1] * w1 + k[_P_I + 2] * w2
+    Iw1 = k[_P_I + 3] * w0 + k[_P_I + 4] * w1 + k[_P_I + 5] * w2
+    Iw2 = k[_P_I + 6] * w0 + k[_P_I + 7] * w1 + k[_P_I + 8] * w2
+    gyro = (w1 * Iw2 - w2 * Iw1, w2 * Iw0 - w0 * Iw2, w0 * Iw1 - w1 * Iw0)
+    Q = (m * x[6], m * x[7], m * x[8], Iw0, Iw1, Iw2)
+    count = memory[24]
+    if count >= 2.0:
+        f = memory[18:24] if k[3] != 0.0 else wrench  # the rotor wrench paired with this increment
+        r = _residual(Q, R, gyro, f, memory, estimate, k)
+        F0, F1, F2 = r[0], r[1], r[2]
+        new_estimate[0] = cy * F0 + sy * F1  # F_ext_H = Rz(psi)^T F_ext_W
+        new_estimate[1] = -sy * F0 + cy * F1
+        new_estimate[2] = F2
+        for j in range(3):
+            new_estimate[6 + j] = R[j] * F0 + R[3 + j] * F1 + R[6 + j] * F2  # F_ext_B = R_WB^T F_ext_W
+            new_estimate[12 + j] = r[j]
+            new_estimate[3 + j] = r[3 + j]
+            new_estimate[9 + j] = r[3 + j]
+    for i in range(6):
+        new_memory[i] = Q[i]
+        new_memory[18 + i] = wrench[i]
+    for i in range(9):
+        new_memory[6 + i] = R[i]
+    for i in range(3):
+        new_memory[15 + i] = gyro[i]
+    new_memory[24] = min(count + 1.0, 2.0)
+    return True
 
 
 class MomentumObserver(LeafSystem):
@@ -158,66 +233,33 @@ class MomentumObserver(LeafSystem):
         super().__init__()
         self._observer = observer = observer or MomentumObserverParams()
         observer.__post_init__()  # the dataclass is mutable: validate what is used now
-        self._m = params.mass_kg
-        self._mg = np.array([0.0, 0.0, params.weight_N])
-        self._I = params.inertia_matrix
-        self._T = observer.period_s
-        self._a = observer.pole
-        self._one_minus_a = 1.0 - self._a
-        self._paired_previous = observer.x_measured_delay_steps == 1
+        k = np.zeros(_PARAMS_SIZE)
+        k[0], k[1], k[2] = observer.period_s, params.mass_kg, params.weight_N
+        k[3] = observer.x_measured_delay_steps == 1
+        k[_P_I:_P_A] = params.inertia_matrix.reshape(9)
+        k[_P_A:_P_B] = observer.pole
+        k[_P_B:] = 1.0 - observer.pole
+        self._k = k
         self._name = params.name
         self.x_measured_input = self.DeclareVectorInputPort("x_measured", STATE_SIZE)
         self.produced_wrench_input = self.DeclareVectorInputPort("produced_wrench_B", 6)
-        self._estimate = self.DeclareDiscreteState(_ESTIMATE_SIZE)
+        self._estimate, ports = declare_published_state(
+            self, np.zeros(_ESTIMATE_SIZE), observer.period_s, self._update,
+            wrench_ext_H=_WRENCH_H, wrench_ext_B=_WRENCH_B, F_ext_W=_F_W, tau_ext_B=_TAU_B)
+        self.wrench_ext_H_output, self.wrench_ext_B_output, self.F_ext_W_output, self.tau_ext_B_output = ports
         self._memory = self.DeclareDiscreteState(_MEMORY_SIZE)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._T, 0.0, self._update)
-        ticket = {self.discrete_state_ticket(self._estimate)}
-        self.wrench_ext_H_output = self.DeclareVectorOutputPort(
-            "wrench_ext_H", 6, lambda c, o: self._copy(c, o, _F_H), prerequisites_of_calc=ticket)
-        self.wrench_ext_B_output = self.DeclareVectorOutputPort(
-            "wrench_ext_B", 6, lambda c, o: self._copy(c, o, _F_B), prerequisites_of_calc=ticket)
-        self.F_ext_W_output = self.DeclareVectorOutputPort(
-            "F_ext_W", 3, lambda c, o: o.SetFromVector(self._state(c)[_F_W]), prerequisites_of_calc=ticket)
-        self.tau_ext_B_output = self.DeclareVectorOutputPort(
-            "tau_ext_B", 3, lambda c, o: o.SetFromVector(self._state(c)[_TAU_B]),
-            prerequisites_of_calc=ticket)
 
     @property
     def observer_params(self) -> MomentumObserverParams:
         return self._observer
 
-    def _state(self, context) -> np.ndarray:
-        return context.get_discrete_state(self._estimate).get_value()
-
-    def _copy(self, context, output, force_slice):
-        s = self._state(context)
-        output.SetFromVector(np.concatenate([s[force_slice], s[_TAU_B]]))
-
     def _update(self, context, discrete_state):
         x = self.x_measured_input.Eval(context)
         wrench = self.produced_wrench_input.Eval(context)
-        if not np.all(np.isfinite(x)):
-            raise ValueError(f"MomentumObserver({self._name}).x_measured = {x}: non-finite entry at "
+        if not _step(x, wrench, context.get_discrete_state(self._memory).value(),
+                     context.get_discrete_state(self._estimate).value(), self._k,
+                     discrete_state.get_mutable_value(self._memory),
+                     discrete_state.get_mutable_value(self._estimate)):
+            name, value = ("x_measured", x) if not np.all(np.isfinite(x)) else ("produced_wrench_B", wrench)
+            raise ValueError(f"MomentumObserver({self._name}).{name} = {value}: non-finite entry at "
                              f"t = {context.get_time()} s")
-        if not np.all(np.isfinite(wrench)):
-            raise ValueError(f"MomentumObserver({self._name}).produced_wrench_B = {wrench}: non-finite "
-                             f"entry at t = {context.get_time()} s")
-        R_WB = RollPitchYaw(x[RPY]).ToRotationMatrix().matrix()
-        w = x[W_B]
-        Iw = self._I @ w
-        Q = np.concatenate([self._m * x[V_W], Iw])
-        gyro = np.cross(w, Iw)
-        memory = context.get_discrete_state(self._memory).get_value()
-        new_memory = np.concatenate([Q, R_WB.reshape(9), gyro, wrench, [min(memory[_COUNT] + 1.0, 2.0)]])
-        if memory[_COUNT] >= 2.0:
-            f_B, tau_B = (memory[_WRENCH] if self._paired_previous else wrench).reshape(2, 3)
-            R_mean = 0.5 * (memory[_R].reshape(3, 3) + R_WB)
-            b = np.concatenate([R_mean @ f_B - self._mg, tau_B - 0.5 * (memory[_GYRO] + gyro)])
-            lam = (Q - memory[_Q]) / self._T - b
-            estimate = context.get_discrete_state(self._estimate).get_value()
-            r = self._a * np.concatenate([estimate[_F_W], estimate[_TAU_B]]) + self._one_minus_a * lam
-            F_W = r[:3]
-            F_H = RotationMatrix.MakeZRotation(x[RPY][2]).inverse().multiply(F_W)
-            discrete_state.get_mutable_vector(self._estimate).SetFromVector(
-                np.concatenate([F_W, r[3:], F_H, R_WB.T @ F_W]))
-        discrete_state.get_mutable_vector(self._memory).SetFromVector(new_memory)

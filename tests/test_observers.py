@@ -179,6 +179,20 @@ def test_nan_measurement_raises():
         _fixed_input_run(x, np.array([0, 0, 9.81, 0, 0, 0]), 3)
 
 
+def test_nan_rotor_wrench_raises():
+    with pytest.raises(ValueError, match="produced_wrench_B"):
+        _fixed_input_run(HOVER.copy(), np.array([0, 0, np.nan, 0, 0, 0]), 3)
+
+
+def test_observer_revalidates_params_changed_after_construction():
+    """The dataclass is mutable: K_I T beyond the exponential update's Nyquist bound (pi) set after the
+    params were built is refused when the observer is built, naming the fields."""
+    observer = MomentumObserverParams(gains_per_s=[10.0] * 6, period_s=0.008)
+    observer.gains_per_s = [10.0, 10.0, 10.0, 10.0, 10.0, 500.0]  # K_I T = 4 on tau_z
+    with pytest.raises(ValueError, match=r"K_I T = 4 \(gains_per_s = .*period_s = 0.008\) must be < 3.142"):
+        MomentumObserver(MultirotorParams.thesis_table_3_1(), observer)
+
+
 # --------------------------------------------------------------------------------------------------
 # Closed loop with the plant: exactness
 # --------------------------------------------------------------------------------------------------
