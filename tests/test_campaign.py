@@ -1,0 +1,364 @@
+"""Campaign engine: spec checks, variant draws, rows, Dask runs on 1 / 2 local workers and on a real
+``dask scheduler`` + ``dask worker`` pair, a killed worker, Ctrl-C and resume, the summary.
+
+Engine runs use ``ch2_hover_constant_wind`` cut to 1.5 s (about 0.2 s of wall time per run); every wait
+has a timeout.
+"""
+
+import json
+import os
+import pathlib
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from drake_hri import scenarios
+from drake_hri.campaign import (ResultStore, add_derived, load_campaign, run_campaign, run_variant, statistics,
+                                variants, write_summary)
+from drake_hri.campaign import engine
+from drake_hri.campaign.spec import deep_merge, field_value, nested_overrides
+
+PYTHON = sys.executable
+DASK = str(pathlib.Path(sys.executable).parent / "dask")
+WAIT_S = 120.0
+#: Columns measured on the wall clock (the rest of a row is a function of the campaign alone).
+WALL_CLOCK = ("wall_time_s", "worker")
+
+BASE_SET = """
+set:
+  duration_s: 1.5
+  disturbance_start_s: 0.5
+  steady_after_s: 0.3
+  controllers: [compensated]
+  wind_steps: [{t_start_s: 0.5, force_N: [1.0, 0.0, 0.0], frame: H}]
+  noise: {position_m: 0.001, velocity_mps: 0.005}
+"""
+
+
+def write_campaign(tmp_path, body: str, name: str = "engine_check") -> pathlib.Path:
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(f"campaign: {name}\nscenario: ch2_hover_constant_wind\n" + BASE_SET + body)
+    return path
+
+
+TWENTY = """
+seed: 11
+seed_path: noise.seed
+samples: 10
+grid:
+  observer.gains_per_s: [[5, 5, 5, 5, 5, 5], [10, 10, 10, 10, 10, 10]]
+random:
+  noise.attitude_rad: {uniform: [0.0, 0.002]}
+  start_position_m.2: {uniform: [0.8, 1.2]}
+"""
+
+
+def deterministic(df: pd.DataFrame) -> pd.DataFrame:
+    cols = [c for c in df.columns if c not in WALL_CLOCK and not c.startswith("real_time_factor")]
+    return df[cols].sort_values(["grid_index", "sample"]).reset_index(drop=True)
+
+
+# --------------------------------------------------------------------------------------------------
+# Campaign files, paths and draws (no runs)
+# --------------------------------------------------------------------------------------------------
+def test_unknown_paths_are_refused_naming_them(tmp_path):
+    for body, named in (("grid: {observer.gainz_per_s: [1]}", "observer.gainz_per_s"),
+                        ("random: {noize.seed: {uniform: [0, 1]}}", "noize.seed"),
+                        ("seed_path: random_seed", "random_seed"),
+                        ("grid: {wind_steps.0.force_N: [[1, 0, 0]]}", "wind_steps.0.force_N"),
+                        ("grid: {start_position_m.3: [1.0]}", "start_position_m.3")):
+        path = write_campaign(tmp_path, body + "\n")
+        with pytest.raises(ValueError, match=named.replace(".", r"\.")):
+            run_campaign(path, tmp_path / "out", workers=1)
+        assert not (tmp_path / "out").exists(), "refused before anything ran or was written"
+
+
+def test_malformed_campaigns_are_refused(tmp_path):
+    for body, message in (("samples: 0\nseed_path: noise.seed", "samples"),
+                          ("seed_path: noise.seed\nrandom: {noise.seed: {uniform: [1]}}", "two entries"),
+                          ("seed_path: noise.seed\nrandom: {noise.position_m: {gauss: [0, 1]}}", "one of"),
+                          ("seed_path: noise.seed\nrandom: {noise.position_m: {uniform: [2, 1]}}", "low <= high"),
+                          ("seed_path: noise.seed\ngrid: {noise.position_m: []}", "non-empty"),
+                          ("seed_path: noise.seed\nsweeps: 3", "unknown campaign key")):
+        with pytest.raises(ValueError, match=message):
+            load_campaign(write_campaign(tmp_path, body + "\n"))
+
+
+def test_field_paths_and_overrides_follow_the_typed_config():
+    config = scenarios.load_config(scenarios.find("ch2_hover_constant_wind"))
+    assert field_value(config, "observer.gains_per_s") == config.observer.gains_per_s
+    assert field_value(config, "start_position_m.2") == config.start_position_m[2]
+    assert field_value(config, "gust.seed") is None  # an Optional record that is None still has its fields
+    over = nested_overrides({"start_position_m.2": 1.5, "observer.period_s": 0.01, "noise.seed": 3}, config)
+    assert over == {"start_position_m": [config.start_position_m[0], config.start_position_m[1], 1.5],
+                    "observer": {"period_s": 0.01}, "noise": {"seed": 3}}
+    merged = scenarios.load_config(scenarios.find("ch2_hover_constant_wind"), json.dumps(over))
+    assert merged.observer.period_s == 0.01 and merged.observer.gains_per_s == config.observer.gains_per_s
+    assert deep_merge({"a": {"b": 1, "c": 2}, "d": 1}, {"a": {"b": 3}}) == {"a": {"b": 3, "c": 2}, "d": 1}
+
+
+def test_variants_are_paired_stable_and_inside_their_distributions(tmp_path):
+    path = write_campaign(tmp_path, TWENTY)
+    campaign = load_campaign(path)
+    config = scenarios.load_config(scenarios.find("ch2_hover_constant_wind"))
+    vs = variants(campaign, config)
+    assert len(vs) == 20 and [v.key for v in vs] == [(g, s) for g in range(2) for s in range(10)]
+    by_key = {v.key: v for v in vs}
+    for s in range(10):  # the same sample draws the same values and seed at every grid point
+        a, b = by_key[(0, s)], by_key[(1, s)]
+        assert a.random_seed == b.random_seed
+        assert a.params["noise.attitude_rad"] == b.params["noise.attitude_rad"]
+        assert a.params["observer.gains_per_s"] == [5] * 6 and b.params["observer.gains_per_s"] == [10] * 6
+    assert len({v.random_seed for v in vs}) == 10
+    for v in vs:
+        assert 0.0 <= v.params["noise.attitude_rad"] <= 0.002 and 0.8 <= v.params["start_position_m.2"] <= 1.2
+        over = json.loads(v.overrides_yaml)
+        assert over["noise"] == {"position_m": 0.001, "velocity_mps": 0.005, "seed": v.random_seed,
+                                 "attitude_rad": v.params["noise.attitude_rad"]}
+    more = variants(load_campaign(path, samples=30), config)
+    assert [m for m in more if m.key in by_key] == vs, "more samples leave the existing variants unchanged"
+    draws = np.array([m.params["start_position_m.2"] for m in more])
+    assert len(set(draws)) == 30
+
+
+# --------------------------------------------------------------------------------------------------
+# One row
+# --------------------------------------------------------------------------------------------------
+def task(overrides: dict, timeout_s=None, scenario="ch2_hover_constant_wind"):
+    return {"scenario": scenario, "overrides_yaml": json.dumps(overrides), "timeout_s": timeout_s}
+
+
+def test_a_bad_value_is_an_error_row_naming_the_field():
+    row = run_variant(task({"observer": {"gains_per_s": [-5.0] * 6}}))
+    assert row["status"] == "error" and "MomentumObserverParams.gains_per_s" in row["error"]
+    assert row["metrics"] == {}
+
+
+def test_a_nan_metric_is_an_error_row(monkeypatch):
+    monkeypatch.setattr(engine, "scenario_api", lambda *a, **k: {"a": 1.0, "b": float("nan"), "c": None})
+    row = run_variant(task({}))
+    assert row["status"] == "error" and "['b']" in row["error"] and row["metrics"]["a"] == 1.0
+
+
+def test_a_run_past_its_timeout_is_a_timeout_row():
+    t0 = time.perf_counter()
+    row = run_variant(task({"duration_s": 1000.0}, timeout_s=1.0, scenario="hover"))
+    assert row["status"] == "timeout" and "timeout_s = 1.0" in row["error"]
+    assert 1.0 <= row["wall_time_s"] < 10.0 and time.perf_counter() - t0 < 10.0
+
+
+def test_a_row_equals_a_direct_run():
+    overrides = {"duration_s": 1.5, "disturbance_start_s": 0.5, "steady_after_s": 0.3,
+                 "controllers": ["compensated"], "noise": {"position_m": 0.001, "seed": 5},
+                 "wind_steps": [{"t_start_s": 0.5, "force_N": [1.0, 0.0, 0.0], "frame": "H"}]}
+    row = run_variant(task(overrides))
+    direct = scenarios.run("ch2_hover_constant_wind", overrides_yaml=json.dumps(overrides)).metrics
+    assert row["status"] == "ok" and set(row["metrics"]) == set(direct)
+    for k, v in direct.items():
+        if not k.startswith("real_time_factor"):
+            assert row["metrics"][k] == v, k
+
+
+# --------------------------------------------------------------------------------------------------
+# Dask: local clusters and a real scheduler + workers
+# --------------------------------------------------------------------------------------------------
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class ExternalCluster:
+    """``dask scheduler`` and ``dask worker --no-nanny --nthreads 1`` processes on 127.0.0.1."""
+
+    def __init__(self, num_workers: int, log_dir: pathlib.Path):
+        from distributed import Client
+        self.address = f"tcp://127.0.0.1:{free_port()}"
+        port = self.address.rsplit(":", 1)[1]
+        self.logs = []
+        self.scheduler = self._start([DASK, "scheduler", "--host", "127.0.0.1", "--port", port,
+                                      "--no-dashboard"], log_dir / "scheduler.log")
+        self.workers = [self._start([DASK, "worker", self.address, "--nthreads", "1", "--no-nanny",
+                                     "--host", "127.0.0.1", "--no-dashboard", "--memory-limit", "0"],
+                                    log_dir / f"worker{i}.log") for i in range(num_workers)]
+        with Client(self.address, timeout=60) as client:
+            client.wait_for_workers(num_workers, timeout=60)
+
+    def _start(self, cmd, log_path):
+        log = open(log_path, "w")
+        self.logs.append(log)
+        return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+
+    def stop(self):
+        for p in self.workers + [self.scheduler]:
+            if p.poll() is None:
+                p.terminate()
+        for p in self.workers + [self.scheduler]:
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=15)
+        for log in self.logs:
+            log.close()
+
+
+@pytest.fixture(scope="module")
+def external_pair(tmp_path_factory):
+    cluster = ExternalCluster(2, tmp_path_factory.mktemp("dask_logs"))
+    yield cluster
+    cluster.stop()
+
+
+def test_twenty_variants_give_the_same_rows_on_1_and_2_workers_and_a_real_cluster(tmp_path, external_pair):
+    path = write_campaign(tmp_path, TWENTY)
+    runs = {
+        "1 worker": run_campaign(path, tmp_path / "w1", workers=1, dashboard_address=":0",
+                                 wait_timeout_s=WAIT_S),
+        "2 workers": run_campaign(path, tmp_path / "w2", workers=2, dashboard_address=":0",
+                                  wait_timeout_s=WAIT_S),
+        "scheduler + workers": run_campaign(path, tmp_path / "ext", scheduler=external_pair.address,
+                                            wait_timeout_s=WAIT_S),
+    }
+    ref = deterministic(runs["1 worker"].results)
+    assert len(ref) == 20 and set(ref["status"]) == {"ok"}
+    for name, run in runs.items():
+        assert run.ran == 20 and run.skipped == 0
+        on_disk = pd.read_parquet(run.out_dir / "results.parquet")
+        pd.testing.assert_frame_equal(deterministic(on_disk), ref, check_exact=True, obj=name)
+    assert len(set(runs["2 workers"].results["worker"])) == 2
+    assert len(set(runs["scheduler + workers"].results["worker"])) == 2
+    # A row is the direct run of its variant: the overrides rebuilt by hand from the row's columns.
+    row = ref.iloc[13]
+    overrides = deep_merge(load_campaign(path).set, {
+        "observer": {"gains_per_s": json.loads(row["observer.gains_per_s"])},
+        "noise": {"attitude_rad": row["noise.attitude_rad"], "seed": int(row["random_seed"])},
+        "start_position_m": [0.0, 0.0, row["start_position_m.2"]]})
+    direct = scenarios.run("ch2_hover_constant_wind", overrides_yaml=json.dumps(overrides)).metrics
+    for k, v in direct.items():
+        if not k.startswith("real_time_factor"):
+            assert row[k] == v, k
+    # The parquet columns: one per parameter and per metric, named as they are.
+    assert {"campaign", "random_seed", "status", "observer.gains_per_s", "noise.attitude_rad",
+            "start_position_m.2"} | set(direct) <= set(ref.columns) | {"real_time_factor_compensated"}
+
+
+def test_bad_values_are_error_rows_and_the_others_finish(tmp_path, external_pair):
+    path = write_campaign(tmp_path, """
+seed_path: noise.seed
+samples: 2
+grid:
+  observer.gains_per_s: [[5, 5, 5, 5, 5, 5], [-5, 5, 5, 5, 5, 5]]
+""")
+    run = run_campaign(path, tmp_path / "out", scheduler=external_pair.address, wait_timeout_s=WAIT_S)
+    df = run.results.set_index(["grid_index", "sample"])
+    assert (df.loc[0, "status"] == "ok").all()
+    assert (df.loc[1, "status"] == "error").all()
+    assert df.loc[1, "error"].str.contains("MomentumObserverParams.gains_per_s").all()
+
+
+def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones(tmp_path, external_pair):
+    path = write_campaign(tmp_path, "seed_path: noise.seed\nsamples: 12\n")
+    out = tmp_path / "out"
+    cmd = [PYTHON, "-m", "drake_hri.campaign", "sweep", str(path), "--out", str(out), "--scheduler",
+           external_pair.address, "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + WAIT_S
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "results.parquet").exists() and len(pd.read_parquet(out / "results.parquet")) >= 3:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    before = pd.read_parquet(out / "results.parquet")
+    assert proc.returncode == 130, stderr
+    assert 3 <= len(before) < 12 and set(before["status"]) == {"ok"}
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=WAIT_S)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"ran {12 - len(before)}, skipped {len(before)} finished" in rerun.stdout
+    after = pd.read_parquet(out / "results.parquet")
+    assert len(after) == 12 and set(after["status"]) == {"ok"}
+    kept = after.merge(before, on=["grid_index", "sample"], suffixes=("", "_before"))
+    assert len(kept) == len(before) and (kept["wall_time_s"] == kept["wall_time_s_before"]).all()
+    assert (out / "summary.html").exists()
+
+
+def test_a_killed_worker_loses_only_its_run_in_flight(tmp_path):
+    cluster = ExternalCluster(2, tmp_path)
+    try:
+        path = write_campaign(tmp_path, "seed_path: noise.seed\nsamples: 12\n")
+        out = tmp_path / "out"
+        seen = {}
+
+        def kill_second_worker_after_two_rows(row):
+            if len(pd.read_parquet(out / "results.parquet")) == 2 and not seen:
+                seen["rows"] = pd.read_parquet(out / "results.parquet")
+                os.kill(cluster.workers[1].pid, signal.SIGKILL)
+                cluster.workers[1].wait(timeout=15)
+
+        run = run_campaign(path, out, scheduler=cluster.address, wait_timeout_s=WAIT_S,
+                           on_row=kill_second_worker_after_two_rows)
+        assert cluster.workers[1].poll() is not None and cluster.workers[0].poll() is None
+        df = run.results
+        assert len(df) == 12 and set(df["status"]) == {"ok"} and run.ran == 12
+        kept = df.merge(seen["rows"], on=["grid_index", "sample"], suffixes=("", "_before"))
+        assert len(kept) == 2 and (kept["wall_time_s"] == kept["wall_time_s_before"]).all()
+        assert run_campaign(path, out, scheduler=cluster.address, wait_timeout_s=WAIT_S).ran == 0
+    finally:
+        cluster.stop()
+
+
+def test_a_changed_campaign_is_not_mixed_into_old_rows(tmp_path):
+    path = write_campaign(tmp_path, "seed_path: noise.seed\n")
+    campaign = load_campaign(path)
+    ResultStore(tmp_path / "out", campaign)
+    ResultStore(tmp_path / "out", load_campaign(path, samples=5))  # more samples: the same campaign
+    with pytest.raises(ValueError, match="different campaign"):
+        ResultStore(tmp_path / "out", load_campaign(path, set_yaml="duration_s: 2.0"))
+
+
+# --------------------------------------------------------------------------------------------------
+# Summary
+# --------------------------------------------------------------------------------------------------
+def test_summary_statistics_derived_columns_and_files(tmp_path):
+    path = write_campaign(tmp_path, TWENTY + """
+derived:
+  fast_estimate: estimate_time_constant_s < 0.15
+  error_per_gain: max_position_error_compensated_m / `noise.attitude_rad`
+  missing: no_such_metric * 2
+""")
+    campaign = load_campaign(path)
+    rng = np.random.default_rng(0)
+    rows = []
+    for v in variants(campaign, scenarios.load_config(scenarios.find("ch2_hover_constant_wind"))):
+        rows.append({"campaign": campaign.campaign, "grid_index": v.grid_index, "sample": v.sample,
+                     "random_seed": v.random_seed, "observer.gains_per_s": json.dumps(v.params[
+                         "observer.gains_per_s"]), "noise.attitude_rad": v.params["noise.attitude_rad"],
+                     "start_position_m.2": v.params["start_position_m.2"],
+                     "status": "error" if v.sample == 9 else "ok", "error": "", "wall_time_s": 0.1,
+                     "worker": "w", "estimate_time_constant_s": rng.uniform(0.1, 0.2),
+                     "max_position_error_compensated_m": rng.uniform(0.01, 0.05)})
+    df = pd.DataFrame(rows)
+    derived, notes = add_derived(campaign, df)
+    assert len(notes) == 1 and "missing" in notes[0]
+    stats = statistics(campaign, derived).set_index(["group", "metric"])
+    for g, gains in enumerate(([5] * 6, [10] * 6)):
+        ok = df[(df["grid_index"] == g) & (df["status"] == "ok")]
+        label = f"observer.gains_per_s={json.dumps(gains)}"
+        tau = ok["estimate_time_constant_s"].to_numpy()
+        s = stats.loc[(label, "estimate_time_constant_s")]
+        assert s["n"] == 9 and s["mean"] == pytest.approx(tau.mean()) and s["min"] == tau.min()
+        assert s["std"] == pytest.approx(tau.std(ddof=1)) and s["max"] == tau.max()
+        assert stats.loc[(label, "fast_estimate"), "mean"] == pytest.approx(np.mean(tau < 0.15))
+        ratio = ok["max_position_error_compensated_m"] / ok["noise.attitude_rad"]
+        assert stats.loc[(label, "error_per_gain"), "max"] == pytest.approx(ratio.max())
+    html = write_summary(campaign, df, tmp_path / "summary").read_text()
+    assert "estimate_time_constant_s" in html and "Failures" in html and "missing" in html
+    assert (tmp_path / "summary" / "plots" / "estimate_time_constant_s.png").stat().st_size > 1000
+    assert (tmp_path / "summary" / "summary.csv").exists()
