@@ -29,7 +29,7 @@ from drake_hri.control.near_hover import NearHoverController
 from drake_hri.observers import MomentumObserver, MomentumObserverParams
 from drake_hri.params import MultirotorParams
 from drake_hri.sensors import ContactSensorLayout
-from drake_hri.splitter import WrenchSplitter
+from drake_hri.splitter import WrenchSplitter, WrenchSplitterParams
 
 #: A flight sample: [p, rpy, pdot, w_B].
 X = np.array([0.1, -0.05, 1.02, 0.03, -0.02, 0.3, 0.2, -0.1, 0.05, 0.1, -0.2, 0.05])
@@ -96,11 +96,13 @@ def cases():
             "x_measured": X, "produced_wrench_B": [0.0, 0.0, quad.weight_N, 0.01, 0.0, 0.0]}, warm=True)),
     ]
     layout = ContactSensorLayout.ring(num_sensors=8)
-    for active in (0, 1, 2, 8):
-        buttons = np.zeros(8)
-        buttons[:active] = 1.0
-        rows.append((f"splitter_{active}_active", lambda buttons=buttons: _fixed(WrenchSplitter(layout), {
-            "wrench_ext_B": wrench, "buttons": buttons, "x_measured": X}, warm=True)))
+    for direction, tag in (("body_normal", ""), ("horizontal", "_horizontal")):
+        for active in (0, 1, 2, 8):
+            buttons = np.zeros(8)
+            buttons[:active] = 1.0
+            rows.append((f"splitter{tag}_{active}_active", lambda buttons=buttons, direction=direction: _fixed(
+                WrenchSplitter(layout, WrenchSplitterParams(force_direction=direction)),
+                {"wrench_ext_B": wrench, "buttons": buttons, "x_measured": X}, warm=True)))
     return rows
 
 

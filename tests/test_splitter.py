@@ -10,7 +10,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.systems.analysis import Simulator
 
 from drake_hri.sensors import ContactSensorLayout
-from drake_hri.splitter import WrenchSplitter, WrenchSplitterParams
+from drake_hri.splitter import SOLVERS, WrenchSplitter, WrenchSplitterParams
 
 W = 50.0
 F_SA = 0.1
@@ -49,10 +49,11 @@ def kkt_split(layout, active, r, *, w=W, fully_actuated=False):
     raise AssertionError("no KKT point found")
 
 
+@pytest.mark.parametrize("solver", ["kkt", "osqp"])
 @pytest.mark.parametrize("fully_actuated", [False, True])
-def test_matches_kkt_oracle_on_random_problems(fully_actuated):
+def test_matches_kkt_oracle_on_random_problems(fully_actuated, solver):
     rng = np.random.default_rng(1234)
-    splitter = WrenchSplitter(LAYOUT, fully_actuated=fully_actuated)
+    splitter = WrenchSplitter(LAYOUT, WrenchSplitterParams(solver=solver), fully_actuated=fully_actuated)
     for trial in range(120):
         N = 1 + trial % 8
         active = tuple(sorted(rng.choice(8, N, replace=False)))
@@ -86,6 +87,45 @@ def test_thesis_hil_cases_in_closed_form():
     dis, per, ok = splitter.split(r, [6])
     np.testing.assert_allclose(per[6, :3], [0, F_SA, 0], atol=1e-9)
     np.testing.assert_allclose(dis[:3], [2, -2 - F_SA, 0], atol=1e-9)
+
+
+@pytest.mark.parametrize("force_direction", ["body_normal", "horizontal"])
+@pytest.mark.parametrize("fully_actuated", [False, True])
+def test_kkt_solve_is_the_mathematical_program_solution(fully_actuated, force_direction):
+    """The default active-set solve of the KKT system against the same MathematicalProgram solved by OSQP
+    (polished) and Clarabel, from whatever set of held bounds the previous solve left (a warm start changes
+    the number of pivots, never the answer)."""
+    from pydrake.math import RollPitchYaw
+    rng = np.random.default_rng(99)
+    made = {solver: WrenchSplitter(LAYOUT, WrenchSplitterParams(solver=solver, tolerance=1e-9,
+                                                                force_direction=force_direction),
+                                   fully_actuated=fully_actuated) for solver in SOLVERS}
+    for trial in range(60):
+        active = tuple(sorted(rng.choice(8, 1 + trial % 8, replace=False)))
+        r = rng.normal(size=6) * [3, 3, 3, 0.3, 0.3, 0.3]
+        R_WB = RollPitchYaw(*rng.normal(scale=0.2, size=3)).ToRotationMatrix().matrix()
+        made["kkt"]._held[:] = rng.random(8) > 0.5  # an arbitrary starting guess
+        dis, per, ok = made["kkt"].split(r, active, R_WB)
+        assert ok
+        for solver, tol in (("osqp", 1e-9), ("clarabel", 1e-4)):  # Clarabel: interior point, looser
+            dis_ref, per_ref, ok_ref = made[solver].split(r, active, R_WB)
+            assert ok_ref
+            np.testing.assert_allclose(dis, dis_ref, atol=tol)
+            np.testing.assert_allclose(per, per_ref, atol=tol)
+
+
+def test_solve_time_record_is_a_bounded_ring():
+    """A long run keeps the latest solve_time_record durations (oldest first) and counts every solve."""
+    splitter = WrenchSplitter(LAYOUT, WrenchSplitterParams(solve_time_record=5))
+    r = np.array([2.0, -2.0, 0.0, 0.0, 0.0, 0.0])
+    for k in range(12):
+        splitter.split(r, [3])
+    assert splitter.num_solves == 12 and splitter.solve_times_s().size == 5
+    splitter._solve_times[:] = [10.0, 11.0, 7.0, 8.0, 9.0]  # slots of solves 10, 11, 7, 8, 9
+    np.testing.assert_array_equal(splitter.solve_times_s(), [7.0, 8.0, 9.0, 10.0, 11.0])
+    for bad in (0, 2.5):
+        with pytest.raises(ValueError, match="solve_time_record"):
+            WrenchSplitterParams(solve_time_record=bad)
 
 
 def test_torques_are_the_shift_of_the_contact_wrenches():
@@ -175,7 +215,7 @@ class _FailingSolver:
 
 @pytest.mark.parametrize("throw", [False, True])
 def test_solver_failure_gives_all_disturbance_and_counts(throw):
-    splitter = WrenchSplitter(LAYOUT)
+    splitter = WrenchSplitter(LAYOUT, WrenchSplitterParams(solver="osqp"))
     splitter._solver = _FailingSolver(throw)
     r = np.array([2.0, -2.0, 0.5, 0.0, 0.0, 0.1])
     simulator = Simulator(splitter, make_context(splitter, r, np.ones(8)))
