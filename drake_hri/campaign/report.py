@@ -61,7 +61,7 @@ def statistics(campaign: Campaign, df: pd.DataFrame) -> pd.DataFrame:
     stats = ok[cols].groupby(group_labels(campaign, ok)).agg(["mean", "std", "min", "max", "count"])
     stats = stats.stack(level=0, future_stack=True).reset_index()
     stats.columns = ["group", "metric", "mean", "std", "min", "max", "n"]
-    return stats
+    return stats[stats["n"] > 0].reset_index(drop=True)
 
 
 def write_summary(campaign: Campaign, results: pd.DataFrame, out_dir) -> pathlib.Path:
