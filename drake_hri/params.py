@@ -262,8 +262,16 @@ class MultirotorParams:
                              k_f=1.6073e-5, k_m=2.7988e-7, alpha_rad=0.698132,
                              beta_rad=0.0872665)
 
+    @classmethod
+    def thesis_sec_5_5(cls) -> "MultirotorParams":
+        """The vehicle of the sec 5.4/5.5 simulations: table 5.2's mass, inertia, k_f, k_m with the arm length
+        L = 0.4 m those sections use (the thesis prints no other), untilted (set the tilts with
+        ``design.with_pattern``)."""
+        return cls.hexarotor(name="hexarotor_sec_5_5", mass_kg=2.925, inertia_diag=(0.099, 0.098, 0.191),
+                             arm_length_m=0.4, k_f=1.27e-3, k_m=2.45e-5, alpha_rad=0.0, beta_rad=0.0)
+
     PRESETS = ("thesis_table_2_1", "thesis_table_3_1", "thesis_table_4_1", "thesis_table_5_2",
-               "thesis_table_6_1")
+               "thesis_table_6_1", "thesis_sec_5_5")
 
     @classmethod
     def preset(cls, name: str) -> "MultirotorParams":
@@ -299,8 +307,10 @@ def _twin_type(tp):
         args = [a for a in typing.get_args(tp) if a is not Ellipsis]
         return list[_twin_type(args[0])] if args else list
     if origin is typing.Union:
-        args = typing.get_args(tp)
-        return typing.Optional[_twin_type(next(a for a in args if a is not type(None)))]
+        return typing.Union[tuple(_twin_type(a) for a in typing.get_args(tp))]
+    if origin in (dict, typing.Dict):
+        key, value = typing.get_args(tp)
+        return typing.Dict[key, _twin_type(value)]
     return tp
 
 
@@ -321,6 +331,8 @@ def _mutable_twin(cls):
             default = dataclasses.field(default_factory=tp)
         elif typing.get_origin(tp) in (list, typing.List):
             default = dataclasses.field(default_factory=list)
+        elif typing.get_origin(tp) in (dict, typing.Dict):
+            default = dataclasses.field(default_factory=dict)
         else:
             default = dataclasses.field(default=_placeholder(tp))
         fields.append((f.name, tp, default))
@@ -348,15 +360,28 @@ def _to_twin(obj):
         return twin(**{f.name: _to_twin(getattr(obj, f.name)) for f in dataclasses.fields(obj)})
     if isinstance(obj, (list, tuple)):
         return [_to_twin(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: _to_twin(v) for k, v in obj.items()}
     return obj
 
 
-def _from_twin(obj):
+def _from_twin(obj, path: str = ""):
+    """The real (validated) objects of a twin tree; a failing constructor's ValueError gets the YAML path."""
     frozen = getattr(type(obj), "__frozen_class__", None)
     if frozen is not None:
-        return frozen(**{f.name: _from_twin(getattr(obj, f.name)) for f in dataclasses.fields(obj)})
+        values = {f.name: _from_twin(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+                  for f in dataclasses.fields(obj)}
+        try:
+            return frozen(**values)
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}" if path else str(e)) from None
     if isinstance(obj, list):
-        return [_from_twin(v) for v in obj]
+        return [_from_twin(v, f"{path}[{k}]") for k, v in enumerate(obj)]
+    if isinstance(obj, dict):
+        return {k: _from_twin(v, f"{path}.{k}" if path else str(k)) for k, v in obj.items()}
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        for f in dataclasses.fields(obj):
+            setattr(obj, f.name, _from_twin(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name))
     return obj
 
 

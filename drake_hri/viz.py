@@ -10,7 +10,12 @@ import typing
 
 import matplotlib.pyplot as plt
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.geometry import Cylinder, Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Sphere
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.systems.framework import LeafSystem
+
+from drake_hri.plant import P_W, STATE_SIZE
+from drake_hri.sensors import ContactSensorLayout
 
 #: Colours of x, y, z (and roll, pitch, yaw) traces, as in the thesis' figures (red, green, blue).
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue", "tab:orange", "tab:purple", "tab:brown")
@@ -55,3 +60,72 @@ def figure(nrows: int = 1, ncols: int = 1, *, title: str = "", height_per_row: f
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     return fig, axes
+
+
+# --------------------------------------------------------------------------------------------------
+# Meshcat overlay of the sensor ring: the buttons and the estimated interaction force
+# --------------------------------------------------------------------------------------------------
+_BUTTON_OFF = Rgba(0.55, 0.55, 0.55, 1.0)
+_BUTTON_ON = Rgba(0.1, 0.85, 0.1, 1.0)
+
+
+class InteractionOverlay(LeafSystem):
+    """Draws the ring's buttons (green when active) and the estimated interaction force in Meshcat.
+
+    .. pydrake_system::
+
+        name: InteractionOverlay
+        input_ports:
+        - x
+        - buttons
+        - F_int_W
+
+    ``x`` (12) thesis state (places the buttons with the body); ``buttons`` (n) SensorRing states;
+    ``F_int_W`` (3) estimated interaction force in W [N], drawn as an arrow from the centre of mass,
+    ``arrow_m_per_N`` long per newton. Publishes every ``period_s`` (and on ForcedPublish), also into a running
+    Meshcat recording.
+
+    Args:
+        meshcat: the Meshcat instance.
+        layout: the sensors.
+        path: Meshcat path of the overlay.
+        period_s: publish period [s].
+        arrow_m_per_N: arrow length per newton [m/N].
+    """
+
+    def __init__(self, meshcat, layout: ContactSensorLayout, *, path: str = "/drake/ch3_overlay",
+                 period_s: float = 1 / 32, arrow_m_per_N: float = 0.15):
+        super().__init__()
+        self._meshcat = meshcat
+        self._path = path
+        self._scale = arrow_m_per_N
+        n = layout.num_sensors
+        self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
+        self.buttons_input = self.DeclareVectorInputPort("buttons", n)
+        self.F_int_input = self.DeclareVectorInputPort("F_int_W", 3)
+        for i, p in enumerate(layout.positions):
+            button = f"{path}/body/s{i + 1}"
+            meshcat.SetObject(button, Sphere(0.025), _BUTTON_OFF)
+            meshcat.SetTransform(button, RigidTransform(p))
+        meshcat.SetObject(f"{path}/force/shaft", Cylinder(0.012, 1.0), Rgba(0.9, 0.1, 0.1, 1.0))
+        meshcat.SetTransform(f"{path}/force/shaft", RigidTransform([0.0, 0.0, 0.5]))
+        self._last = None
+        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
+
+    def _publish(self, context):
+        t = context.get_time()
+        x = self.x_input.Eval(context)
+        X_WB = RigidTransform(RollPitchYaw(x[3:6]), x[P_W])
+        self._meshcat.SetTransform(f"{self._path}/body", X_WB, t)
+        active = self.buttons_input.Eval(context) > 0.5
+        for i, on in enumerate(active):
+            if self._last is None or on != self._last[i]:
+                self._meshcat.SetProperty(f"{self._path}/body/s{i + 1}", "color",
+                                          list((_BUTTON_ON if on else _BUTTON_OFF).rgba), t)
+        self._last = active
+        F = self.F_int_input.Eval(context)
+        length = self._scale * float(np.linalg.norm(F))
+        R = RotationMatrix.MakeFromOneVector(F, 2) if length > 1e-6 else RotationMatrix()
+        self._meshcat.SetTransform(f"{self._path}/force", RigidTransform(R, x[P_W]), t)
+        self._meshcat.SetProperty(f"{self._path}/force", "scale", [1.0, 1.0, max(length, 1e-6)], t)

@@ -9,24 +9,25 @@ import numpy as np
 import pytest
 
 import drake_hri.scenarios as scenarios
-from drake_hri.scenarios.ch2 import Ch2Config, steady_segments
+from drake_hri.analysis.near_hover import steady_segments
+from drake_hri.station.config import NearHover
 
 K_I = 10.0
 
 
 @pytest.fixture(scope="module")
-def hover_constant():
-    return scenarios.run("ch2_hover_constant_wind")
+def hover_constant(catalogue_run):
+    return catalogue_run("ch2_hover_constant_wind")
 
 
 @pytest.fixture(scope="module")
-def track_constant():
-    return scenarios.run("ch2_track_constant_wind")
+def track_constant(catalogue_run):
+    return catalogue_run("ch2_track_constant_wind")
 
 
 @pytest.fixture(scope="module")
-def track_varying():
-    return scenarios.run("ch2_track_varying_wind")
+def track_varying(catalogue_run):
+    return catalogue_run("ch2_track_varying_wind")
 
 
 def _assert_compensation_wins(m, bound_m=0.08):
@@ -50,8 +51,8 @@ def test_2_5_1_observer_step(hover_constant):
     assert m["estimate_peak_steady_error_N"] <= 1e-3 * F
 
 
-def test_2_5_2_hover_varying_wind():
-    m = scenarios.run("ch2_hover_varying_wind").metrics
+def test_2_5_2_hover_varying_wind(catalogue_run):
+    m = catalogue_run("ch2_hover_varying_wind").metrics
     _assert_compensation_wins(m)
 
 
@@ -63,16 +64,19 @@ def test_2_5_3_track_constant_wind(track_constant):
 
 
 def test_2_5_3_logs_hold_a_real_trajectory(track_constant):
-    ref = track_constant.logs["reference_compensated"]
+    ref = track_constant.logs["compensated/desired_position"]
     for waypoint, t in (([2, 0, 2], 18.0), ([2, 2, 1], 31.0), ([0, 2, 2], 44.0)):
         np.testing.assert_allclose(ref.at(t)[:3], waypoint, atol=0.05)
     assert np.linalg.norm(ref.at(38.5)[3:6]) > 0.2  # still moving when the wind starts [m/s]
 
 
 def test_2_5_3_no_wind_residual_is_below_0_01_N():
-    result = scenarios.run("ch2_track_constant_wind", wind_steps=[], controllers=["compensated"])
-    F = result.logs["F_ext_W_compensated"].values
-    tau = result.logs["wrench_ext_H_compensated"].values[:, 3:]
+    scenario = scenarios.load("ch2_track_constant_wind")
+    del scenario.vehicles["uncompensated"]
+    scenario.vehicles["compensated"].disturbances = []
+    result = scenarios.run_scenario(scenario, progress=False)
+    F = result.logs["compensated/F_ext_W"].values
+    tau = result.logs["compensated/wrench_ext_H"].values[:, 3:]
     assert np.abs(F).max() < 0.01 and np.abs(tau).max() < 0.001
 
 
@@ -80,22 +84,21 @@ def test_2_5_4_track_varying_wind(track_varying):
     _assert_compensation_wins(track_varying.metrics)
 
 
-def _segment_means(result, config):
-    t = result.logs["F_ext_W_compensated"].t
-    est = np.hstack([result.logs["F_ext_W_compensated"].values,
-                     result.logs["wrench_ext_H_compensated"].values[:, 3:]])
-    truth = result.logs["wrench_true_compensated"].values
-    for a, b in steady_segments(config):
+def _segment_means(result):
+    t = result.logs["compensated/F_ext_W"].t
+    est = np.hstack([result.logs["compensated/F_ext_W"].values,
+                     result.logs["compensated/wrench_ext_H"].values[:, 3:]])
+    truth = result.logs["compensated/disturbance_true"].values
+    steps = result.scenario.vehicles["compensated"].wrench_steps()
+    for a, b in steady_segments(steps, result.scenario.duration_s, result.scenario.analysis.steady_after_s):
         k = (t >= a) & (t < b)
         yield truth[k].mean(axis=0), est[k].mean(axis=0)
 
 
-def test_2_6_force_experiment_with_noise():
-    entry = scenarios.find("ch2_force_experiment")
-    config = scenarios.load_config(entry)
-    assert config.noise.velocity_mps > 0
-    result = scenarios.run("ch2_force_experiment")
-    segments = list(_segment_means(result, config))
+def test_2_6_force_experiment_with_noise(catalogue_run):
+    result = catalogue_run("ch2_force_experiment")
+    assert result.scenario.vehicles["compensated"].measurement.noise.velocity_mps > 0
+    segments = list(_segment_means(result))
     assert len(segments) == 10
     for applied, estimated in segments:
         assert np.abs(estimated[:3] - applied[:3]).max() < 0.1, (applied, estimated)
@@ -103,11 +106,10 @@ def test_2_6_force_experiment_with_noise():
     assert result.metrics["estimate_steady_error_N"] < 0.1
 
 
-def test_2_6_torque_experiment_with_noise():
-    config = scenarios.load_config(scenarios.find("ch2_torque_experiment"))
-    result = scenarios.run("ch2_torque_experiment")
+def test_2_6_torque_experiment_with_noise(catalogue_run):
+    result = catalogue_run("ch2_torque_experiment")
     seen = set()
-    for applied, estimated in _segment_means(result, config):
+    for applied, estimated in _segment_means(result):
         assert np.abs(estimated[3:] - applied[3:]).max() < 0.01
         assert np.abs(estimated[:3] - applied[:3]).max() < 0.1
         axis = int(np.argmax(np.abs(applied[3:])))
@@ -119,15 +121,17 @@ def test_2_6_torque_experiment_with_noise():
     assert seen == {0, 2}
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    (dict(controllers=["pid"]), "controllers"),
-    (dict(controllers=[]), "controllers"),
-    (dict(waypoints_m=[0, 0, 1, 2]), "waypoints_m"),
-    (dict(duration_s=0.0), "duration_s"),
+@pytest.mark.parametrize("override, field", [
+    ("duration_s: 0.0", "duration_s"),
+    ("vehicles: {compensated: {observer: null}}", "vehicles.compensated.controller"),
+    ("vehicles: {compensated: {reference: !Waypoints {points_m: [[0, 0, 1]]}}}", "reference.points_m"),
+    ("vehicles: {compensated: {controller: !NearHover {gains: {period_s: -1.0}}}}", "period_s"),
+    ("vehicles: {compensated: {controller: !NearHoverr {}}}", "did you mean !NearHover"),
 ])
-def test_bad_config_raises(kwargs, field):
-    with pytest.raises(ValueError, match=field):
-        Ch2Config(**kwargs)
+def test_bad_scenario_raises_naming_the_field(override, field):
+    from drake_hri.station import BuildScenario
+    with pytest.raises(ValueError, match=field.replace("!", ".")):
+        BuildScenario(scenarios.load("ch2_hover_constant_wind", override))
 
 
 def test_every_ch2_scenario_loads():
@@ -136,4 +140,6 @@ def test_every_ch2_scenario_loads():
                                     "ch2_track_constant_wind", "ch2_track_varying_wind",
                                     "ch2_force_experiment", "ch2_torque_experiment"])
     for n in names:
-        assert isinstance(scenarios.load_config(scenarios.find(n)), Ch2Config)
+        scenario = scenarios.load(n)
+        assert all(isinstance(v.controller, NearHover) for v in scenario.vehicles.values())
+        assert scenario.vehicles["compensated"].controller.compensate

@@ -1,19 +1,21 @@
-"""Scenario runner, YAML loading and the drake-hri command, on the foundation's `hover` scenario."""
+"""Scenario runner, YAML loading and checking, determinism and the drake-hri command, on short runs."""
 
 import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from drake_hri import scenarios
-from drake_hri.scenarios.hover import HoverConfig
+from drake_hri.station import BuildScenario, Scenario
+from drake_hri.station.config import HoverCommand, Preset
 
 
 @pytest.fixture(scope="module")
 def hover_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("hover")
-    return scenarios.run("hover", out), out
+    return scenarios.run("hover", out, progress=False), out
 
 
 def test_hover_holds_to_1e6_for_both_vehicles(hover_run):
@@ -22,7 +24,7 @@ def test_hover_holds_to_1e6_for_both_vehicles(hover_run):
         assert result.metrics[f"max_position_drift_m_{kind}"] < 1e-6
         assert result.metrics[f"max_attitude_drift_rad_{kind}"] < 1e-6
     assert result.metrics["real_time_factor"] > 0
-    assert result.logs["x_hexarotor"].t[-1] == pytest.approx(10.0)
+    assert result.logs["hexarotor/x"].t[-1] == pytest.approx(10.0)
 
 
 def test_outputs_are_written(hover_run):
@@ -32,46 +34,82 @@ def test_outputs_are_written(hover_run):
     assert (out / "hover_drift.png").stat().st_size > 10_000
     html = (out / "replay.html").read_text()
     assert "<html" in html.lower() and len(html) > 100_000  # the recording is embedded
+    # scenario.yaml reruns the same scenario.
+    from drake_hri.params import save_dataclass
+    again = scenarios.load(f"{out / 'scenario.yaml'}:hover")
+    assert save_dataclass(again) == save_dataclass(result.scenario)
 
 
-def test_catalog_lists_hover_and_every_yaml_scenario_names_a_known_builder():
+def test_every_catalogue_scenario_loads_and_builds():
     entries = scenarios.catalog()
     assert "hover" in entries
-    known = scenarios.builders()
     for name, entry in entries.items():
-        assert entry.builder in known, f"{name}: builder {entry.builder} not registered"
-        scenarios.load_config(entry)  # every YAML config loads against its schema
+        if entry.legacy:
+            continue
+        scenario = scenarios.load(name)
+        assert isinstance(scenario, Scenario) and scenario.description, name
+        diagram, handles = BuildScenario(scenario)
+        assert set(handles.loops) == set(scenario.vehicles), name
 
 
-def test_overrides_and_yaml_errors(tmp_path):
-    entry = scenarios.find("hover")
-    config = scenarios.load_config(entry, "duration_s: 2.5", altitude_m=3.0)
-    assert isinstance(config, HoverConfig)
-    assert (config.duration_s, config.altitude_m) == (2.5, 3.0)
-    with pytest.raises(ValueError, match="unknown override"):
-        scenarios.load_config(entry, altitudee_m=3.0)
-    with pytest.raises(ValueError, match="unknown to the schema"):
-        scenarios.load_config(entry, "altitudee_m: 3.0")
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("mine:\n  builder: hover\n  config:\n    duration: 1.0\n")
-    with pytest.raises(ValueError, match="unknown to the schema"):
-        scenarios.run(str(bad))
-    bad.write_text("mine:\n  builder: hover\n  confg: {}\n")
-    with pytest.raises(ValueError, match="unknown keys"):
-        scenarios.find(str(bad))
-    bad.write_text("mine:\n  builder: nope\n")
-    with pytest.raises(ValueError, match="unknown builder"):
-        scenarios.run(str(bad))
-    with pytest.raises(ValueError, match="unknown scenario"):
-        scenarios.find("no_such_scenario")
+def test_overrides_merge_over_the_catalogue_entry():
+    scenario = scenarios.load("hover", "{duration_s: 2.5, vehicles: {quadrotor: {reference: {position_m: [0, 2, 3]}}}}",
+                              random_seed=3)
+    assert (scenario.duration_s, scenario.random_seed) == (2.5, 3)
+    assert scenario.vehicles["quadrotor"].reference.position_m == [0, 2, 3]
+    assert isinstance(scenario.vehicles["quadrotor"].controller, HoverCommand)
+    assert isinstance(scenario.vehicles["hexarotor"].vehicle, Preset)
 
 
-def test_yaml_file_path_runs(tmp_path):
-    path = tmp_path / "short.yaml"
-    path.write_text("short_hover:\n  builder: hover\n  config:\n    duration_s: 0.5\n")
-    result = scenarios.run(str(path))
+@pytest.mark.parametrize("override, message", [
+    ("altitudee_m: 3.0", r"altitudee_m: unknown key; valid keys at the top level: description, thesis"),
+    ("duration_s: abc", r"duration_s: 'abc' is not a number"),
+    ("duration_s: .inf", r"duration_s: is inf; expected a finite number"),
+    ("{vehicles: {quadrotor: {controller: !Astcc {}}}}",
+     r"vehicles\.quadrotor\.controller: unknown tag !Astcc \(did you mean !Astc\?\); valid tags: !HoverCommand"),
+    ("{vehicles: {quadrotor: {reference: !Hover {position_m: 1.0}}}}",
+     r"vehicles\.quadrotor\.reference\.position_m: 1\.0 is not a list"),
+    ("{vehicles: {quadrotor: {vehicle: {like: thesis_table_2_1}}}}",
+     r"vehicles\.quadrotor\.vehicle\.like: unknown key; valid keys at vehicles\.quadrotor\.vehicle: name"),
+    ("{vehicles: {quadrotor: {controller: 3}}}", r"vehicles\.quadrotor\.controller: 3 is not a mapping"),
+    ("{vehicles: {quadrotor: {observer: {gains_per_s: [1, 2]}}}}",
+     r"vehicles\.quadrotor\.observer: MomentumObserverParams\.gains_per_s"),
+    ("[1, 2]", r"must be a YAML mapping"),
+    ("{{{", r"not valid YAML"),
+])
+def test_bad_input_names_the_yaml_path(override, message):
+    with pytest.raises(ValueError, match=message):
+        scenarios.load("hover", override)
+
+
+def test_scenario_files_by_path_and_errors(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text("short_hover:\n  description: mine\n  duration_s: 0.5\n  vehicles:\n"
+                    "    q: {vehicle: !Preset {name: thesis_table_3_1}, controller: !HoverCommand {}}\n"
+                    "  analysis: !HoverDrift {}\n")
+    result = scenarios.run(str(path), progress=False)
     assert result.name == "short_hover"
-    assert result.logs["x_quadrotor"].t[-1] == pytest.approx(0.5)
+    assert result.logs["q/x"].t[-1] == pytest.approx(0.5)
+    assert result.metrics["max_position_drift_m_q"] < 1e-6
+    with pytest.raises(ValueError, match="no such scenario file"):
+        scenarios.find(str(tmp_path / "none.yaml"))
+    with pytest.raises(ValueError, match=r"unknown scenario 'hovr' \(did you mean hover\?\)"):
+        scenarios.find("hovr")
+    (tmp_path / "empty.yaml").write_text("")
+    with pytest.raises(ValueError, match="found nothing"):
+        scenarios.find(str(tmp_path / "empty.yaml"))
+
+
+def test_same_seed_same_run_other_seed_other_noise():
+    short = "{duration_s: 0.5}"
+    a = scenarios.run("ch2_force_experiment", overrides_yaml=short, progress=False)
+    b = scenarios.run("ch2_force_experiment", overrides_yaml=short, progress=False)
+    c = scenarios.run("ch2_force_experiment", overrides_yaml=short, random_seed=7, progress=False)
+    x_a, x_b, x_c = (r.logs["compensated/x_measured"].values for r in (a, b, c))
+    np.testing.assert_array_equal(x_a, x_b)
+    assert {k: v for k, v in a.metrics.items() if k != "real_time_factor"} == \
+        {k: v for k, v in b.metrics.items() if k != "real_time_factor"}
+    assert np.abs(x_a - x_c).max() > 1e-5  # other noise (position noise std 0.5 mm)
 
 
 def test_cli_run_and_list(tmp_path):
@@ -86,13 +124,3 @@ def test_cli_run_and_list(tmp_path):
     assert (out / "replay.html").exists()
     bad = subprocess.run(cli + ["run", "no_such_scenario"], capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown scenario" in bad.stderr
-
-
-def test_every_scenario_has_a_diagram_script_and_every_script_a_scenario():
-    import pathlib
-    import re
-    root = pathlib.Path(__file__).resolve().parents[1]
-    scripts = {p.stem: p.read_text() for p in (root / "diagrams").glob("*.py")}
-    assert set(scripts) == set(scenarios.catalog())
-    for name, text in scripts.items():
-        assert re.search(rf'run_scenario_script\("{name}"', text), name

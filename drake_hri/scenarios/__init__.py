@@ -1,21 +1,11 @@
-"""Scenario runner: thesis experiments as YAML-configured Drake diagrams.
+"""Scenario runner: the thesis experiments (and yours) as YAML data run on the station.
 
-A *scenario* is a named entry of a YAML file under ``scenarios/``::
-
-    hover:                      # the scenario's name
-      builder: hover            # a builder registered in a chapter module (drake_hri.scenarios.<module>)
-      description: ...          # optional
-      config:                   # the builder's config dataclass, read with yaml_load_typed
-        duration_s: 10.0
-        simulator_config: {integration_scheme: runge_kutta3, ...}   # Drake's SimulatorConfig
-
-Several scenarios may share one file. ``run(name_or_path, out_dir=None, **overrides)`` builds, simulates
-and returns a :class:`ScenarioResult` (``metrics``: dict of floats, ``logs``: named time series,
-``figures``); with ``out_dir`` it also writes ``metrics.json``, one PNG per figure and ``replay.html`` (a
-Meshcat recording exported with ``Meshcat.StaticHtml``).
-
-Chapter modules register builders in a module-level ``BUILDERS`` dict of :class:`Builder`; the catalogue
-is the union over ``_BUILDER_MODULES``.
+``run(name_or_path, out_dir=None, **overrides)`` loads a catalogue scenario (:func:`load`), builds its
+diagram (:func:`drake_hri.station.BuildScenario`), simulates it, evaluates its analysis and returns a
+:class:`ScenarioResult` (``metrics``: dict of floats, ``logs``: named time series, ``figures``); with
+``out_dir`` it also writes ``metrics.json``, ``scenario.yaml`` (the resolved scenario, enough to rerun it),
+one PNG per figure and ``replay.html`` (a Meshcat recording). See ``drake_hri.scenarios.loading`` for the
+catalogue.
 """
 
 from __future__ import annotations
@@ -35,37 +25,18 @@ from pydrake.common.yaml import yaml_load
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.primitives import LogVectorOutput
 
+from drake_hri.analysis.series import RunData, TimeSeries
 from drake_hri.params import load_dataclass
+from drake_hri.scenarios.loading import ScenarioEntry, catalog, find, load, scenario_dirs
+from drake_hri.scenarios.outputs import write_outputs
 
 #: Chapter modules that define ``BUILDERS``.
-_BUILDER_MODULES = ("hover", "ch2", "ch3", "ch4", "ch5", "ch6")
-
-#: Where scenario YAML files live: $DRAKE_HRI_SCENARIO_PATH (os.pathsep-separated), then the repository's
-#: scenarios/ folder.
-_REPO_SCENARIOS = pathlib.Path(__file__).resolve().parents[2] / "scenarios"
+_BUILDER_MODULES = ("ch3", "ch4", "ch5", "ch6")
 
 
 # --------------------------------------------------------------------------------------------------
 # Results
 # --------------------------------------------------------------------------------------------------
-@dataclasses.dataclass
-class TimeSeries:
-    """A logged signal: ``values[k]`` at time ``t[k]`` (N x m), with per-column labels and a unit."""
-
-    t: np.ndarray
-    values: np.ndarray
-    labels: typing.Tuple[str, ...]
-    unit: str
-
-    def at(self, t: float) -> np.ndarray:
-        """Linear interpolation of every column at time ``t``."""
-        return np.array([np.interp(t, self.t, self.values[:, k]) for k in range(self.values.shape[1])])
-
-    def window(self, t0: float, t1: float) -> "TimeSeries":
-        mask = (self.t >= t0) & (self.t <= t1)
-        return TimeSeries(self.t[mask], self.values[mask], self.labels, self.unit)
-
-
 @dataclasses.dataclass
 class ScenarioResult:
     """What a scenario run returns."""
@@ -75,6 +46,10 @@ class ScenarioResult:
     logs: typing.Dict[str, TimeSeries]
     figures: typing.Dict[str, typing.Any] = dataclasses.field(default_factory=dict)
     meshcat: typing.Any = None
+    scenario: typing.Any = None
+    partial: bool = False
+    simulated_s: float = float("nan")
+    error: str = ""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,15 +63,6 @@ class Builder:
     config_type: type
     run: typing.Callable
     description: str = ""
-
-
-@dataclasses.dataclass(frozen=True)
-class ScenarioEntry:
-    name: str
-    builder: str
-    description: str
-    path: typing.Optional[pathlib.Path]
-    raw_config: typing.Any
 
 
 # --------------------------------------------------------------------------------------------------
@@ -116,66 +82,15 @@ def builders() -> typing.Dict[str, Builder]:
     return result
 
 
-def scenario_dirs() -> typing.List[pathlib.Path]:
-    dirs = [pathlib.Path(p) for p in os.environ.get("DRAKE_HRI_SCENARIO_PATH", "").split(os.pathsep) if p]
-    return dirs + [_REPO_SCENARIOS]
-
-
-def _entries_in(path: pathlib.Path) -> typing.List[ScenarioEntry]:
-    data = yaml_load(filename=str(path))
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: a scenario file maps scenario names to {{builder, config}}")
-    entries = []
-    for name, body in data.items():
-        if not isinstance(body, dict) or "builder" not in body:
-            raise ValueError(f"{path}: scenario '{name}' needs a 'builder' key")
-        unknown = set(body) - {"builder", "description", "config"}
-        if unknown:
-            raise ValueError(f"{path}: scenario '{name}' has unknown keys {sorted(unknown)}; "
-                             "allowed: builder, description, config")
-        entries.append(ScenarioEntry(name=name, builder=body["builder"],
-                                     description=body.get("description", ""), path=path,
-                                     raw_config=body.get("config", {}) or {}))
-    return entries
-
-
-def catalog() -> typing.Dict[str, ScenarioEntry]:
-    """Every scenario of every YAML file on the scenario path, by name (first found wins)."""
-    result = {}
-    for d in scenario_dirs():
-        for path in sorted(d.glob("*.yaml")):
-            for entry in _entries_in(path):
-                result.setdefault(entry.name, entry)
-    return result
-
-
-def find(name_or_path: str) -> ScenarioEntry:
-    """A scenario by name, by ``file.yaml`` (holding one scenario) or by ``file.yaml:name``."""
-    text = str(name_or_path)
-    path_part, _, child = text.partition(":") if text.count(":") == 1 and ".yaml:" in text else (text, "", "")
-    if path_part.endswith(".yaml"):
-        entries = _entries_in(pathlib.Path(path_part))
-        if child:
-            entries = [e for e in entries if e.name == child]
-        if len(entries) != 1:
-            names = [e.name for e in _entries_in(pathlib.Path(path_part))]
-            raise ValueError(f"{text}: name one scenario of {names} as '{path_part}:NAME'")
-        return entries[0]
-    entries = catalog()
-    if text not in entries:
-        raise ValueError(f"unknown scenario '{text}'; known: {sorted(entries)}")
-    return entries[text]
-
-
 def load_config(entry: ScenarioEntry, overrides_yaml: str = "", **overrides):
     """The typed config of a scenario: builder defaults <- YAML ``config`` <- YAML overrides <- kwargs."""
     all_builders = builders()
-    if entry.builder not in all_builders:
-        raise ValueError(f"scenario '{entry.name}': unknown builder '{entry.builder}'; "
+    if entry.raw["builder"] not in all_builders:
+        raise ValueError(f"scenario '{entry.name}': unknown builder '{entry.raw['builder']}'; "
                          f"known: {sorted(all_builders)}")
-    schema = all_builders[entry.builder].config_type
+    schema = all_builders[entry.raw['builder']].config_type
     from pydrake.common.yaml import yaml_dump
-    config = load_dataclass(schema, data=yaml_dump({"config": entry.raw_config}),
+    config = load_dataclass(schema, data=yaml_dump({"config": entry.raw.get("config", {}) or {}}),
                             child_name="config", defaults=schema())
     if overrides_yaml.strip():
         config = load_dataclass(schema, data=overrides_yaml, defaults=config)
@@ -190,46 +105,63 @@ def load_config(entry: ScenarioEntry, overrides_yaml: str = "", **overrides):
 
 
 def run(name_or_path: str, out_dir=None, *, meshcat=None, overrides_yaml: str = "",
-        **overrides) -> ScenarioResult:
-    """Build, simulate and evaluate a scenario; with ``out_dir`` write metrics.json, PNGs, replay.html.
+        progress: typing.Optional[bool] = None, **overrides) -> ScenarioResult:
+    """Load, build, simulate and evaluate a scenario; with ``out_dir`` write its outputs.
 
     Args:
         name_or_path: a scenario name (see ``drake-hri list``), ``file.yaml`` or ``file.yaml:name``.
         out_dir: folder for the outputs (created), or None to write nothing.
         meshcat: a Meshcat to draw in; with ``out_dir`` and no meshcat, one is started on localhost to
             record the replay.
-        overrides_yaml: YAML text merged over the scenario's config (``"duration_s: 2.0"``).
-        **overrides: top-level config fields to replace.
+        overrides_yaml: YAML text merged over the scenario (``"{duration_s: 2.0, random_seed: 7}"``).
+        progress: show the progress bar (default: in a terminal or notebook, else a line per 10 %).
+        **overrides: top-level scenario keys to replace (``duration_s=2.0``).
     """
     entry = find(name_or_path)
-    config = load_config(entry, overrides_yaml, **overrides)
-    if meshcat is None and out_dir is not None:
-        from drake_hri.viz import StartMeshcat
-        meshcat = StartMeshcat()
-    result = builders()[entry.builder].run(config, meshcat)
-    result.name = entry.name
-    result.meshcat = meshcat
+    if entry.legacy:
+        config = load_config(entry, overrides_yaml, **overrides)
+        if meshcat is None and out_dir is not None:
+            from drake_hri.viz import StartMeshcat
+            meshcat = StartMeshcat()
+        result = builders()[entry.raw["builder"]].run(config, meshcat)
+        result.name = entry.name
+        result.meshcat = meshcat
+        if out_dir is not None:
+            write_outputs(result, out_dir, meshcat=meshcat)
+        return result
+    scenario = load(entry, overrides_yaml, **overrides)
+    if out_dir is not None:
+        from drake_hri.scenarios.outputs import prepare_out_dir
+        prepare_out_dir(out_dir)
+        if meshcat is None and scenario.vehicles:
+            from drake_hri.viz import StartMeshcat
+            meshcat = StartMeshcat()
+    result = run_scenario(scenario, name=entry.name, meshcat=meshcat, progress=progress)
     if out_dir is not None:
         write_outputs(result, out_dir, meshcat=meshcat)
     return result
 
 
-def write_outputs(result: ScenarioResult, out_dir, *, meshcat=None) -> pathlib.Path:
-    """Writes metrics.json, <figure>.png and (with a meshcat) replay.html into ``out_dir``."""
-    import matplotlib.pyplot as plt
-    out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    metrics = {k: (float(v) if v is not None else None) for k, v in result.metrics.items()}
-    for k, v in metrics.items():
-        if v is not None and not math.isfinite(v):
-            metrics[k] = None  # JSON has no inf/nan; None marks "not reached" (documented per metric)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
-    for name, fig in result.figures.items():
-        fig.savefig(out / f"{name}.png", dpi=110, bbox_inches="tight")
-        plt.close(fig)
-    if meshcat is not None:
-        (out / "replay.html").write_text(meshcat.StaticHtml())
-    return out
+def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
+                 progress: typing.Optional[bool] = None) -> ScenarioResult:
+    """Build, simulate and evaluate a :class:`~drake_hri.station.Scenario` object."""
+    from drake_hri.station import BuildScenario, Simulate
+    diagram, handles = BuildScenario(scenario, meshcat=meshcat)
+    sim = None
+    logs, rtf = {}, math.nan
+    if handles.loops:
+        sim = Simulate(scenario, diagram, handles, progress=progress, label=name)
+        logs, rtf = sim.logs, sim.real_time_factor
+    data = RunData(scenario=scenario, loops=handles.loops, logs=logs, real_time_factor=rtf)
+    metrics, figures = {}, {}
+    if scenario.analysis is not None:
+        metrics = scenario.analysis.evaluate(data)
+        figures = scenario.analysis.figures(data)
+    if sim is not None:
+        metrics["real_time_factor"] = rtf
+    return ScenarioResult(name=name, metrics=metrics, logs=logs, figures=figures, meshcat=meshcat,
+                          scenario=scenario, partial=bool(sim and sim.partial),
+                          simulated_s=sim.simulated_s if sim else math.nan, error=sim.error if sim else "")
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,0 +1,17 @@
+"""Metrics and figures as functions of a run's logs, one module per experiment family.
+
+A scenario names its analysis by YAML tag (``analysis: !HoverDrift {}``); each analysis is a dataclass of
+settings with ``evaluate(run) -> {metric: float}`` and ``figures(run) -> {name: matplotlib Figure}``, where
+``run`` is a :class:`~drake_hri.analysis.series.RunData` (the scenario, its loops and logs). They work on any
+run that logs the signals they read.
+"""
+
+import typing
+
+from drake_hri.analysis.hover import HoverDrift
+from drake_hri.analysis.near_hover import NearHoverAnalysis
+from drake_hri.analysis.series import RunData, TimeSeries
+
+AnalysisSpec = typing.Union[HoverDrift, NearHoverAnalysis]
+
+__all__ = ["AnalysisSpec", "HoverDrift", "NearHoverAnalysis", "RunData", "TimeSeries"]

@@ -1,0 +1,66 @@
+"""What a run leaves in its output folder: metrics.json, scenario.yaml, one PNG per figure, replay.html."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import pathlib
+import tempfile
+
+
+def prepare_out_dir(out_dir) -> pathlib.Path:
+    """Creates ``out_dir`` and checks it is a writable folder, before anything is simulated."""
+    out = pathlib.Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: exists and is not a folder; give a folder (new or existing)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=out, prefix=".write_check_"):
+            pass
+    except OSError as e:
+        raise ValueError(f"--out {out}: cannot write there ({e.strerror or e}); give a writable folder") from None
+    return out
+
+
+def json_metrics(metrics) -> dict:
+    """Metrics as JSON values: floats, with None (null) for non-finite values ("not reached")."""
+    out = {}
+    for key, value in metrics.items():
+        if isinstance(value, (bool, str)) or value is None:
+            out[key] = value
+            continue
+        value = float(value)
+        out[key] = value if math.isfinite(value) else None
+    return out
+
+
+def write_outputs(result, out_dir, *, meshcat=None) -> pathlib.Path:
+    """Writes metrics.json (with ``partial`` and ``simulated_s`` when the run stopped early, and the error),
+    scenario.yaml, <figure>.png and (with a meshcat) replay.html into ``out_dir``."""
+    import matplotlib.pyplot as plt
+    out = prepare_out_dir(out_dir)
+    metrics = json_metrics(result.metrics)
+    if getattr(result, "partial", False):
+        metrics.update(partial=True, simulated_s=result.simulated_s)
+        if result.error:
+            metrics["error"] = result.error
+    _write_text(out / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True) + "\n")
+    scenario = getattr(result, "scenario", None)
+    if scenario is not None:
+        from drake_hri.params import save_dataclass
+        _write_text(out / "scenario.yaml", f"# drake-hri run {out / 'scenario.yaml'}:{result.name}\n"
+                    + save_dataclass(scenario, child_name=result.name))
+    for name, fig in result.figures.items():
+        fig.savefig(out / f"{name}.png", dpi=110, bbox_inches="tight")
+        plt.close(fig)
+    if meshcat is not None:
+        _write_text(out / "replay.html", meshcat.StaticHtml())
+    return out
+
+
+def _write_text(path: pathlib.Path, text: str) -> None:
+    """Writes through a temporary file, so that an interrupted write never leaves half a file."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)

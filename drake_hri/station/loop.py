@@ -1,0 +1,448 @@
+"""One vehicle's closed loop, wired from a :class:`~drake_hri.station.config.VehicleLoopConfig`.
+
+::
+
+    reference ──► (admittance, orientation admittance) ──► controller ──wrench_cmd──► RotorAllocation ──u──►┐
+                        ▲ F_a / tau_a                     ▲ x_meas  ▲ wrench_dis/ext    │ produced_wrench_B  │
+                        │                                 │         │                   ▼                   ▼
+    (interaction_filter ◄── splitter ◄── ring) ◄── observer ◄──────┴── measurement ◄── x ◄── multirotor plant
+                                                                           disturbances (steps, gusts, human) ─┘
+
+Every system is named ``<name>/<role>`` and every logged signal ``<name>/<signal>``, so several loops share one
+diagram. The observer is fed the wrench the rotors really produce (after saturation), never the request.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, MatrixGain
+
+from drake_hri.admittance import Admittance, InteractionLowPass, OrientationAdmittance
+from drake_hri.control.allocation import RotorAllocation
+from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuatedAstcController
+from drake_hri.control.feedback_linearization import FeedbackLinearizationController
+from drake_hri.control.geometric import GeometricController
+from drake_hri.control.near_hover import NearHoverController
+from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust
+from drake_hri.geometry import allocation_properties, hover_command
+from drake_hri.observers import MomentumObserver
+from drake_hri.params import MultirotorParams
+from drake_hri.plant import AddMultirotor, Multirotor, P_W, RPY, STATE_SIZE
+from drake_hri.sensors import AdditiveNoise, ContactSensorLayout, SensorRing, StateMeasurement
+from drake_hri.splitter import WrenchSplitter
+from drake_hri.station import config as cfg
+from drake_hri.station.parts import make_reference, physical_params, vehicle_params
+from drake_hri.station.model_acceleration import ModelAcceleration
+from drake_hri.trajectories import ReferenceSource
+
+STATE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw", "xdot", "ydot", "zdot", "p", "q", "r")
+WRENCH_LABELS = ("f_x", "f_y", "f_z", "tau_x", "tau_y", "tau_z")
+POSITION_REFERENCE_LABELS = tuple(f"{d}{a}" for d in ("p_", "v_", "a_", "j_", "s_") for a in "xyz")
+ATTITUDE_REFERENCE_LABELS = tuple(f"{d}{a}" for d in ("", "rate_", "acc_", "w_", "wdot_")
+                                  for a in ("roll", "pitch", "yaw"))
+
+
+@dataclasses.dataclass
+class LogSpec:
+    """A logged port: its sink, column labels and unit."""
+
+    sink: typing.Any
+    labels: typing.Tuple[str, ...]
+    unit: str
+
+
+@dataclasses.dataclass
+class VehicleLoop:
+    """Handles of one loop added by :func:`AddVehicleLoop`.
+
+    Attributes:
+        name: the loop's name (prefix of its systems and logs).
+        config: its :class:`~drake_hri.station.config.VehicleLoopConfig`.
+        params: the vehicle flown (rotor bounds as flown); ``physical_params``: the real one.
+        multirotor: the plant's handles (:class:`~drake_hri.plant.Multirotor`).
+        reference: the desired trajectory (:class:`~drake_hri.trajectories.Reference`).
+        systems: every added system by role (``controller``, ``observer``, ``splitter``, ...).
+        signals: every output port worth logging by signal name (``x``, ``wrench_cmd``, ...).
+        logs: the log sinks by signal name.
+        x0: the initial thesis state (4.5).
+        tilt_optimization: the result of an optimised tilt (``TiltedHexarotor``), else None.
+    """
+
+    name: str
+    config: cfg.VehicleLoopConfig
+    params: MultirotorParams
+    physical_params: MultirotorParams
+    multirotor: Multirotor
+    reference: typing.Any
+    systems: typing.Dict[str, typing.Any]
+    signals: typing.Dict[str, typing.Any]
+    logs: typing.Dict[str, LogSpec]
+    x0: np.ndarray
+    tilt_optimization: typing.Any = None
+
+    def set_initial_state(self, root_context) -> None:
+        """Puts the vehicle at ``x0`` (and its motors, if lagged, at the hover command)."""
+        self.multirotor.set_thesis_state(root_context, self.x0)
+        self.multirotor.set_rotor_output(root_context, hover_command(self.params))
+
+
+def _seeded(noise, random_seed: int):
+    return dataclasses.replace(noise, seed=int(noise.seed) + int(random_seed))
+
+
+class _Wiring:
+    """The builder and the loop's registries while :func:`AddVehicleLoop` runs."""
+
+    def __init__(self, builder: DiagramBuilder, name: str):
+        self.builder = builder
+        self.name = name
+        self.systems: typing.Dict[str, typing.Any] = {}
+        self.signals: typing.Dict[str, typing.Any] = {}
+
+    def add(self, role: str, system):
+        self.systems[role] = self.builder.AddNamedSystem(f"{self.name}/{role}", system)
+        return self.systems[role]
+
+    def connect(self, output, input_port) -> None:
+        self.builder.Connect(output, input_port)
+
+    def zeros(self, role: str, size: int):
+        return self.add(role, ConstantVectorSource(np.zeros(size))).get_output_port()
+
+
+def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, name: str, meshcat=None,
+                   log_period_s: float = 0.01, log_periods_s: typing.Mapping[str, float] = None,
+                   random_seed: int = 0, duration_s: float = 0.0) -> VehicleLoop:
+    """Adds one vehicle and its loop to ``builder`` (see the module docstring).
+
+    Args:
+        builder: the diagram builder.
+        config: what to wire.
+        name: the loop's name; every system is ``<name>/<role>``.
+        meshcat: draw the vehicle (and its ring's buttons and interaction force) in this Meshcat.
+        log_period_s: sampling period of the logs [s]; ``log_periods_s`` overrides it per signal.
+        random_seed: added to every noise and gust seed of the loop (same seed, same run).
+        duration_s: the run's length [s] (an optimised tilt samples the reference over it).
+    """
+    w = _Wiring(builder, name)
+    reference = make_reference(config.reference)
+    steps = config.wrench_steps()
+    params, tilt_result = vehicle_params(config.vehicle, reference=reference, steps=steps, duration_s=duration_s)
+    gusts, pushes, presses = config.gusts(), config.pushes(), config.presses()
+    human_needed = bool(pushes or presses or config.ring is not None)
+    num_sources = int(bool(steps)) + len(gusts) + int(human_needed)
+    vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
+                            rotor_time_constant_s=config.rotor_time_constant_s)
+    x = vehicle.state_output
+    w.signals["x"] = x
+    source = w.add("reference", ReferenceSource(reference))
+    w.signals["desired_position"] = source.GetOutputPort("position_reference")
+    w.signals["desired_attitude"] = source.GetOutputPort("attitude_reference")
+
+    x_meas, x_est = _add_measurement(w, config, x, vehicle, random_seed)
+    allocation = None
+    if not isinstance(config.controller, cfg.HoverCommand):
+        allocation = w.add("allocation", RotorAllocation(params))
+        w.signals.update(rotor_command=allocation.rotor_command_output,
+                         saturation=allocation.saturation_output,
+                         produced_wrench_B=allocation.produced_wrench_output)
+
+    observer = _add_observer(w, config, params, x_est, allocation)
+    human = _add_disturbances(w, config, vehicle, steps, gusts, pushes, presses, random_seed)
+    splitter, F_a = _add_ring_and_splitter(w, config, params, x, x_est, observer, human)
+    position_reference, attitude_reference = _add_admittances(w, config, source, observer, F_a)
+    _add_controller(w, config, params, vehicle, x_meas, observer, splitter, allocation,
+                    position_reference, attitude_reference, random_seed)
+
+    if meshcat is not None:
+        from drake_hri.viz import AddMeshcatVisualizer, InteractionOverlay
+        w.systems["visualizer"] = AddMeshcatVisualizer(builder, vehicle.scene_graph, meshcat, prefix=name)
+        if "ring" in w.systems:
+            overlay = w.add("overlay", InteractionOverlay(meshcat, w.systems["ring"].layout,
+                                                         path=f"/drake/{name}_overlay"))
+            w.connect(x, overlay.x_input)
+            w.connect(w.signals["buttons"], overlay.buttons_input)
+            w.connect(w.signals["F_int_W"], overlay.F_int_input)
+
+    logs = _add_logs(w, params, log_period_s, dict(log_periods_s or {}))
+    x0 = np.zeros(STATE_SIZE)
+    x0[P_W] = reference.position(0.0)[0] + cfg.as_array(config.initial_state.position_offset_m, (3,),
+                                                          "initial_state.position_offset_m")
+    x0[RPY] = reference.attitude(0.0)[0]
+    return VehicleLoop(name=name, config=config, params=params, physical_params=physical_params(config.vehicle),
+                       multirotor=vehicle, reference=reference, systems=w.systems, signals=w.signals, logs=logs,
+                       x0=x0, tilt_optimization=tilt_result)
+
+
+def _add_measurement(w: _Wiring, config, x, vehicle, random_seed):
+    """(what the controller reads, what the observer and splitter read)."""
+    m = config.measurement
+    if isinstance(m, cfg.SampledState):
+        sensor = w.add("measurement", StateMeasurement(m.period_s, _seeded(m.noise, random_seed)))
+        w.connect(x, sensor.x_input)
+        w.signals["x_measured"] = sensor.x_measured_output
+        return sensor.x_measured_output, sensor.x_measured_output
+    if isinstance(m, cfg.NoisyState):
+        noise = _seeded(m.noise, random_seed)
+        sensor = w.add("measurement", AdditiveNoise(noise.std_vector(), m.period_s, seed=noise.seed))
+        w.connect(x, sensor.u_input)
+        w.signals["x_measured"] = sensor.y_output
+        x_meas = sensor.y_output
+    else:
+        x_meas = x
+    if config.observer is None:
+        return x_meas, None
+    sample = w.add("observer_sample", StateMeasurement(config.observer.period_s))
+    w.connect(x, sample.x_input)
+    return x_meas, sample.x_measured_output
+
+
+def _add_observer(w: _Wiring, config, params, x_est, allocation):
+    if config.observer is None:
+        return None
+    if allocation is None:
+        raise ValueError("observer: needs a controller with a rotor allocation (not HoverCommand)")
+    observer = w.add("observer", MomentumObserver(params, config.observer))
+    w.connect(x_est, observer.x_measured_input)
+    w.connect(allocation.produced_wrench_output, observer.produced_wrench_input)
+    w.signals.update(wrench_ext_H=observer.wrench_ext_H_output, wrench_ext_B=observer.wrench_ext_B_output,
+                     F_ext_W=observer.F_ext_W_output)
+    return observer
+
+
+def _add_disturbances(w: _Wiring, config, vehicle, steps, gusts, pushes, presses, random_seed):
+    """Wrench steps, gusts and the human, in that order on the plant's force inputs; returns the human."""
+    x = vehicle.state_output
+    if config.disturbance_frame_sample_s > 0:
+        sample = w.add("disturbance_frame_sample", StateMeasurement(config.disturbance_frame_sample_s))
+        w.connect(x, sample.x_input)
+        x = sample.x_measured_output
+    body = vehicle.body.index()
+    sources = []
+    if steps:
+        sources.append(w.add("wrench_steps", ExternalWrenchSchedule(body, steps)))
+    for k, gust in enumerate(gusts):
+        seeded = dataclasses.replace(gust, seed=int(gust.seed) + int(random_seed))
+        sources.append(w.add(f"gust{k}", WindGust(body, seeded)))
+    for k, source in enumerate(sources):
+        w.connect(x, source.x_input)
+        w.connect(source.spatial_forces_output, vehicle.external_force_inputs[k])
+    if sources:
+        truth = w.add("disturbance_truth", Adder(len(sources), 6))
+        for k, source in enumerate(sources):
+            w.connect(source.wrench_true_output, truth.get_input_port(k))
+        w.signals["disturbance_true"] = truth.get_output_port()
+    else:
+        w.signals["disturbance_true"] = w.zeros("disturbance_truth", 6)
+    if not (pushes or presses or config.ring is not None):
+        return None
+    human = w.add("human", HumanContact(body, ring_radius_m=vehicle.params.ring_radius_m, pushes=pushes,
+                                        button_presses=presses,
+                                        num_sensors=config.ring.num_sensors if config.ring else 8))
+    w.connect(x, human.x_input)
+    w.connect(human.spatial_forces_output, vehicle.external_force_inputs[len(sources)])
+    w.signals["human_true"] = human.wrench_true_output
+    return human
+
+
+def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human):
+    """The ring, the split (3.19) and the low-pass (3.20); returns (splitter, F_a source) (each may be None)."""
+    if config.ring is None:
+        if config.splitter is not None:
+            raise ValueError("splitter: needs a ring (the buttons tell it where a human touches)")
+        return None, None
+    layout = ContactSensorLayout.ring(radius_m=params.ring_radius_m, num_sensors=config.ring.num_sensors,
+                                      activation_threshold_N=config.ring.activation_threshold_N)
+    ring = w.add("ring", SensorRing(layout))
+    w.connect(x, ring.x_input)
+    w.connect(human.spatial_forces_output, ring.contact_forces_input)
+    w.connect(human.buttons_override_output, ring.buttons_override_input)
+    w.signals["buttons"] = ring.buttons_output
+    if config.splitter is None:
+        return None, None
+    if observer is None:
+        raise ValueError("splitter: needs an observer (it splits the observer's external wrench)")
+    fully_actuated = allocation_properties(params).fully_actuated
+    splitter = w.add("splitter", WrenchSplitter(layout, config.splitter, fully_actuated=fully_actuated))
+    w.connect(observer.wrench_ext_B_output, splitter.wrench_ext_input)
+    w.connect(ring.buttons_output, splitter.buttons_input)
+    w.connect(x_est, splitter.x_measured_input)
+    w.signals.update(wrench_dis_B=splitter.wrench_dis_B_output, wrench_dis_H=splitter.wrench_dis_H_output,
+                     wrench_int_H=splitter.wrench_int_H_output, wrench_int_W=splitter.wrench_int_W_output,
+                     solver_failures=splitter.solver_failures_output)
+    split = w.add("interaction_force_torque", Demultiplexer([3, 3]))
+    w.connect(splitter.wrench_int_W_output, split.get_input_port())
+    w.signals["F_int_W"] = split.get_output_port(0)
+    if config.interaction_filter is None:
+        return splitter, (split.get_output_port(0), None)
+    lowpass = w.add("interaction_filter", InteractionLowPass(config.interaction_filter))
+    w.connect(split.get_output_port(0), lowpass.F_int_input)
+    w.signals["F_a"] = lowpass.F_a_output
+    return splitter, (lowpass.F_a_output, lowpass.F_a_derivatives_output)
+
+
+def _add_admittances(w: _Wiring, config, source, observer, F_a):
+    """(position reference port, attitude reference port) the controller follows."""
+    position = source.GetOutputPort("position_reference")
+    attitude = source.GetOutputPort("attitude_reference")
+    if config.admittance is not None:
+        if F_a is None:
+            if observer is None:
+                raise ValueError("admittance: needs an observer or a splitter (its input is the interaction force)")
+            F_a = (observer.F_ext_W_output, None)   # (6.14): F_a = R_WB F_int_B, the whole estimate
+        admittance = w.add("admittance", Admittance(config.admittance))
+        w.connect(position, admittance.position_reference_input)
+        w.connect(F_a[0], admittance.F_a_input)
+        if F_a[1] is not None:
+            w.connect(F_a[1], admittance.F_a_derivatives_input)
+        w.signals["position_deviation"] = admittance.deviation_output
+        position = admittance.admittance_reference_output
+    if config.orientation_admittance is not None:
+        if observer is None:
+            raise ValueError("orientation_admittance: needs an observer (its input is tau_ext_B)")
+        orientation = w.add("orientation_admittance", OrientationAdmittance(config.orientation_admittance))
+        w.connect(attitude, orientation.attitude_reference_input)
+        w.connect(observer.tau_ext_B_output, orientation.tau_a_input)
+        w.signals["attitude_deviation"] = orientation.deviation_output
+        attitude = orientation.admittance_attitude_reference_output
+    w.signals["position_reference"] = position
+    w.signals["attitude_reference"] = attitude
+    return position, attitude
+
+
+def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, splitter, allocation,
+                    position_reference, attitude_reference, random_seed):
+    c = config.controller
+    if isinstance(c, cfg.HoverCommand):
+        u = w.add("controller", ConstantVectorSource(hover_command(params)))
+        w.connect(u.get_output_port(), vehicle.rotor_command_input)
+        w.signals["rotor_command"] = u.get_output_port()
+        return
+    if isinstance(c, cfg.NearHover):
+        if c.compensate and observer is None:
+            raise ValueError("controller: !NearHover {compensate: true} needs an observer")
+        controller = w.add("controller", NearHoverController(params, c.gains, compensate=c.compensate))
+        wrench_ext = observer.wrench_ext_H_output if observer is not None else w.zeros("no_wrench_ext", 6)
+        w.connect(x_meas, controller.x_measured_input)
+        w.connect(wrench_ext, controller.wrench_ext_H_input)
+        w.signals["attitude_desired"] = controller.GetOutputPort("attitude_desired")
+    elif isinstance(c, cfg.Geometric):
+        controller = w.add("controller", GeometricController(params, c.gains))
+        if splitter is not None:
+            wrench_dis = splitter.wrench_dis_B_output
+        elif observer is not None:
+            wrench_dis = observer.wrench_ext_B_output
+        else:
+            wrench_dis = w.zeros("no_wrench_dis", 6)
+        w.connect(x_meas, controller.x_measured_input)
+        w.connect(wrench_dis, controller.wrench_dis_input)
+        w.signals["rpy_d"] = controller.rpy_d_output
+    elif isinstance(c, cfg.Astc):
+        controller = _add_astc(w, config, c, params, vehicle, x_meas, observer, allocation, random_seed)
+    elif isinstance(c, cfg.FeedbackLinearization):
+        controller = w.add("controller", FeedbackLinearizationController(params, c.gains, period_s=c.period_s))
+        w.connect(x_meas, controller.x_input)
+    else:
+        controller = w.add("controller", FullyActuatedAstcController(params, c.params))
+        w.connect(x_meas, controller.x_measured_input)
+        w.signals.update(sigma=controller.sigma_output, alpha=controller.alpha_output)
+    w.connect(position_reference, controller.position_reference_input)
+    w.connect(attitude_reference, controller.attitude_reference_input)
+    w.connect(controller.wrench_cmd_output, allocation.wrench_cmd_input)
+    w.connect(allocation.rotor_command_output, vehicle.rotor_command_input)
+    w.signals["wrench_cmd"] = controller.wrench_cmd_output
+
+
+def _model_params(params: MultirotorParams, c: cfg.Astc) -> MultirotorParams:
+    """The controller's model: the plant's m and I_B scaled by (1 + error) (4.22)."""
+    for name in ("model_mass_error", "model_inertia_error"):
+        value = getattr(c, name)
+        if not (np.isfinite(value) and -1.0 < value < 1.0):
+            raise ValueError(f"controller.{name} = {value!r}: must lie in (-1, 1)")
+    if c.model_mass_error == 0.0 and c.model_inertia_error == 0.0:
+        return params
+    return dataclasses.replace(
+        params, name=f"{params.name}_model", mass_kg=params.mass_kg * (1.0 + c.model_mass_error),
+        inertia_kgm2=tuple(v * (1.0 + c.model_inertia_error) for v in params.inertia_kgm2))
+
+
+def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer, allocation, random_seed):
+    astc_params = c.params
+    if isinstance(c, cfg.Stc):
+        if len(c.alpha) != 4:
+            raise ValueError(f"controller.alpha = {c.alpha!r}: needs 4 gains (x, y, z, psi)")
+        st = dataclasses.replace(c.params.super_twisting, adaptive=False, alpha_initial=tuple(c.alpha))
+        astc_params = dataclasses.replace(c.params, super_twisting=st)
+    controller = w.add("controller", AdaptiveSuperTwistingController(_model_params(params, c), astc_params))
+    w.connect(x_meas, controller.x_measured_input)
+    if c.acceleration == "observer":
+        if observer is None:
+            raise ValueError("controller.acceleration = observer: needs an observer")
+        model = w.add("model_acceleration", ModelAcceleration(params.mass_kg, params.gravity_mps2))
+        w.connect(w.signals.get("x_measured", x_meas), model.x_input)
+        w.connect(allocation.produced_wrench_output, model.produced_wrench_input)
+        w.connect(observer.F_ext_W_output, model.F_ext_W_input)
+        w.connect(model.pddot_output, controller.pddot_input)
+    elif c.acceleration == "accelerometer":
+        select_a_W = w.add("select_a_W", MatrixGain(np.hstack([np.zeros((3, 3)), np.eye(3)])))
+        w.connect(vehicle.plant.get_generalized_acceleration_output_port(), select_a_W.get_input_port())
+        pddot = select_a_W.get_output_port()
+        m = config.measurement
+        if isinstance(m, cfg.NoisyState) and m.acceleration_std_mps2 > 0:
+            accel = w.add("acceleration_measurement", AdditiveNoise(
+                np.full(3, m.acceleration_std_mps2), m.period_s, seed=int(m.noise.seed) + int(random_seed) + 1))
+            w.connect(pddot, accel.u_input)
+            pddot = accel.y_output
+        w.connect(pddot, controller.pddot_input)
+    else:
+        raise ValueError(f"controller.acceleration = {c.acceleration!r}: must be 'accelerometer' or 'observer'")
+    w.signals.update(sigma=controller.sigma_output, alpha=controller.alpha_output, u_ff=controller.u_ff_output)
+    return controller
+
+
+_UNITS = {"x": "SI", "desired_position": "m, s", "desired_attitude": "rad, s", "position_reference": "m, s",
+          "attitude_reference": "rad, s", "x_measured": "SI", "rotor_command": "(rad/s)^2", "saturation": "-",
+          "produced_wrench_B": "N, N m (B)", "wrench_ext_H": "N (H), N m (B)", "wrench_ext_B": "N, N m (B)",
+          "F_ext_W": "N (W)", "disturbance_true": "N (W), N m (B)", "human_true": "N (W), N m (B)",
+          "buttons": "-", "wrench_dis_B": "N, N m (B)", "wrench_dis_H": "N (H), N m (B)",
+          "wrench_int_H": "N (H), N m (B)", "wrench_int_W": "N (W), N m (W)", "solver_failures": "-",
+          "F_int_W": "N (W)", "F_a": "N (W)", "position_deviation": "m, m/s",
+          "attitude_deviation": "rad, rad/s", "wrench_cmd": "N, N m (B)", "rpy_d": "rad",
+          "attitude_desired": "rad", "sigma": "-", "alpha": "-", "u_ff": "-"}
+
+
+def _labels(signal: str, size: int, params: MultirotorParams) -> typing.Tuple[str, ...]:
+    if signal in ("x", "x_measured"):
+        return STATE_LABELS
+    if signal in ("desired_position", "position_reference"):
+        return POSITION_REFERENCE_LABELS
+    if signal in ("desired_attitude", "attitude_reference"):
+        return ATTITUDE_REFERENCE_LABELS
+    if size == 6 and (signal.startswith("wrench") or signal.endswith("_true") or signal == "produced_wrench_B"):
+        return WRENCH_LABELS
+    if signal in ("rotor_command", "saturation"):
+        return tuple(f"u{i + 1}" for i in range(params.num_rotors))
+    if signal == "buttons":
+        return tuple(f"s{i + 1}" for i in range(size))
+    if size == 3:
+        return ("x", "y", "z")
+    return tuple(f"{signal}_{i}" for i in range(size))
+
+
+def _add_logs(w: _Wiring, params, log_period_s: float, log_periods_s: dict) -> typing.Dict[str, LogSpec]:
+    unknown = set(log_periods_s) - set(w.signals)
+    if unknown:
+        raise ValueError(f"log_periods_s: no signal {sorted(unknown)} in loop '{w.name}'; "
+                         f"signals: {sorted(w.signals)}")
+    logs = {}
+    for signal, port in w.signals.items():
+        period = log_periods_s.get(signal, log_period_s)
+        sink = LogVectorOutput(port, w.builder, period)
+        sink.set_name(f"{w.name}/log/{signal}")
+        logs[signal] = LogSpec(sink=sink, labels=_labels(signal, port.size(), params),
+                               unit=_UNITS.get(signal, "-"))
+    return logs

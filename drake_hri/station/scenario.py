@@ -1,0 +1,239 @@
+"""A scenario is data: one diagram of vehicle loops, how long to simulate it, and how to analyse the logs.
+
+::
+
+    ch2_hover_constant_wind:            # a name in a scenarios/*.yaml file
+      description: ...
+      thesis: "2.5.1"
+      duration_s: 10.0
+      random_seed: 0
+      log_period_s: 0.008
+      vehicles:                         # one loop each, all in one diagram
+        compensated: {...}              # a VehicleLoopConfig
+        uncompensated: {<<: *ch2_loop, controller: !NearHover {compensate: false}}
+      analysis: !NearHoverAnalysis {disturbance_start_s: 2.0}
+
+:func:`BuildScenario` makes the :class:`~pydrake.systems.framework.Diagram`; :func:`Simulate` runs it with
+Drake's ``Simulator`` and returns the logs; the analysis turns logs into metrics and figures
+(``drake_hri.analysis``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import signal
+import sys
+import time
+import typing
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_hri.analysis import AnalysisSpec, TimeSeries
+from drake_hri.station.config import VehicleLoopConfig
+from drake_hri.station.loop import AddVehicleLoop, VehicleLoop
+
+
+def default_simulator_config() -> SimulatorConfig:
+    """RK3 with error control, steps of at most 1 ms, as fast as the hardware allows."""
+    return SimulatorConfig(integration_scheme="runge_kutta3", max_step_size=1e-3, accuracy=1e-8,
+                           use_error_control=True, target_realtime_rate=0.0, publish_every_time_step=False)
+
+
+@dataclasses.dataclass
+class Scenario:
+    """One experiment (see the module docstring).
+
+    Args:
+        description: what it shows, in a sentence or two.
+        thesis: the thesis section it reproduces ("" for experiments beyond the thesis).
+        duration_s: simulated time [s], finite and > 0.
+        random_seed: added to every noise and gust seed (same seed, bit-identical run).
+        log_period_s: sampling period of the logs [s]; ``log_periods_s`` overrides it per signal name
+            (e.g. ``{wrench_cmd: 0.001}`` to log the commands at every controller tick).
+        simulator_config: Drake's SimulatorConfig.
+        vehicles: the loops, by name (the name prefixes their systems, logs and metrics).
+        analysis: what to compute from the logs (``drake_hri.analysis``); none gives no metrics.
+    """
+
+    description: str = ""
+    thesis: str = ""
+    duration_s: float = 10.0
+    random_seed: int = 0
+    log_period_s: float = 0.01
+    log_periods_s: typing.Dict[str, float] = dataclasses.field(default_factory=dict)
+    simulator_config: SimulatorConfig = dataclasses.field(default_factory=default_simulator_config)
+    vehicles: typing.Dict[str, VehicleLoopConfig] = dataclasses.field(default_factory=dict)
+    analysis: typing.Optional[AnalysisSpec] = None
+
+
+@dataclasses.dataclass
+class ScenarioHandles:
+    """What :func:`BuildScenario` returns beside the diagram: each loop's handles, by vehicle name."""
+
+    loops: typing.Dict[str, VehicleLoop]
+
+    def initialize(self, root_context) -> None:
+        """Puts every vehicle at its initial state."""
+        for loop in self.loops.values():
+            loop.set_initial_state(root_context)
+
+
+def BuildScenario(scenario: Scenario, meshcat=None):
+    """``(diagram, ScenarioHandles)`` of ``scenario``: every vehicle loop in one diagram."""
+    builder = DiagramBuilder()
+    loops = {}
+    for name, loop_config in scenario.vehicles.items():
+        try:
+            loops[name] = AddVehicleLoop(builder, loop_config, name=name, meshcat=meshcat,
+                                         log_period_s=scenario.log_period_s, log_periods_s=scenario.log_periods_s,
+                                         random_seed=scenario.random_seed, duration_s=scenario.duration_s)
+        except ValueError as e:
+            raise ValueError(f"vehicles.{name}.{e}" if not str(e).startswith("vehicles.") else str(e)) from None
+    diagram = builder.Build()
+    diagram.set_name("scenario")
+    return diagram, ScenarioHandles(loops=loops)
+
+
+@dataclasses.dataclass
+class SimulationResult:
+    """The logs of a run and how it went.
+
+    Attributes:
+        logs: ``<vehicle>/<signal>`` -> :class:`~drake_hri.analysis.TimeSeries`.
+        simulated_s: simulated time reached [s]; ``wall_time_s``: how long it took [s].
+        partial: True if the run stopped before ``duration_s`` (interrupted or failed).
+        error: the failure's message, or "".
+    """
+
+    logs: typing.Dict[str, TimeSeries]
+    simulated_s: float
+    wall_time_s: float
+    partial: bool = False
+    error: str = ""
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.simulated_s / max(self.wall_time_s, 1e-9)
+
+
+class _Interrupted(Exception):
+    pass
+
+
+def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress: typing.Optional[bool] = None,
+             label: str = "") -> SimulationResult:
+    """Runs ``diagram`` for ``scenario.duration_s`` and collects every loop's logs.
+
+    A progress bar (tqdm) follows the simulator's time through ``Simulator.set_monitor``, so how the run is
+    watched never changes what it computes: in a terminal or notebook by default, one line per 10 % when
+    stderr is not a terminal, none with ``progress=False``. SIGINT and SIGTERM stop the run at the next
+    step and keep what was simulated (``partial``); so does an exception inside a system (``error``).
+    """
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    context = simulator.get_mutable_context()
+    handles.initialize(context)
+    visualizers = [loop.systems["visualizer"] for loop in handles.loops.values() if "visualizer" in loop.systems]
+    for vis in visualizers:
+        vis.StartRecording(False)
+    duration = scenario.duration_s
+    bar = _progress_bar(progress, duration, label)
+    stop = {"signal": None}
+
+    def monitor(root_context):
+        if bar is not None:
+            bar.update(root_context.get_time())
+        if stop["signal"] is not None:
+            raise _Interrupted()
+        from pydrake.systems.framework import EventStatus
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(monitor)
+    previous = _install_signal_handlers(stop)
+    error = ""
+    t0 = time.perf_counter()
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(duration)
+    except _Interrupted:
+        pass
+    except RuntimeError as e:
+        if stop["signal"] is None:
+            error = str(e)
+    finally:
+        wall = time.perf_counter() - t0
+        _restore_signal_handlers(previous)
+        if bar is not None:
+            bar.close()
+    for vis in visualizers:
+        vis.StopRecording()
+        vis.PublishRecording()
+    simulated = context.get_time()
+    logs = {}
+    for name, loop in handles.loops.items():
+        for signal_name, spec in loop.logs.items():
+            log = spec.sink.FindLog(context)
+            logs[f"{name}/{signal_name}"] = TimeSeries(t=log.sample_times().copy(), values=log.data().T.copy(),
+                                                       labels=spec.labels, unit=spec.unit)
+    interrupted = stop["signal"] is not None
+    if interrupted:
+        error = f"interrupted by {signal.Signals(stop['signal']).name}"
+    return SimulationResult(logs=logs, simulated_s=simulated, wall_time_s=wall,
+                            partial=bool(interrupted or error or simulated < duration), error=error)
+
+
+def _install_signal_handlers(stop):
+    def handler(signum, frame):
+        stop["signal"] = signum
+    previous = {}
+    try:
+        for s in (signal.SIGINT, signal.SIGTERM):
+            previous[s] = signal.signal(s, handler)
+    except ValueError:  # not the main thread: leave the handlers alone
+        pass
+    return previous
+
+
+def _restore_signal_handlers(previous):
+    for s, h in previous.items():
+        signal.signal(s, h)
+
+
+class _Bar:
+    """Progress in simulated seconds: tqdm in a terminal or notebook, else one line per 10 %."""
+
+    def __init__(self, duration: float, label: str, interactive: bool):
+        self._duration = duration
+        self._label = label or "simulating"
+        self._next = 0.1
+        self._tqdm = None
+        self._last = 0.0
+        if interactive:
+            from tqdm import tqdm
+            self._tqdm = tqdm(total=duration, desc=self._label, unit="sim s", leave=False,
+                              bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]")
+
+    def update(self, t: float) -> None:
+        if self._tqdm is not None:
+            if t - self._last >= 0.01 * self._duration or t >= self._duration:
+                self._tqdm.update(t - self._last)
+                self._last = t
+            return
+        while t >= self._next * self._duration - 1e-12 and self._next <= 1.0 + 1e-9:
+            print(f"{self._label}: {self._next * 100:.0f} % ({t:.1f} / {self._duration:.1f} s simulated)",
+                  file=sys.stderr, flush=True)
+            self._next += 0.1
+
+    def close(self) -> None:
+        if self._tqdm is not None:
+            self._tqdm.close()
+
+
+def _progress_bar(progress, duration, label):
+    if progress is False:
+        return None
+    interactive = sys.stderr.isatty() or "ipykernel" in sys.modules
+    return _Bar(duration, label, interactive)
