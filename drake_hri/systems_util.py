@@ -39,3 +39,33 @@ def declare_published_state(system, initial, period_s: float, update, **blocks):
                 context.get_discrete_state(index).value()[block]),
             prerequisites_of_calc=ticket))
     return index, ports
+
+
+@kernel
+def lu_solve(A, B):
+    """Solves A X = B in place (X into B) by Gaussian elimination with partial pivoting; A is overwritten.
+
+    For the small square systems inside compiled ticks (numba's numpy.linalg would need SciPy's LAPACK)."""
+    n, m = A.shape[0], B.shape[1]
+    for k in range(n):
+        pivot = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[pivot, k]):
+                pivot = i
+        if pivot != k:
+            for j in range(n):
+                A[k, j], A[pivot, j] = A[pivot, j], A[k, j]
+            for j in range(m):
+                B[k, j], B[pivot, j] = B[pivot, j], B[k, j]
+        for i in range(k + 1, n):
+            factor = A[i, k] / A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= factor * A[k, j]
+            for j in range(m):
+                B[i, j] -= factor * B[k, j]
+    for k in range(n - 1, -1, -1):
+        for j in range(m):
+            value = B[k, j]
+            for i in range(k + 1, n):
+                value -= A[k, i] * B[i, j]
+            B[k, j] = value / A[k, k]

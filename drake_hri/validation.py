@@ -40,3 +40,33 @@ def vector(value, size: int, name: str) -> np.ndarray:
     if not math.isfinite(array.sum()):  # a NaN or inf entry makes the sum non-finite (cheap in kHz loops)
         raise ValueError(f"{name} must be finite, got {array}")
     return array
+
+
+def finite_tuple(name: str, value, size: int = None) -> tuple:
+    """``value`` as a tuple of floats; ValueError unless it has ``size`` entries (when given), all finite."""
+    values = tuple(float(v) for v in value)
+    if size is not None and len(values) != size:
+        raise ValueError(f"{name} = {value!r}: needs {size} entries")
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{name} = {value!r}: every entry must be finite")
+    return values
+
+
+def all_positive(name: str, values: tuple) -> None:
+    """ValueError unless every entry of ``values`` is > 0."""
+    if not all(v > 0 for v in values):
+        raise ValueError(f"{name} = {values!r}: every entry must be > 0")
+
+
+def rigid_body_model(owner: str, mass_kg: float, inertia_matrix, gravity_mps2: float):
+    """(m, I_B (3x3 array), g) of a controller's vehicle model; ValueError naming ``owner``'s field unless
+    m > 0, I_B is 3x3 symmetric positive definite and g > 0 (all finite)."""
+    I = np.asarray(inertia_matrix, dtype=float)
+    if not (math.isfinite(mass_kg) and mass_kg > 0):
+        raise ValueError(f"{owner}.mass_kg = {mass_kg!r}: must be > 0")
+    if I.shape != (3, 3) or not np.all(np.isfinite(I)) or not np.allclose(I, I.T) or not np.all(
+            np.linalg.eigvalsh(I) > 0):
+        raise ValueError(f"{owner}.inertia_matrix = {I.tolist()}: must be 3x3 symmetric positive definite")
+    if not (math.isfinite(gravity_mps2) and gravity_mps2 > 0):
+        raise ValueError(f"{owner}.gravity_mps2 = {gravity_mps2!r}: must be > 0")
+    return float(mass_kg), I, float(gravity_mps2)

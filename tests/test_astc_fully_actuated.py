@@ -215,3 +215,25 @@ def test_bad_model_and_state_are_refused():
     x[0] = math.nan
     with pytest.raises(ValueError, match="x_measured"):
         ctrl.sliding_variables(x, ref.position(3.0).reshape(-1), ref.attitude(3.0).reshape(-1))
+
+
+@pytest.mark.parametrize("vehicle", [MultirotorParams.thesis_table_4_1(),
+                                     MultirotorParams.thesis_table_6_1().with_tilts([0.0] * 6, [0.0] * 6)])
+def test_vehicle_that_is_not_fully_actuated_is_refused(vehicle):
+    """Parallel rotors give Jbar rank 4 (thrust along z_B and three torques): the six-channel controller
+    cannot command a lateral force, and says what it needs."""
+    rank = np.linalg.matrix_rank(allocation_matrix(vehicle))
+    assert rank == 4
+    with pytest.raises(ValueError, match=rf"rank {rank}.*needs rank 6"):
+        FullyActuatedAstcController(vehicle)
+
+
+def test_astc_module_still_exports_the_split_names():
+    """The controllers moved into control.super_twisting and control.astc_fully_actuated; control.astc
+    re-exports them (scenario modules import them from there)."""
+    from drake_hri.control import astc, astc_fully_actuated, super_twisting
+    for module, names in ((super_twisting, ("SuperTwistingParams", "SuperTwistingLaw")),
+                          (astc_fully_actuated, ("FullyActuatedRegularForm", "FullyActuatedAstcParams",
+                                                 "FullyActuatedAstcController"))):
+        for name in names:
+            assert getattr(astc, name) is getattr(module, name)
