@@ -185,6 +185,11 @@ def dask_client(*, scheduler: typing.Optional[str] = None, workers: typing.Optio
         yield client
 
 
+def plan(campaign: Campaign) -> typing.List[Variant]:
+    """Every variant of ``campaign`` (its base scenario's config supplies list entries not varied)."""
+    return variants(campaign, scenario_api(campaign.scenario, json.dumps(campaign.set), run=False))
+
+
 def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Optional[str] = None,
                  workers: typing.Optional[int] = None, set_yaml: str = "", samples: typing.Optional[int] = None,
                  retry_failed: bool = False, progress: typing.Optional[bool] = None,
@@ -204,9 +209,8 @@ def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Option
         on_row: called with each new row after it is on disk.
     """
     campaign = load_campaign(name_or_path, set_yaml=set_yaml, samples=samples)
-    base = scenario_api(campaign.scenario, json.dumps(campaign.set), run=False)
     store = ResultStore(out_dir, campaign)
-    every = variants(campaign, base)
+    every = plan(campaign)
     done = store.finished(retry_failed)
     pending = [v for v in every if v.key not in done]
     link = None
