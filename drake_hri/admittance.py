@@ -5,6 +5,11 @@ estimator's updates (the wrench split is a zero-order hold at period T), so both
 ``x_{k+1} = exp(A T) x_k + int_0^T exp(A s) ds B u_k`` (:func:`zoh_discretize`), evaluated once at
 construction. Python runs only at the estimator rate; the continuous plant's integrator never calls them.
 
+Beyond the thesis, both admittances take an optional limit that keeps the reference inside what the
+vehicle can fly (:mod:`drake_hri.wrench_set`): the admittance is then driven by a *limited* force or
+torque, the one whose exact mass-spring-damper response needs an admissible wrench, instead of the
+estimate itself; without a limit the code path is the thesis' one, unchanged.
+
 Admittance in deviation coordinates. With ``e = p_a - p_d``, (3.21)
 
     pddot_a = (F_a + D (pdot_d - pdot_a) + S (p_d - p_a) + M pddot_d) / M
@@ -210,13 +215,37 @@ class Admittance(LeafSystem):
     state to the current desired trajectory (direct feedthrough from ``position_reference`` and the force
     inputs, none through the state).
 
+    **Wrench-set limit** (``limit``, beyond the thesis). With F_a the estimated external force (the
+    chapter-6 wiring, F_a = F_ext_hat_W), the reference acceleration ``A = p_d'' + e''`` needs the force
+    ``m (A + g e3) - F_a`` (and, fully actuated, the torque of the attitude reference: see
+    :mod:`drake_hri.wrench_set`). Each tick, with ``A_adm`` the admittance's own acceleration and
+    ``A_free = F_a / m`` the one that needs hover only (the reference yields to the push like the free
+    vehicle), the reference takes ``A = A_free + s (A_adm - A_free)`` with the largest s in [0, 1] whose
+    need lies in the set (``limit.ray_fraction``, closed form). The admittance is then driven by the
+    force that gives this A, ``F_lim = M (A - p_d'') + D edot + S e`` (F_lim = F_a when s = 1), in the
+    state update and in the outputs. The velocity follows from A: it cannot be bounded by itself, since
+    a push larger than the vehicle can resist must accelerate the reference (A = 0 needs ``-F_a``).
+    Extra ports with a limit:
+
+    * ``attitude_reference`` (15, only for a set with ``needs_attitude``): the attitude reference the
+      controller follows (e.g. :class:`OrientationAdmittance`'s output), for the force's body frame and
+      the torque need.
+    * ``tau_a`` (3, idem): the estimated external torque in B [N m].
+    * ``F_a_limited`` (3, output): F_lim [N, W], what drives the admittance.
+
+    ``F_a_derivatives`` is not used with a limit (the limited force's derivatives are unknown: the
+    reference's jerk and snap then carry the state's terms only).
+
     Args:
         params: AdmittanceParams.
+        limit: None (the thesis) or a set of :mod:`drake_hri.wrench_set` (:class:`RotorWrenchSet`,
+            :class:`ThrustTiltSet`) built for the vehicle that tracks the reference.
     """
 
-    def __init__(self, params: AdmittanceParams = None):
+    def __init__(self, params: AdmittanceParams = None, limit=None):
         super().__init__()
         self._params = params or AdmittanceParams()
+        self._limit = limit
         p = self._params
         A = np.zeros((6, 6))
         A[:3, 3:] = np.eye(3)
@@ -230,6 +259,18 @@ class Admittance(LeafSystem):
                                                                     POSITION_REFERENCE_SIZE)
         self.F_a_input = self.DeclareVectorInputPort("F_a", 3)
         self.F_a_derivatives_input = self.DeclareVectorInputPort("F_a_derivatives", 6)
+        self._force = self.F_a_input.Eval
+        if limit is not None:
+            if not hasattr(limit, "ray_fraction"):
+                raise ValueError(f"Admittance limit = {limit!r}: must be a drake_hri.wrench_set set "
+                                 "(RotorWrenchSet or ThrustTiltSet) or None")
+            if limit.needs_attitude:
+                from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE
+                self.attitude_reference_input = self.DeclareVectorInputPort("attitude_reference",
+                                                                            ATTITUDE_REFERENCE_SIZE)
+                self.tau_a_input = self.DeclareVectorInputPort("tau_a", 3)
+            self.F_a_limited_output = self.DeclareVectorOutputPort("F_a_limited", 3, self._calc_limited)
+            self._force = self.F_a_limited_output.Eval
         self.admittance_reference_output = self.DeclareVectorOutputPort(
             "admittance_reference", POSITION_REFERENCE_SIZE, self._calc_reference)
         self.deviation_output = self.DeclareVectorOutputPort(
@@ -241,10 +282,37 @@ class Admittance(LeafSystem):
     def admittance_params(self) -> AdmittanceParams:
         return self._params
 
+    @property
+    def limit(self):
+        return self._limit
+
     def _update(self, context, discrete_state):
         x = context.get_discrete_state(self._state).value()
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            self._Ad @ x + self._Bd @ self.F_a_input.Eval(context))
+            self._Ad @ x + self._Bd @ self._force(context))
+
+    def limited_force(self, e, edot, F_a, pddot_d, attitude_reference=None, tau_a=None):
+        """``(F_lim (3), s)`` of the wrench-set limit (class doc) at deviation (e, edot)."""
+        p = self._params
+        spring_damper = p.damping * edot + p.stiffness * e
+        A_adm = pddot_d + (F_a - spring_damper) / p.mass
+        A_free = F_a / self._limit.mass_kg
+        w0, w1 = self._limit.segment(A_free, A_adm, F_a, attitude_reference, tau_a)
+        s = self._limit.ray_fraction(w0, w1)
+        if s >= 1.0:
+            return F_a, 1.0
+        return p.mass * (A_free + s * (A_adm - A_free) - pddot_d) + spring_damper, s
+
+    def _calc_limited(self, context, output):
+        x = context.get_discrete_state(self._state).value()
+        F_a = self.F_a_input.Eval(context)
+        pddot_d = self.position_reference_input.Eval(context)[6:9]
+        if self._limit.needs_attitude:
+            F, _ = self.limited_force(x[:3], x[3:], F_a, pddot_d, self.attitude_reference_input.Eval(context),
+                                      self.tau_a_input.Eval(context))
+        else:
+            F, _ = self.limited_force(x[:3], x[3:], F_a, pddot_d)
+        output.SetFromVector(F)
 
     def deviation_derivatives(self, e, edot, F_a, F_a_dot, F_a_ddot) -> np.ndarray:
         """(5, 3): e and its derivatives 1..4 from M eddot + D edot + S e = F_a and the force's derivatives."""
@@ -256,9 +324,9 @@ class Admittance(LeafSystem):
 
     def _calc_reference(self, context, output):
         x = context.get_discrete_state(self._state).value()
-        F_a = self.F_a_input.Eval(context)
-        rates = (self.F_a_derivatives_input.Eval(context) if self.F_a_derivatives_input.HasValue(context)
-                 else np.zeros(6))
+        F_a = self._force(context)
+        rates = (self.F_a_derivatives_input.Eval(context)
+                 if self._limit is None and self.F_a_derivatives_input.HasValue(context) else np.zeros(6))
         e = self.deviation_derivatives(x[:3], x[3:], F_a, rates[:3], rates[3:])
         output.SetFromVector(self.position_reference_input.Eval(context) + e.reshape(-1))
 
@@ -297,6 +365,26 @@ class OrientationAdmittanceParams:
         positive(self.period_s, "OrientationAdmittanceParams.period_s")
 
 
+@dataclasses.dataclass
+class TiltLimit:
+    """Bound on the roll and pitch of :class:`OrientationAdmittance`'s reference (beyond the thesis).
+
+    Args:
+        max_tilt_rad: |roll_a|, |pitch_a| <= this [rad], in (0, pi/2) (e.g.
+            :meth:`drake_hri.wrench_set.RotorWrenchSet.max_hover_tilt_rad`: where hover stays feasible).
+        brake_accel_radps2: the deceleration [rad/s^2] the reference may use to stop at the bound, > 0.
+    """
+
+    max_tilt_rad: float
+    brake_accel_radps2: float = 1.0
+
+    def __post_init__(self):
+        v = float(self.max_tilt_rad)
+        if not (math.isfinite(v) and 0.0 < v < 0.5 * math.pi):
+            raise ValueError(f"TiltLimit.max_tilt_rad = {self.max_tilt_rad!r}: must lie in (0, pi/2)")
+        positive(self.brake_accel_radps2, "TiltLimit.brake_accel_radps2")
+
+
 class OrientationAdmittance(LeafSystem):
     """Mass-spring-damper shaping of a desired attitude by the interaction torque, (6.14), (6.16).
 
@@ -326,14 +414,27 @@ class OrientationAdmittance(LeafSystem):
     through the state). ValueError if Theta_a comes within ``so3.PITCH_SINGULARITY_MARGIN`` of
     |pitch| = pi/2 (the Euler rates are singular there).
 
+    **Tilt limit** (``tilt_limit``, beyond the thesis). A braking barrier keeps |roll_a| and |pitch_a|
+    within b = ``max_tilt_rad``: each tick, for roll and pitch, the reference rate after the period must
+    lie in ``[-sqrt(2 a_b (b + Theta_a)), sqrt(2 a_b (b - Theta_a))]`` (a_b = ``brake_accel_radps2``: the
+    rates from which the reference still stops at the bound), so the reference acceleration
+    ``Theta_a'' = Theta_d'' + e''`` is clipped to ``[(v_lo - Theta_a') / T, (v_hi - Theta_a') / T]``. The
+    admittance is then driven by the torque giving that acceleration, ``tau_lim = M e'' + D e' + S e``
+    (tau_lim = tau_a inside the band), published on ``tau_a_limited`` (3, output, N m). Yaw is free. The
+    sampled barrier may pass the bound by O(a_b T^2) before it holds.
+
     Args:
         params: OrientationAdmittanceParams.
+        tilt_limit: None (the thesis) or a :class:`TiltLimit`.
     """
 
-    def __init__(self, params: OrientationAdmittanceParams = None):
+    def __init__(self, params: OrientationAdmittanceParams = None, tilt_limit: "TiltLimit" = None):
         super().__init__()
         from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE
         self._params = params or OrientationAdmittanceParams()
+        if tilt_limit is not None and not isinstance(tilt_limit, TiltLimit):
+            raise ValueError(f"OrientationAdmittance tilt_limit = {tilt_limit!r}: must be a TiltLimit or None")
+        self._tilt_limit = tilt_limit
         p = self._params
         A = np.zeros((6, 6))
         A[:3, 3:] = np.eye(3)
@@ -346,6 +447,10 @@ class OrientationAdmittance(LeafSystem):
         self.attitude_reference_input = self.DeclareVectorInputPort("attitude_reference",
                                                                     ATTITUDE_REFERENCE_SIZE)
         self.tau_a_input = self.DeclareVectorInputPort("tau_a", 3)
+        self._torque = self.tau_a_input.Eval
+        if tilt_limit is not None:
+            self.tau_a_limited_output = self.DeclareVectorOutputPort("tau_a_limited", 3, self._calc_limited)
+            self._torque = self.tau_a_limited_output.Eval
         self.admittance_attitude_reference_output = self.DeclareVectorOutputPort(
             "admittance_attitude_reference", ATTITUDE_REFERENCE_SIZE, self._calc_reference)
         self.deviation_output = self.DeclareVectorOutputPort(
@@ -357,8 +462,30 @@ class OrientationAdmittance(LeafSystem):
     def admittance_params(self) -> OrientationAdmittanceParams:
         return self._params
 
+    def limited_torque(self, attitude_reference, e, edot, tau_a) -> np.ndarray:
+        """tau_lim (3) of the tilt limit (class doc) at deviation (e, e')."""
+        p, lim = self._params, self._tilt_limit
+        ref = np.asarray(attitude_reference, dtype=float)
+        spring_damper = p.damping * edot + p.stiffness * e
+        accel = ref[6:9] + (tau_a - spring_damper) / p.inertia
+        angle, rate = ref[0:2] + e[:2], ref[3:5] + edot[:2]
+        v_hi = np.sqrt(2.0 * lim.brake_accel_radps2 * np.maximum(lim.max_tilt_rad - angle, 0.0))
+        v_lo = -np.sqrt(2.0 * lim.brake_accel_radps2 * np.maximum(lim.max_tilt_rad + angle, 0.0))
+        T = p.period_s
+        clipped = np.clip(accel[:2], (v_lo - rate) / T, (v_hi - rate) / T)
+        if np.array_equal(clipped, accel[:2]):
+            return tau_a
+        tau = np.array(tau_a, dtype=float)
+        tau[:2] = p.inertia[:2] * (clipped - ref[6:8]) + spring_damper[:2]
+        return tau
+
+    def _calc_limited(self, context, output):
+        x = context.get_discrete_state(self._state).value()
+        output.SetFromVector(self.limited_torque(self.attitude_reference_input.Eval(context), x[:3], x[3:],
+                                                 self.tau_a_input.Eval(context)))
+
     def _update(self, context, discrete_state):
-        tau = self.tau_a_input.Eval(context)
+        tau = self._torque(context)
         if not np.all(np.isfinite(tau)):
             raise ValueError(f"OrientationAdmittance.tau_a = {tau}: non-finite entry at t = "
                              f"{context.get_time()} s")
@@ -378,4 +505,4 @@ class OrientationAdmittance(LeafSystem):
     def _calc_reference(self, context, output):
         x = context.get_discrete_state(self._state).value()
         output.SetFromVector(self.reference_from_deviation(
-            self.attitude_reference_input.Eval(context), x[:3], x[3:], self.tau_a_input.Eval(context)))
+            self.attitude_reference_input.Eval(context), x[:3], x[3:], self._torque(context)))

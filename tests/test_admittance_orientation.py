@@ -1,4 +1,4 @@
-"""OrientationAdmittance (6.16): ports, validation, closed-form step responses, reference consistency."""
+"""OrientationAdmittance (6.16): ports, validation, closed-form step responses, reference consistency, tilt limit."""
 
 import math
 
@@ -7,9 +7,9 @@ import pytest
 from pydrake.math import RollPitchYaw
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from drake_hri.admittance import OrientationAdmittance, OrientationAdmittanceParams
+from drake_hri.admittance import OrientationAdmittance, OrientationAdmittanceParams, TiltLimit
 from drake_hri.so3 import vee
 from drake_hri.trajectories import HoverReference, ReferenceSource, WaypointReference
 
@@ -125,3 +125,45 @@ def test_non_finite_torque_is_refused():
     sim = Simulator(builder.Build())
     with pytest.raises(ValueError, match="tau_a"):
         sim.AdvanceTo(0.01)
+
+
+def test_tilt_limit_stops_roll_and_pitch_at_the_bound_and_leaves_yaw_free():
+    """tau = [0.3, -0.3, 0.2] N m on M = D = 1 for 8 s would turn roll and pitch by 1.8 rad; with a 0.2 rad
+    bound they stop there (beyond it by no more than the discrete barrier's O(a_b T^2)), at rest, while yaw follows
+    the closed-form free response e = tau/D (t - M/D (1 - exp(-D t / M)))."""
+    bound, brake, period = 0.2, 1.0, 1e-3
+    params = OrientationAdmittanceParams(period_s=period)
+    builder = DiagramBuilder()
+    adm = builder.AddSystem(OrientationAdmittance(params, tilt_limit=TiltLimit(bound, brake)))
+    src = builder.AddSystem(ReferenceSource(HoverReference([0, 0, 1])))
+    tau = np.array([0.3, -0.3, 0.2])
+    torque = builder.AddSystem(ConstantVectorSource(tau))
+    builder.Connect(src.GetOutputPort("attitude_reference"), adm.attitude_reference_input)
+    builder.Connect(torque.get_output_port(), adm.tau_a_input)
+    log = LogVectorOutput(adm.admittance_attitude_reference_output, builder, period)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    t = 8.0
+    sim.AdvanceTo(t)
+    values = log.FindLog(sim.get_context()).data().T
+    assert np.max(np.abs(values[:, :2])) <= bound + 5 * brake * period ** 2
+    ctx = adm.GetMyContextFromRoot(sim.get_context())
+    dev = adm.deviation_output.Eval(ctx)
+    np.testing.assert_allclose(np.abs(dev[:2]), bound, atol=1e-3)
+    np.testing.assert_allclose(dev[3:5], 0.0, atol=1e-3)
+    np.testing.assert_allclose(dev[2], tau[2] * (t - (1.0 - math.exp(-t))), rtol=1e-9)
+    # Inside the band the torque passes unchanged; at the bound the limited torque balances the push.
+    limited = adm.tau_a_limited_output.Eval(ctx)
+    assert limited[2] == tau[2]
+    assert np.all(np.abs(limited[:2]) < 0.05 * np.abs(tau[:2]))
+
+
+def test_tilt_limit_rejects_bad_values():
+    with pytest.raises(ValueError, match="max_tilt_rad"):
+        TiltLimit(max_tilt_rad=0.0)
+    with pytest.raises(ValueError, match="max_tilt_rad"):
+        TiltLimit(max_tilt_rad=2.0)
+    with pytest.raises(ValueError, match="brake_accel_radps2"):
+        TiltLimit(max_tilt_rad=0.3, brake_accel_radps2=0.0)
+    with pytest.raises(ValueError, match="tilt_limit"):
+        OrientationAdmittance(tilt_limit=0.3)

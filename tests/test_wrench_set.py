@@ -1,0 +1,163 @@
+"""drake_hri.wrench_set: the closed-form segment fractions against independent solvers (an LP through
+Drake's MathematicalProgram for the rotor box, dense sampling of the constraints for the thrust-tilt set),
+the hover-tilt bound against Drake's allocation solver, the needs against Newton-Euler, and bad input."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.math import RollPitchYaw
+from pydrake.solvers import MathematicalProgram, Solve
+
+from drake_hri.geometry import allocation_matrix, solve_rotor_commands
+from drake_hri.params import MultirotorParams
+from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet
+
+HEXA = MultirotorParams.thesis_table_6_1()
+QUAD = MultirotorParams.thesis_table_3_1()
+
+
+def lp_fraction(params, margin, w0, w1):
+    """max s in [0, 1] with Jbar u = w0 + s (w1 - w0), u in the shrunk box: an LP in (s, u)."""
+    J = allocation_matrix(params)
+    span = params.u_max - params.u_min
+    scale = float(np.max(params.u_max))
+    prog = MathematicalProgram()
+    s = prog.NewContinuousVariables(1, "s")
+    z = prog.NewContinuousVariables(6, "z")  # u = scale z
+    prog.AddBoundingBoxConstraint(0.0, 1.0, s)
+    prog.AddBoundingBoxConstraint((params.u_min + margin * span) / scale, (params.u_max - margin * span) / scale, z)
+    d = np.asarray(w1) - np.asarray(w0)
+    # J scale z - s d = w0, rows normalised
+    A = np.hstack([-d[:, None], J * scale])
+    row = np.max(np.abs(A), axis=1)
+    prog.AddLinearEqualityConstraint(A / row[:, None], np.asarray(w0) / row, np.concatenate([s, z]))
+    prog.AddLinearCost([-1.0], s)
+    result = Solve(prog)
+    assert result.is_success()
+    return float(result.GetSolution(s)[0])
+
+
+def hover_wrench(rpy, params=HEXA):
+    R = RollPitchYaw(rpy).ToRotationMatrix().matrix()
+    return np.concatenate([R.T @ [0.0, 0.0, params.weight_N], np.zeros(3)])
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_rotor_box_fraction_matches_an_lp(seed):
+    rng = np.random.default_rng(seed)
+    margin = 0.1
+    wrench_set = RotorWrenchSet(HEXA, margin)
+    w0 = hover_wrench(rng.uniform(-0.15, 0.15, 3))
+    w1 = w0 + np.concatenate([rng.normal(0.0, 6.0, 3), rng.normal(0.0, 0.3, 3)])
+    s = wrench_set.ray_fraction(w0, w1)
+    assert s == pytest.approx(lp_fraction(HEXA, margin, w0, w1), abs=1e-6)
+    assert wrench_set.contains(w0 + 0.999 * s * (w1 - w0))
+    if s < 1.0:
+        assert not wrench_set.contains(w0 + min(1.0, 1.001 * s + 1e-9) * (w1 - w0))
+
+
+def test_rotor_box_fraction_edge_cases():
+    wrench_set = RotorWrenchSet(HEXA, 0.1)
+    w0 = hover_wrench([0.0, 0.0, 0.0])
+    assert wrench_set.ray_fraction(w0, w0) == 1.0
+    outside = w0 + np.array([50.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert not wrench_set.contains(outside)
+    assert wrench_set.ray_fraction(outside, w0) == 0.0
+
+
+def test_hover_tilt_bound_against_the_allocation_solver():
+    """Inside the bound every (roll, pitch) of the square hovers with u in the box (Drake's solver finds
+    a command); just outside, some point of the square needs a command outside it."""
+    margin = 0.1
+    wrench_set = RotorWrenchSet(HEXA, margin)
+    b = wrench_set.max_hover_tilt_rad()
+    span = HEXA.u_max - HEXA.u_min
+    shrunk = HEXA.with_rotor_bounds(u_min=HEXA.u_min + margin * span, u_max=HEXA.u_max - margin * span)
+    for roll in np.linspace(-0.999 * b, 0.999 * b, 7):
+        for pitch in np.linspace(-0.999 * b, 0.999 * b, 7):
+            solve_rotor_commands(shrunk, hover_wrench([roll, pitch, 0.7]))  # raises if infeasible
+    corners = [(sr * 1.01 * b, sp * 1.01 * b) for sr in (-1, 0, 1) for sp in (-1, 0, 1)]
+    failures = 0
+    for roll, pitch in corners:
+        try:
+            solve_rotor_commands(shrunk, hover_wrench([roll, pitch, 0.0]))
+        except ValueError:
+            failures += 1
+    assert failures >= 1
+    # A larger margin leaves less room for tilt.
+    assert RotorWrenchSet(HEXA, 0.2).max_hover_tilt_rad() < b < RotorWrenchSet(HEXA, 0.0).max_hover_tilt_rad()
+
+
+def test_rotor_wrench_need_is_newton_euler():
+    wrench_set = RotorWrenchSet(HEXA, 0.1)
+    rpy = np.array([0.1, -0.2, 0.3])
+    w, w_dot = np.array([0.2, -0.1, 0.3]), np.array([1.0, 2.0, -0.5])
+    att = np.concatenate([rpy, np.zeros(6), w, w_dot])
+    F, tau = np.array([1.0, -2.0, 0.5]), np.array([0.05, 0.0, -0.02])
+    a0, a1 = np.array([0.3, 0.1, -0.2]), np.array([-1.0, 2.0, 0.4])
+    w0, w1 = wrench_set.segment(a0, a1, F, att, tau)
+    R = RollPitchYaw(rpy).ToRotationMatrix().matrix()
+    I = HEXA.inertia_matrix
+    for a, wrench in ((a0, w0), (a1, w1)):
+        # m a = R f_B - m g e3 + F  and  I w' + w x I w = tau_B + tau
+        np.testing.assert_allclose(R @ wrench[:3] - [0, 0, HEXA.weight_N] + F, HEXA.mass_kg * a, atol=1e-12)
+        np.testing.assert_allclose(I @ w_dot + np.cross(w, I @ w), wrench[3:] + tau, atol=1e-12)
+
+
+def sampled_fraction(wrench_set, f0, f1, n=200001):
+    s = np.linspace(0.0, 1.0, n)
+    inside = np.array([wrench_set.contains(f0 + si * (f1 - f0)) for si in s[::100]])
+    # coarse first exit, then refine on the fine grid around it
+    if inside.all():
+        return 1.0
+    k = int(np.argmin(inside))
+    fine = s[max(0, (k - 1) * 100):k * 100 + 1]
+    ok = np.array([wrench_set.contains(f0 + si * (f1 - f0)) for si in fine])
+    return float(fine[np.argmin(ok) - 1])
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_thrust_tilt_fraction_matches_sampling(seed):
+    rng = np.random.default_rng(100 + seed)
+    wrench_set = ThrustTiltSet(QUAD, margin=0.1, max_tilt_rad=0.5)
+    f0 = np.array([0.0, 0.0, QUAD.weight_N]) + rng.normal(0.0, 1.0, 3)
+    assert wrench_set.contains(f0)
+    f1 = f0 + rng.normal(0.0, 25.0, 3)
+    assert wrench_set.ray_fraction(f0, f1) == pytest.approx(sampled_fraction(wrench_set, f0, f1), abs=2e-5)
+
+
+def test_thrust_tilt_limits_are_the_rotor_range_and_the_cone():
+    margin = 0.1
+    wrench_set = ThrustTiltSet(QUAD, margin=margin, max_tilt_rad=0.4)
+    k_f = QUAD.rotors[0].k_f
+    u_max = QUAD.u_max[0]
+    assert wrench_set.thrust_max_N == pytest.approx(4 * k_f * (1 - margin) * u_max, rel=1e-12)
+    assert wrench_set.thrust_min_N == pytest.approx(4 * k_f * margin * u_max, rel=1e-12)
+    hover = np.array([0.0, 0.0, QUAD.weight_N])
+    # Straight up: the thrust bound; sideways: the cone, where |f_h| = tan(0.4) f_z.
+    assert wrench_set.ray_fraction(hover, hover + [0, 0, 100.0]) == pytest.approx(
+        (wrench_set.thrust_max_N - QUAD.weight_N) / 100.0, rel=1e-12)
+    assert wrench_set.ray_fraction(hover, hover + [50.0, 0, 0]) == pytest.approx(
+        math.tan(0.4) * QUAD.weight_N / 50.0, rel=1e-12)
+    # Straight down: the minimum thrust.
+    assert wrench_set.ray_fraction(hover, hover - [0, 0, 100.0]) == pytest.approx(
+        (QUAD.weight_N - wrench_set.thrust_min_N) / 100.0, rel=1e-12)
+    f0, f1 = wrench_set.segment(np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 2.0]))
+    np.testing.assert_allclose(f0, [0.0, 0.0, QUAD.weight_N - 2.0])
+    np.testing.assert_allclose(f1 - f0, [QUAD.mass_kg, 0.0, 0.0])
+
+
+def test_bad_input_names_the_field():
+    with pytest.raises(ValueError, match="rank 4"):
+        RotorWrenchSet(QUAD)
+    with pytest.raises(ValueError, match="margin"):
+        RotorWrenchSet(HEXA, margin=0.5)
+    with pytest.raises(ValueError, match="margin"):
+        ThrustTiltSet(QUAD, margin=-0.1)
+    with pytest.raises(ValueError, match="max_tilt_rad"):
+        ThrustTiltSet(QUAD, max_tilt_rad=2.0)
+    with pytest.raises(ValueError, match="hover thrust"):
+        ThrustTiltSet(QUAD.with_rotor_bounds(u_max=QUAD.u_max * 0.3), margin=0.2)
+    with pytest.raises(ValueError, match="hovering level"):
+        RotorWrenchSet(HEXA.with_rotor_bounds(u_max=HEXA.u_max * 0.3), margin=0.3).max_hover_tilt_rad()
