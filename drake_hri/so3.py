@@ -18,6 +18,7 @@ import math
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
+from drake_hri.systems_util import kernel
 from drake_hri.validation import vector as as_vector  # noqa: F401 (public: shape + finiteness check)
 
 #: Smallest distance [rad] the middle Euler angle keeps from +-pi/2 where T(rpy) is evaluated.
@@ -99,6 +100,18 @@ def euler_matrix(rpy, order="ZYX"):
     for axis in order:
         R = R @ _elementary_rotation(axis, rpy[_AXIS_INDEX[axis]])
     return R
+
+
+@kernel
+def rotation_zyx_into(rpy, R):
+    """Writes R = Rz(psi) Ry(theta) Rx(phi) (2.2) of rpy into the 3x3 array R: Drake's RollPitchYaw matrix,
+    term for term, compiled for the controllers' kHz ticks."""
+    cr, sr = math.cos(rpy[0]), math.sin(rpy[0])
+    cp, sp = math.cos(rpy[1]), math.sin(rpy[1])
+    cy, sy = math.cos(rpy[2]), math.sin(rpy[2])
+    R[0, 0], R[0, 1], R[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    R[1, 0], R[1, 1], R[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
 
 
 def rpy_from_matrix(R):

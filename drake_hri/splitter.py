@@ -57,6 +57,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_hri.plant import STATE_SIZE
 from drake_hri.sensors import ContactSensorLayout
+from drake_hri.so3 import rotation_zyx_into
 from drake_hri.systems_util import declare_published_state, kernel
 from drake_hri.validation import positive
 
@@ -146,12 +147,7 @@ def _prepare(r, x, buttons, normals, horizontal, R, d_B, active):
         total += x[i]
     if not math.isfinite(total):
         return -1
-    cr, sr = math.cos(x[3]), math.sin(x[3])
-    cp, sp = math.cos(x[4]), math.sin(x[4])
-    cy, sy = math.cos(x[5]), math.sin(x[5])
-    R[0, 0], R[0, 1], R[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
-    R[1, 0], R[1, 1], R[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
-    R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
+    rotation_zyx_into(x[3:6], R)
     if horizontal:
         _project(R, normals, d_B)
     else:

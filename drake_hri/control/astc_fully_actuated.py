@@ -20,7 +20,7 @@ from drake_hri.control.super_twisting import SuperTwistingLaw, SuperTwistingPara
 from drake_hri.geometry import allocation_properties
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
-from drake_hri.so3 import PITCH_SINGULARITY_MARGIN
+from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, rotation_zyx_into
 from drake_hri.systems_util import declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE
 from drake_hri.validation import all_positive, finite_tuple, rigid_body_model
@@ -30,21 +30,10 @@ _M_I, _M_I_INV = 2, 11
 
 
 @kernel
-def _rotation(rpy, R):
-    """Writes R = Rz(psi) Ry(theta) Rx(phi) (2.2) of rpy into the 3x3 array R."""
-    cr, sr = math.cos(rpy[0]), math.sin(rpy[0])
-    cp, sp = math.cos(rpy[1]), math.sin(rpy[1])
-    cy, sy = math.cos(rpy[2]), math.sin(rpy[2])
-    R[0, 0], R[0, 1], R[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
-    R[1, 0], R[1, 1], R[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
-    R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
-
-
-@kernel
 def _body_rate_form(rpy, w, model, a, R):
     """Writes a (6) of ``[p''; w'] = a + b Lambda`` and R_WB (3x3); b = diag(R / m, I_B^-1)."""
     I, I_inv = model[_M_I:_M_I + 9], model[_M_I_INV:_M_I_INV + 9]
-    _rotation(rpy, R)
+    rotation_zyx_into(rpy, R)
     Iw0 = I[0] * w[0] + I[1] * w[1] + I[2] * w[2]
     Iw1 = I[3] * w[0] + I[4] * w[1] + I[5] * w[2]
     Iw2 = I[6] * w[0] + I[7] * w[1] + I[8] * w[2]
@@ -61,7 +50,7 @@ def _sliding(x, ref, att, model, gains, work):
     a, sigma, nu = work[:, 0], work[:, 1], work[:, 2]
     R, R_a, Q = work[:3, 4:7], work[:3, 7:10], work[:3, 10:13]
     _body_rate_form(x[3:6], x[9:12], model, a, R)
-    _rotation(att[0:3], R_a)
+    rotation_zyx_into(att[0:3], R_a)
     for i in range(3):
         for j in range(3):
             Q[i, j] = R[0, i] * R_a[0, j] + R[1, i] * R_a[1, j] + R[2, i] * R_a[2, j]

@@ -18,17 +18,18 @@ first order), Hurwitz iff ``K1, K3 > 0`` and ``K1 K2 > K3`` (checked per axis).
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 
 import numpy as np
-from pydrake.math import RollPitchYaw
 from pydrake.systems.framework import LeafSystem
 
 from drake_hri.design import check_invertible
 from drake_hri.params import MultirotorParams
-from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
-from drake_hri.trajectories import (ATTITUDE_REFERENCE_SIZE, PDDOT_D, PDOT_D, POSITION_REFERENCE_SIZE, P_D,
-                                    RPY_D, W_D, WDOT_D)
+from drake_hri.plant import STATE_SIZE
+from drake_hri.so3 import rotation_zyx_into
+from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE
 
 #: Layout of the ``tracking_error`` output.
 E_P = slice(0, 3)
@@ -36,11 +37,6 @@ E_R = slice(3, 6)
 E_PDOT = slice(6, 9)
 E_W = slice(9, 12)
 TRACKING_ERROR_SIZE = 12
-
-
-def _cross(a, b):
-    """a x b for 3-vectors (np.cross costs ~20 us per call, too much at 1 kHz in Python)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 @dataclasses.dataclass
@@ -89,6 +85,60 @@ class FeedbackLinearizationGains:
                    k_r1=[14.0, 16.0, 12.0], k_r2=[30.0, 37.0, 20.0], k_r3=[4.0, 8.0, 5.0])
 
 
+# Layout of the kernel's parameter vector: [m, g, I_B (9, row-major), k_p1, k_p2, k_p3, k_r1, k_r2, k_r3 (3 each)].
+_K_I, _K_GAINS = 2, 11
+_PARAMS_SIZE = 29
+
+
+@kernel
+def _law(x, pos, att, integral, k, work, out):
+    """(5.18)-(5.23): writes [wrench_B (6), tracking_error (12)] into out[0:18]; False (writing nothing) when
+    an input has a non-finite entry. ``work`` is a (3, 8) scratch: R, R_d, v_p, v_R."""
+    total = 0.0
+    for i in range(12):
+        total += x[i]
+    for i in range(15):
+        total += pos[i] + att[i]
+    if not math.isfinite(total):
+        return False
+    m, g, I = k[0], k[1], k[_K_I:_K_I + 9]
+    R, R_d, v_p, v_R = work[:, 0:3], work[:, 3:6], work[:, 6], work[:, 7]
+    rotation_zyx_into(x[3:6], R)
+    rotation_zyx_into(att[0:3], R_d)
+    # R_BD = R^T R_d: (R_BD)_ij = r_i . d_j with r_i, d_j the columns of R and R_d.
+    Q = ((R[0, 0] * R_d[0, 0] + R[1, 0] * R_d[1, 0] + R[2, 0] * R_d[2, 0],
+          R[0, 0] * R_d[0, 1] + R[1, 0] * R_d[1, 1] + R[2, 0] * R_d[2, 1],
+          R[0, 0] * R_d[0, 2] + R[1, 0] * R_d[1, 2] + R[2, 0] * R_d[2, 2]),
+         (R[0, 1] * R_d[0, 0] + R[1, 1] * R_d[1, 0] + R[2, 1] * R_d[2, 0],
+          R[0, 1] * R_d[0, 1] + R[1, 1] * R_d[1, 1] + R[2, 1] * R_d[2, 1],
+          R[0, 1] * R_d[0, 2] + R[1, 1] * R_d[1, 2] + R[2, 1] * R_d[2, 2]),
+         (R[0, 2] * R_d[0, 0] + R[1, 2] * R_d[1, 0] + R[2, 2] * R_d[2, 0],
+          R[0, 2] * R_d[0, 1] + R[1, 2] * R_d[1, 1] + R[2, 2] * R_d[2, 1],
+          R[0, 2] * R_d[0, 2] + R[1, 2] * R_d[1, 2] + R[2, 2] * R_d[2, 2]))
+    e_R = (0.5 * (Q[1][2] - Q[2][1]), 0.5 * (Q[2][0] - Q[0][2]), 0.5 * (Q[0][1] - Q[1][0]))  # (5.21)
+    w = (x[9], x[10], x[11])
+    w_d = (Q[0][0] * att[9] + Q[0][1] * att[10] + Q[0][2] * att[11],
+           Q[1][0] * att[9] + Q[1][1] * att[10] + Q[1][2] * att[11],
+           Q[2][0] * att[9] + Q[2][1] * att[10] + Q[2][2] * att[11])  # R^T R_d w_d, in B
+    cross = (w[1] * w_d[2] - w[2] * w_d[1], w[2] * w_d[0] - w[0] * w_d[2], w[0] * w_d[1] - w[1] * w_d[0])
+    Iw = (I[0] * w[0] + I[1] * w[1] + I[2] * w[2], I[3] * w[0] + I[4] * w[1] + I[5] * w[2],
+          I[6] * w[0] + I[7] * w[1] + I[8] * w[2])
+    gyro = (w[1] * Iw[2] - w[2] * Iw[1], w[2] * Iw[0] - w[0] * Iw[2], w[0] * Iw[1] - w[1] * Iw[0])
+    G = _K_GAINS
+    for i in range(3):
+        e_p, e_pdot, e_w = x[i] - pos[i], x[6 + i] - pos[3 + i], w[i] - w_d[i]  # (5.22)
+        v_p[i] = pos[6 + i] - k[G + i] * e_pdot - k[G + 3 + i] * e_p - k[G + 6 + i] * integral[i]  # (5.20)
+        feedforward = Q[i][0] * att[12] + Q[i][1] * att[13] + Q[i][2] * att[14] - cross[i]
+        v_R[i] = (feedforward - k[G + 9 + i] * e_w - k[G + 12 + i] * e_R[i]
+                  - k[G + 15 + i] * integral[3 + i])                                        # (5.23)
+        out[6 + i], out[9 + i], out[12 + i], out[15 + i] = e_p, e_R[i], e_pdot, e_w
+    v_p[2] += g
+    for i in range(3):
+        out[i] = (m * R[0, i]) * v_p[0] + (m * R[1, i]) * v_p[1] + (m * R[2, i]) * v_p[2]      # m R^T (v_p + g e3)
+        out[3 + i] = I[3 * i] * v_R[0] + I[3 * i + 1] * v_R[1] + I[3 * i + 2] * v_R[2] + gyro[i]  # I v_R + w x I w
+    return True
+
+
 class FeedbackLinearizationController(LeafSystem):
     """Exact feedback linearisation (5.17)-(5.23) with PID position and SO(3) attitude laws.
 
@@ -134,11 +184,13 @@ class FeedbackLinearizationController(LeafSystem):
         check_invertible(params, max_condition_number=max_condition_number)
         gains = gains or FeedbackLinearizationGains()
         self._params = params
-        self._m = params.mass_kg
-        self._I = params.inertia_matrix
-        self._g = np.array([0.0, 0.0, params.gravity_mps2])
-        self._K = {k: np.asarray(getattr(gains, k), dtype=float)
-                   for k in ("k_p1", "k_p2", "k_p3", "k_r1", "k_r2", "k_r3")}
+        k = np.zeros(_PARAMS_SIZE)
+        k[0], k[1] = params.mass_kg, params.gravity_mps2
+        k[_K_I:_K_GAINS] = params.inertia_matrix.reshape(9)
+        for n, name in enumerate(("k_p1", "k_p2", "k_p3", "k_r1", "k_r2", "k_r3")):
+            k[_K_GAINS + 3 * n:_K_GAINS + 3 * n + 3] = getattr(gains, name)
+        self._k = k
+        self._work = np.zeros((3, 8))
         self.period_s = period_s
         self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
         self.position_reference_input = self.DeclareVectorInputPort(
@@ -146,71 +198,53 @@ class FeedbackLinearizationController(LeafSystem):
         self.attitude_reference_input = self.DeclareVectorInputPort(
             "attitude_reference", ATTITUDE_REFERENCE_SIZE)
         if period_s > 0:
+            self._held, (self.wrench_cmd_output, self.tracking_error_output) = declare_published_state(
+                self, np.zeros(6 + TRACKING_ERROR_SIZE), period_s, self._update,
+                wrench_cmd=slice(0, 6), tracking_error=slice(6, 6 + TRACKING_ERROR_SIZE))
             self._integral = self.DeclareDiscreteState(6)
-            self._held = self.DeclareDiscreteState(6 + TRACKING_ERROR_SIZE)
-            self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
             self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-            ticket = {self.discrete_state_ticket(self._held)}
-            self.wrench_cmd_output = self.DeclareVectorOutputPort(
-                "wrench_cmd", 6, lambda c, o: o.SetFromVector(c.get_discrete_state(self._held).value()[:6]),
-                prerequisites_of_calc=ticket)
-            self.tracking_error_output = self.DeclareVectorOutputPort(
-                "tracking_error", TRACKING_ERROR_SIZE,
-                lambda c, o: o.SetFromVector(c.get_discrete_state(self._held).value()[6:]),
-                prerequisites_of_calc=ticket)
         else:
             self.DeclareContinuousState(6)
             self.wrench_cmd_output = self.DeclareVectorOutputPort(
-                "wrench_cmd", 6, lambda c, o: o.SetFromVector(self._law(c, self._continuous(c))[0]))
+                "wrench_cmd", 6, lambda c, o: o.SetFromVector(self._continuous_law(c)[:6]))
             self.tracking_error_output = self.DeclareVectorOutputPort(
-                "tracking_error", TRACKING_ERROR_SIZE,
-                lambda c, o: o.SetFromVector(self._law(c, self._continuous(c))[1]))
+                "tracking_error", TRACKING_ERROR_SIZE, lambda c, o: o.SetFromVector(self._continuous_law(c)[6:]))
 
     # ---------------------------------------------------------------------------------------------
     def control_law(self, x, position_reference, attitude_reference, integral):
         """(wrench_B (6), tracking_error (12)) of (5.18)-(5.23) for given inputs and integrals [int e_p; int e_R]."""
-        x = np.asarray(x, dtype=float)
-        pos = np.asarray(position_reference, dtype=float)
-        att = np.asarray(attitude_reference, dtype=float)
-        K = self._K
-        R = RollPitchYaw(x[RPY]).ToRotationMatrix().matrix()
-        R_d = RollPitchYaw(att[RPY_D]).ToRotationMatrix().matrix()
-        w = x[W_B]
-        e_p = x[P_W] - pos[P_D]
-        e_pdot = x[V_W] - pos[PDOT_D]
-        v_p = pos[PDDOT_D] - K["k_p1"] * e_pdot - K["k_p2"] * e_p - K["k_p3"] * integral[:3]
-        R_BD = R.T @ R_d
-        S = R_BD.T - R_BD  # R_d^T R - R^T R_d, skew-symmetric
-        e_R = 0.5 * np.array([S[2, 1], S[0, 2], S[1, 0]])  # (5.21)
-        w_d_B = R_BD @ att[W_D]
-        e_w = w - w_d_B  # (5.22)
-        feedforward = R_BD @ att[WDOT_D] - _cross(w, w_d_B)
-        v_R = feedforward - K["k_r1"] * e_w - K["k_r2"] * e_R - K["k_r3"] * integral[3:]
-        f_B = self._m * R.T @ (v_p + self._g)
-        Iw = self._I @ w
-        tau_B = self._I @ v_R + _cross(w, Iw)
-        return np.concatenate([f_B, tau_B]), np.concatenate([e_p, e_R, e_pdot, e_w])
+        out = self._evaluate(x, position_reference, attitude_reference, integral, np.empty(6 + TRACKING_ERROR_SIZE))
+        return out[:6], out[6:]
 
-    def _law(self, context, integral):
-        return self.control_law(self.x_input.Eval(context), self.position_reference_input.Eval(context),
-                                self.attitude_reference_input.Eval(context), integral)
+    def _evaluate(self, x, position_reference, attitude_reference, integral, out):
+        if not _law(np.asarray(x, dtype=float), np.asarray(position_reference, dtype=float),
+                    np.asarray(attitude_reference, dtype=float), np.asarray(integral, dtype=float), self._k,
+                    self._work, out):
+            raise ValueError(f"FeedbackLinearizationController: non-finite input x = {x}, position_reference = "
+                             f"{position_reference}, attitude_reference = {attitude_reference}")
+        return out
 
-    def _continuous(self, context):
-        return context.get_continuous_state_vector().CopyToVector()
+    def _evaluate_ports(self, context, integral, out):
+        return self._evaluate(self.x_input.Eval(context), self.position_reference_input.Eval(context),
+                              self.attitude_reference_input.Eval(context), integral, out)
+
+    def _continuous_law(self, context):
+        return self._evaluate_ports(context, context.get_continuous_state_vector().CopyToVector(),
+                                    np.empty(6 + TRACKING_ERROR_SIZE))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self.period_s > 0:
             return  # discrete law: no continuous state
-        error = self._law(context, self._continuous(context))[1]
+        error = self._continuous_law(context)[6:]
         derivatives.get_mutable_vector().SetFromVector(np.concatenate([error[E_P], error[E_R]]))
 
     def _step(self, context, discrete_state, integrate):
         integral = context.get_discrete_state(self._integral).value()
-        wrench, error = self._law(context, integral)
-        discrete_state.get_mutable_vector(self._held).SetFromVector(np.concatenate([wrench, error]))
+        held = self._evaluate_ports(context, integral, discrete_state.get_mutable_value(self._held))
         if integrate:
-            discrete_state.get_mutable_vector(self._integral).SetFromVector(
-                integral + self.period_s * np.concatenate([error[E_P], error[E_R]]))
+            new = discrete_state.get_mutable_value(self._integral)
+            new[:3] = integral[:3] + self.period_s * held[6:9]
+            new[3:] = integral[3:] + self.period_s * held[9:12]
 
     def _initialize(self, context, discrete_state):
         self._step(context, discrete_state, integrate=False)
