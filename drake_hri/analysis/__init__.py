@@ -10,8 +10,12 @@ import typing
 
 from drake_hri.analysis.hover import HoverDrift
 from drake_hri.analysis.near_hover import NearHoverAnalysis
-from drake_hri.analysis.series import RunData, TimeSeries
+from drake_hri.analysis.sensor_ring import CircleStiffnessAnalysis, HilAnalysis, PushAnalysis
+from drake_hri.analysis.series import RunData, TimeSeries  # noqa: F401 (re-exported)
 
-AnalysisSpec = typing.Union[HoverDrift, NearHoverAnalysis]
-
-__all__ = ["AnalysisSpec", "HoverDrift", "NearHoverAnalysis", "RunData", "TimeSeries"]
+#: Every analysis a scenario can name by tag (one line per module).
+AnalysisSpec = typing.Union[
+    HoverDrift,
+    NearHoverAnalysis,
+    HilAnalysis, PushAnalysis, CircleStiffnessAnalysis,
+]

@@ -38,10 +38,10 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_hri.params import MultirotorParams
-from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
-from drake_hri.so3 import euler_rate_matrix
-from drake_hri.trajectories import (ATTITUDE_REFERENCE_SIZE, P_D, PDDOT_D, PDOT_D, POSITION_REFERENCE_SIZE,
-                                    YAW_D, YAWDOT_D)
+from drake_hri.plant import RPY, STATE_SIZE
+from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, euler_rate_matrix
+from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDOT_D
 
 #: Largest commanded roll / pitch [rad] (keeps (2.26) and T(Theta) away from their singularities).
 MAX_TILT_RAD = math.radians(35.0)
@@ -77,6 +77,82 @@ class NearHoverGains:
 
 # Discrete state: [wrench_cmd (4: rho, tau_B), attitude_desired (3: phi_d, theta_d, psi_d)]
 _CMD, _ATT = slice(0, 4), slice(4, 7)
+# Layout of the kernel's parameter vector: [m, g, compensate, max tilt, cos of the singularity margin,
+# I_B (9, row-major), kp, kd (position), kp, kd (attitude) (3 each)].
+_K_I, _K_KP, _K_KD, _K_KP_ATT, _K_KD_ATT = 5, 14, 17, 20, 23
+_PARAMS_SIZE = 26
+
+
+@kernel
+def _remainder(x, y):
+    """math.remainder (IEEE remainder, exact), which numba lacks: CPython's algorithm."""
+    absx, absy = abs(x), abs(y)
+    m = np.fmod(absx, absy)
+    c = absy - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:
+        r = m - 2.0 * np.fmod(0.5 * (absx - m), absy)
+    return math.copysign(1.0, x) * r
+
+
+@kernel
+def _clip(value, low, high):
+    return min(max(value, low), high)
+
+
+@kernel
+def _control(x, ref, att, wrench, k, out):
+    """The control law into out[0:7] (``NearHoverController.control``); returns 0, 1 for a non-finite x,
+    2 for an attitude at the Euler singularity of T(Theta) (2.9)."""
+    total = 0.0
+    for i in range(12):
+        total += x[i]
+    if not math.isfinite(total):
+        return 1
+    m, g, compensate, max_tilt = k[0], k[1], k[2] != 0.0, k[3]
+    phi, theta, psi = x[3], x[4], x[5]
+    c_phi, s_phi, c_th, s_th = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    if abs(c_th) < k[4]:
+        return 2
+    a0 = ref[6] + k[_K_KD] * (ref[3] - x[6]) + k[_K_KP] * (ref[0] - x[0])
+    a1 = ref[7] + k[_K_KD + 1] * (ref[4] - x[7]) + k[_K_KP + 1] * (ref[1] - x[1])
+    a2 = ref[8] + k[_K_KD + 2] * (ref[5] - x[8]) + k[_K_KP + 2] * (ref[2] - x[2])
+    F0, F1, F2 = (wrench[0], wrench[1], wrench[2]) if compensate else (0.0, 0.0, 0.0)
+    rho = max(m * (g + a2 - F2 / m) / (c_phi * c_th), 0.0)                                     # (2.26), (2.34)
+    # [sin(theta_d); sin(phi_d)] = (m / rho) Delta^-1 [a_x; a_y] (2.28), Delta^-1 by Cramer's rule.
+    c_psi, s_psi = math.cos(psi), math.sin(psi)
+    d00, d01, d10, d11 = c_phi * c_psi, s_psi, c_phi * s_psi, -c_psi
+    det = d00 * d11 - d01 * d10
+    scale = m / max(rho, 1e-6 * m * g)
+    theta_d = math.asin(_clip(scale * ((d11 * a0 - d01 * a1) / det), -1.0, 1.0))
+    phi_d = math.asin(_clip(scale * ((d00 * a1 - d10 * a0) / det), -1.0, 1.0))
+    if compensate:
+        Fz = m * g - F2                                                                            # (2.34)
+        phi_d += -math.atan((0.0 - F1) / Fz)                                                       # (2.43)
+        theta_d += math.atan((0.0 - F0) / Fz)                                                      # (2.44)
+    phi_d = _clip(phi_d, -max_tilt, max_tilt)
+    theta_d = _clip(theta_d, -max_tilt, max_tilt)
+    psi_d = att[YAW_D]
+    # Theta_dot = T(Theta) w (2.9); tau = T^-1 I (...) with T^-1 = E(Theta) (so3.euler_rate_matrix_inverse).
+    p, q, r = x[9], x[10], x[11]
+    t_th = s_th / c_th
+    rpy_dot = (p + s_phi * t_th * q + c_phi * t_th * r, c_phi * q - s_phi * r, (s_phi * q + c_phi * r) / c_th)
+    e = (phi_d - phi, theta_d - theta, _remainder(psi_d - psi, 2 * math.pi))
+    e_dot = (0.0 - rpy_dot[0], 0.0 - rpy_dot[1], att[YAWDOT_D] - rpy_dot[2])
+    y = (k[_K_KD_ATT] * e_dot[0] + k[_K_KP_ATT] * e[0], k[_K_KD_ATT + 1] * e_dot[1] + k[_K_KP_ATT + 1] * e[1],
+         k[_K_KD_ATT + 2] * e_dot[2] + k[_K_KP_ATT + 2] * e[2])
+    I = k[_K_I:_K_I + 9]
+    Iy = (I[0] * y[0] + I[1] * y[1] + I[2] * y[2], I[3] * y[0] + I[4] * y[1] + I[5] * y[2],
+          I[6] * y[0] + I[7] * y[1] + I[8] * y[2])
+    tau = (Iy[0] - s_th * Iy[2], c_phi * Iy[1] + s_phi * c_th * Iy[2], -s_phi * Iy[1] + c_phi * c_th * Iy[2])
+    out[0] = rho
+    for i in range(3):
+        out[1 + i] = tau[i] - wrench[3 + i] if compensate else tau[i]                              # (2.31), (2.32)
+    out[4], out[5], out[6] = phi_d, theta_d, psi_d
+    return 0
 
 
 class NearHoverController(LeafSystem):
@@ -117,15 +193,16 @@ class NearHoverController(LeafSystem):
         super().__init__()
         self._gains = gains = gains or NearHoverGains()
         gains.__post_init__()
-        self._m = params.mass_kg
-        self._g = params.gravity_mps2
-        self._I = params.inertia_matrix
-        self._kp = np.asarray(gains.kp_position, float)
-        self._kd = np.asarray(gains.kd_position, float)
-        self._kp_att = np.asarray(gains.kp_attitude, float)
-        self._kd_att = np.asarray(gains.kd_attitude, float)
         self.compensate = bool(compensate)
         self._name = params.name
+        k = np.zeros(_PARAMS_SIZE)
+        k[0:5] = (params.mass_kg, params.gravity_mps2, self.compensate, MAX_TILT_RAD,
+                  math.sin(PITCH_SINGULARITY_MARGIN))
+        k[_K_I:_K_KP] = params.inertia_matrix.reshape(9)
+        for start, gain in ((_K_KP, gains.kp_position), (_K_KD, gains.kd_position),
+                            (_K_KP_ATT, gains.kp_attitude), (_K_KD_ATT, gains.kd_attitude)):
+            k[start:start + 3] = gain
+        self._k = k
         self.x_measured_input = self.DeclareVectorInputPort("x_measured", STATE_SIZE)
         self.position_reference_input = self.DeclareVectorInputPort(
             "position_reference", POSITION_REFERENCE_SIZE)
@@ -134,52 +211,24 @@ class NearHoverController(LeafSystem):
         self.wrench_ext_H_input = self.DeclareVectorInputPort("wrench_ext_H", 6)
         initial = np.zeros(7)
         initial[0] = params.weight_N
-        self._state = self.DeclareDiscreteState(initial)
-        self.DeclarePeriodicDiscreteUpdateEvent(gains.period_s, 0.0, self._update)
-        ticket = {self.discrete_state_ticket(self._state)}
-        self.wrench_cmd_output = self.DeclareVectorOutputPort(
-            "wrench_cmd", 4, lambda c, o: o.SetFromVector(self._value(c)[_CMD]), prerequisites_of_calc=ticket)
-        self.attitude_desired_output = self.DeclareVectorOutputPort(
-            "attitude_desired", 3, lambda c, o: o.SetFromVector(self._value(c)[_ATT]),
-            prerequisites_of_calc=ticket)
-
-    def _value(self, context):
-        return context.get_discrete_state(self._state).get_value()
+        self._state, (self.wrench_cmd_output, self.attitude_desired_output) = declare_published_state(
+            self, initial, gains.period_s, self._update, wrench_cmd=_CMD, attitude_desired=_ATT)
 
     def control(self, x, position_reference, attitude_reference, wrench_ext_H) -> np.ndarray:
         """The control law: ``[rho, tau_B (3), phi_d, theta_d, psi_d]`` for one sample (7)."""
-        if not np.all(np.isfinite(x)):
+        out = np.empty(7)
+        self._control_into(np.asarray(x, dtype=float), np.asarray(position_reference, dtype=float),
+                           np.asarray(attitude_reference, dtype=float), np.asarray(wrench_ext_H, dtype=float), out)
+        return out
+
+    def _control_into(self, x, position_reference, attitude_reference, wrench_ext_H, out):
+        status = _control(x, position_reference, attitude_reference, wrench_ext_H, self._k, out)
+        if status == 1:
             raise ValueError(f"NearHoverController({self._name}).x_measured = {x}: non-finite entry")
-        phi, theta, psi = x[RPY]
-        ref = position_reference
-        a = ref[PDDOT_D] + self._kd * (ref[PDOT_D] - x[V_W]) + self._kp * (ref[P_D] - x[P_W])
-        m, g = self._m, self._g
-        F_ext = wrench_ext_H[:3] if self.compensate else np.zeros(3)
-        tilt = math.cos(phi) * math.cos(theta)
-        rho = m * (g + a[2] - F_ext[2] / m) / tilt                                     # (2.26), (2.34)
-        rho = max(rho, 0.0)
-        c_phi, c_psi, s_psi = math.cos(phi), math.cos(psi), math.sin(psi)
-        delta = np.array([[c_phi * c_psi, s_psi], [c_phi * s_psi, -c_psi]])
-        s_theta_d, s_phi_d = (m / max(rho, 1e-6 * m * g)) * np.linalg.solve(delta, a[:2])  # (2.28)
-        theta_d = math.asin(float(np.clip(s_theta_d, -1.0, 1.0)))
-        phi_d = math.asin(float(np.clip(s_phi_d, -1.0, 1.0)))
-        if self.compensate:
-            F = np.array([0.0, 0.0, m * g]) - F_ext                                       # (2.34)
-            phi_d += -math.atan(F[1] / F[2])                                              # (2.43)
-            theta_d += math.atan(F[0] / F[2])                                             # (2.44)
-        phi_d = float(np.clip(phi_d, -MAX_TILT_RAD, MAX_TILT_RAD))
-        theta_d = float(np.clip(theta_d, -MAX_TILT_RAD, MAX_TILT_RAD))
-        psi_d = attitude_reference[YAW_D]
-        T = euler_rate_matrix(x[RPY])
-        rpy_dot = T @ x[W_B]
-        e = np.array([phi_d - phi, theta_d - theta, math.remainder(psi_d - psi, 2 * math.pi)])
-        e_dot = np.array([0.0, 0.0, attitude_reference[YAWDOT_D]]) - rpy_dot
-        tau = np.linalg.solve(T, self._I @ (self._kd_att * e_dot + self._kp_att * e))     # (2.32)
-        if self.compensate:
-            tau = tau - wrench_ext_H[3:]                                                  # (2.31)
-        return np.concatenate([[rho], tau, [phi_d, theta_d, psi_d]])
+        if status == 2:
+            euler_rate_matrix(x[RPY])  # raises the singularity's ValueError
 
     def _update(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._state).SetFromVector(self.control(
-            self.x_measured_input.Eval(context), self.position_reference_input.Eval(context),
-            self.attitude_reference_input.Eval(context), self.wrench_ext_H_input.Eval(context)))
+        self._control_into(self.x_measured_input.Eval(context), self.position_reference_input.Eval(context),
+                           self.attitude_reference_input.Eval(context), self.wrench_ext_H_input.Eval(context),
+                           discrete_state.get_mutable_value(self._state))
