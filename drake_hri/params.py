@@ -311,6 +311,8 @@ def _twin_type(tp):
     if origin in (dict, typing.Dict):
         key, value = typing.get_args(tp)
         return typing.Dict[key, _twin_type(value)]
+    if tp is typing.Any:  # a scalar-or-per-axis number (e.g. AdmittanceParams.mass_kg): YAML gives a scalar
+        return float
     return tp
 
 

@@ -7,17 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from drake_hri import scenarios
 from drake_hri.params import MultirotorParams
 
 PARAMS = MultirotorParams.thesis_table_3_1()
-F_SA = 0.1  # InteractionConfig.activation_threshold_N
+F_SA = 0.1  # ring.activation_threshold_N of scenarios/ch3.yaml
 T = 0.008
 
 
 @pytest.fixture(scope="module")
-def hil():
-    return scenarios.run("ch3_hil")
+def hil(catalogue_run):
+    return catalogue_run("ch3_hil")
 
 
 # Fig. 3.6 / sec 3.7: the interaction force the thesis reports with each button held.
@@ -56,7 +55,7 @@ def test_hil_s7_only_activation_force(hil):
 
 
 def test_hil_impacts_switch_the_split(hil):
-    i = hil.logs["wrench_int_H"]
+    i = hil.logs["quadrotor/wrench_int_H"]
     # During each 0.2 s impact on s3 (60, 63, ..., 72 s) the estimated interaction jumps to the s3 split.
     for t in (60.1, 63.1, 66.1, 69.1, 72.1):
         assert i.at(t)[1] < -1.5
@@ -64,9 +63,9 @@ def test_hil_impacts_switch_the_split(hil):
 
 
 @pytest.fixture(scope="module")
-def push_hover():
-    result = scenarios.run("ch3_push_hover")
-    return result, scenarios.load_config(scenarios.find("ch3_push_hover")).pushes
+def push_hover(catalogue_run):
+    result = catalogue_run("ch3_push_hover")
+    return result, result.scenario.vehicles["quadrotor"].pushes()
 
 
 def test_push_moves_the_vehicle_along_each_push_and_it_stays(push_hover):
@@ -98,8 +97,8 @@ def test_push_commands_stay_continuous(push_hover):
 
 
 @pytest.fixture(scope="module")
-def circle():
-    return scenarios.run("ch3_circle_stiffness")
+def circle(catalogue_run):
+    return catalogue_run("ch3_circle_stiffness")
 
 
 def test_circle_stiffness(circle):
@@ -118,9 +117,8 @@ def test_circle_stiffness(circle):
 
 
 def test_meshcat_overlay_draws_buttons_and_force():
-    from drake_hri.scenarios.ch3 import InteractionOverlay
     from drake_hri.sensors import ContactSensorLayout
-    from drake_hri.viz import StartMeshcat
+    from drake_hri.viz import InteractionOverlay, StartMeshcat
 
     meshcat = StartMeshcat()
     overlay = InteractionOverlay(meshcat, ContactSensorLayout.ring())

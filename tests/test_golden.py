@@ -1,10 +1,11 @@
 """Every catalogue scenario's metrics against the golden files recorded before the station redesign.
 
 ``tests/golden/<scenario>.json`` holds the metrics of the code that wrote them (``tests/golden/record.py``).
-A metric must equal its golden value to 1e-9 relative, unless the scenario is listed in ``MOVED`` with the
-reason (also in docs/deviations.md, "Golden metrics") and the bound it moved within; the thesis checks of
-the chapter tests hold on the new values either way. Timing metrics are not compared. New metrics may be
-added; none may disappear.
+A metric must equal its golden value to 1e-9 relative (values that are round-off, below ``ROUNDOFF`` in
+magnitude, to ``ROUNDOFF`` absolute), unless the scenario is listed in ``MOVED`` with the reason (also in
+docs/deviations.md, "Golden metrics") and the bound it moved within; the thesis checks of the chapter tests
+hold on the new values either way. Timing metrics are not compared. New metrics may be added; none may
+disappear.
 """
 
 import json
@@ -15,6 +16,7 @@ import pytest
 
 GOLDEN = pathlib.Path(__file__).parent / "golden"
 TIMING = ("real_time_factor", "qp_solve_time_us", "optimization_wall_time_s")
+ROUNDOFF = 1e-12  # SI units: e.g. an interaction force's z component that is 0 up to round-off (1e-17 N)
 SHARED_INTEGRATOR = ("the compared vehicles share one diagram and one error-controlled integrator, whose "
                      "steps follow the larger error of the two: metrics move within the accuracy setting")
 
@@ -35,7 +37,7 @@ def _golden_names():
 def test_metrics_equal_golden(name, catalogue_run):
     golden = json.loads((GOLDEN / f"{name}.json").read_text())["metrics"]
     metrics = catalogue_run(name).metrics
-    rel, abs_tol, _ = MOVED.get(name, (1e-9, 0.0, ""))
+    rel, abs_tol, _ = MOVED.get(name, (1e-9, ROUNDOFF, ""))
     missing = [k for k in golden if k not in metrics and not k.startswith(TIMING)]
     assert not missing, f"{name}: metrics no longer reported: {missing}"
     for key, old in golden.items():

@@ -7,11 +7,26 @@
     result = Simulate(scenario, diagram, handles)    # logs, simulated time, partial/error
 
 ``AddVehicleLoop(builder, VehicleLoopConfig(...), name=...)`` adds one vehicle's loop to a diagram of your own.
+The names below are imported on first use, so that the analyses can import the station's parts.
 """
 
-from drake_hri.station.config import VehicleLoopConfig
-from drake_hri.station.loop import AddVehicleLoop, VehicleLoop
-from drake_hri.station.scenario import BuildScenario, Scenario, ScenarioHandles, Simulate, SimulationResult
+import importlib
 
-__all__ = ["AddVehicleLoop", "BuildScenario", "Scenario", "ScenarioHandles", "Simulate", "SimulationResult",
-           "VehicleLoop", "VehicleLoopConfig"]
+_EXPORTS = {
+    "VehicleLoopConfig": "drake_hri.station.config",
+    "AddVehicleLoop": "drake_hri.station.loop",
+    "VehicleLoop": "drake_hri.station.loop",
+    "BuildScenario": "drake_hri.station.scenario",
+    "Scenario": "drake_hri.station.scenario",
+    "ScenarioHandles": "drake_hri.station.scenario",
+    "Simulate": "drake_hri.station.scenario",
+    "SimulationResult": "drake_hri.station.scenario",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'drake_hri.station' has no attribute {name!r}")

@@ -83,7 +83,7 @@ def check(schema, data, path: str = "") -> None:
         return
     if dataclasses.is_dataclass(schema):
         return _check_dataclass(schema, data, path)
-    if schema is float:
+    if schema is float or schema is typing.Any:
         if isinstance(data, bool) or not isinstance(data, (int, float)):
             raise SchemaError(path, f"{_describe(data)} is not a number; expected a number")
         if math.isnan(data):
