@@ -28,6 +28,7 @@ import typing
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_hri.systems_util import kernel
 from drake_hri.trajectories import POSITION_REFERENCE_SIZE
 from drake_hri.validation import positive
 
@@ -221,17 +222,19 @@ class Admittance(LeafSystem):
     :mod:`drake_hri.wrench_set`). Each tick, with ``A_adm`` the admittance's own acceleration and
     ``A_free = F_a / m`` the one that needs hover only (the reference yields to the push like the free
     vehicle), the reference takes ``A = A_free + s (A_adm - A_free)`` with the largest s in [0, 1] whose
-    need lies in the set (``limit.ray_fraction``, closed form). The admittance is then driven by the
-    force that gives this A, ``F_lim = M (A - p_d'') + D edot + S e`` (F_lim = F_a when s = 1), in the
-    state update and in the outputs. The velocity follows from A: it cannot be bounded by itself, since
-    a push larger than the vehicle can resist must accelerate the reference (A = 0 needs ``-F_a``).
-    Extra ports with a limit:
+    need lies in the set (``limit.limited_force``, closed form). The admittance is then driven by the
+    force that gives this A, ``F_lim = M (A - p_d'') + D edot + S e`` (F_lim = F_a when s = 1): the update
+    at t_k computes F_lim from its inputs at t_k, integrates it exactly over the period and stores it,
+    and the outputs until the next update use the stored F_lim (the acceleration the state is
+    integrating; no direct feedthrough from the force). The velocity follows from A: it cannot be bounded
+    by itself, since a push larger than the vehicle can resist must accelerate the reference (A = 0
+    needs ``-F_a``). Extra ports with a limit:
 
     * ``attitude_reference`` (15, only for a set with ``needs_attitude``): the attitude reference the
       controller follows (e.g. :class:`OrientationAdmittance`'s output), for the force's body frame and
       the torque need.
     * ``tau_a`` (3, idem): the estimated external torque in B [N m].
-    * ``F_a_limited`` (3, output): F_lim [N, W], what drives the admittance.
+    * ``F_a_limited`` (3, output): the stored F_lim [N, W], what drives the admittance.
 
     ``F_a_derivatives`` is not used with a limit (the limited force's derivatives are unknown: the
     reference's jerk and snap then carry the state's terms only).
@@ -260,8 +263,9 @@ class Admittance(LeafSystem):
         self.F_a_input = self.DeclareVectorInputPort("F_a", 3)
         self.F_a_derivatives_input = self.DeclareVectorInputPort("F_a_derivatives", 6)
         self._force = self.F_a_input.Eval
+        reference_prerequisites = {self.all_sources_ticket()}
         if limit is not None:
-            if not hasattr(limit, "ray_fraction"):
+            if not hasattr(limit, "limited_force"):
                 raise ValueError(f"Admittance limit = {limit!r}: must be a drake_hri.wrench_set set "
                                  "(RotorWrenchSet or ThrustTiltSet) or None")
             if limit.needs_attitude:
@@ -269,10 +273,18 @@ class Admittance(LeafSystem):
                 self.attitude_reference_input = self.DeclareVectorInputPort("attitude_reference",
                                                                             ATTITUDE_REFERENCE_SIZE)
                 self.tau_a_input = self.DeclareVectorInputPort("tau_a", 3)
-            self.F_a_limited_output = self.DeclareVectorOutputPort("F_a_limited", 3, self._calc_limited)
+            self._limited_state = self.DeclareDiscreteState(3)
+            limited_ticket = {self.discrete_state_ticket(self._limited_state)}
+            self.F_a_limited_output = self.DeclareVectorOutputPort(
+                "F_a_limited", 3, lambda context, out: out.SetFromVector(
+                    context.get_discrete_state(self._limited_state).value()),
+                prerequisites_of_calc=limited_ticket)
             self._force = self.F_a_limited_output.Eval
+            reference_prerequisites = {self.discrete_state_ticket(self._state), *limited_ticket,
+                                       self.position_reference_input.ticket()}
         self.admittance_reference_output = self.DeclareVectorOutputPort(
-            "admittance_reference", POSITION_REFERENCE_SIZE, self._calc_reference)
+            "admittance_reference", POSITION_REFERENCE_SIZE, self._calc_reference,
+            prerequisites_of_calc=reference_prerequisites)
         self.deviation_output = self.DeclareVectorOutputPort(
             "deviation", 6, lambda context, out: out.SetFromVector(
                 context.get_discrete_state(self._state).value()),
@@ -288,31 +300,25 @@ class Admittance(LeafSystem):
 
     def _update(self, context, discrete_state):
         x = context.get_discrete_state(self._state).value()
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            self._Ad @ x + self._Bd @ self._force(context))
+        if self._limit is None:
+            discrete_state.get_mutable_vector(self._state).SetFromVector(
+                self._Ad @ x + self._Bd @ self.F_a_input.Eval(context))
+            return
+        F_lim = self.limited_force(context)[:3]
+        discrete_state.get_mutable_vector(self._state).SetFromVector(self._Ad @ x + self._Bd @ F_lim)
+        discrete_state.get_mutable_vector(self._limited_state).SetFromVector(F_lim)
 
-    def limited_force(self, e, edot, F_a, pddot_d, attitude_reference=None, tau_a=None):
-        """``(F_lim (3), s)`` of the wrench-set limit (class doc) at deviation (e, edot)."""
+    def limited_force(self, context) -> np.ndarray:
+        """``[F_lim (3), s]`` of the wrench-set limit (class doc) from the state and inputs in ``context``."""
         p = self._params
-        spring_damper = p.damping * edot + p.stiffness * e
-        A_adm = pddot_d + (F_a - spring_damper) / p.mass
-        A_free = F_a / self._limit.mass_kg
-        w0, w1 = self._limit.segment(A_free, A_adm, F_a, attitude_reference, tau_a)
-        s = self._limit.ray_fraction(w0, w1)
-        if s >= 1.0:
-            return F_a, 1.0
-        return p.mass * (A_free + s * (A_adm - A_free) - pddot_d) + spring_damper, s
-
-    def _calc_limited(self, context, output):
         x = context.get_discrete_state(self._state).value()
-        F_a = self.F_a_input.Eval(context)
         pddot_d = self.position_reference_input.Eval(context)[6:9]
         if self._limit.needs_attitude:
-            F, _ = self.limited_force(x[:3], x[3:], F_a, pddot_d, self.attitude_reference_input.Eval(context),
-                                      self.tau_a_input.Eval(context))
-        else:
-            F, _ = self.limited_force(x[:3], x[3:], F_a, pddot_d)
-        output.SetFromVector(F)
+            return self._limit.limited_force(x[:3], x[3:], self.F_a_input.Eval(context), pddot_d, p.mass,
+                                             p.damping, p.stiffness, self.attitude_reference_input.Eval(context),
+                                             self.tau_a_input.Eval(context))
+        return self._limit.limited_force(x[:3], x[3:], self.F_a_input.Eval(context), pddot_d, p.mass, p.damping,
+                                         p.stiffness)
 
     def deviation_derivatives(self, e, edot, F_a, F_a_dot, F_a_ddot) -> np.ndarray:
         """(5, 3): e and its derivatives 1..4 from M eddot + D edot + S e = F_a and the force's derivatives."""
@@ -363,6 +369,21 @@ class OrientationAdmittanceParams:
         self.stiffness = _per_axis(self.stiffness_Nmprad, 3, "OrientationAdmittanceParams.stiffness_Nmprad",
                                    allow_zero=True)
         positive(self.period_s, "OrientationAdmittanceParams.period_s")
+
+
+@kernel
+def _tilt_barrier(attitude_reference, x, M, D, S, bound, brake, period, tau):
+    """Replaces tau[0:2] (roll, pitch) in place by the barrier's limited torque (OrientationAdmittance doc)."""
+    for i in range(2):
+        spring_damper = D[i] * x[3 + i] + S[i] * x[i]
+        accel = attitude_reference[6 + i] + (tau[i] - spring_damper) / M[i]
+        angle = attitude_reference[i] + x[i]
+        rate = attitude_reference[3 + i] + x[3 + i]
+        v_hi = math.sqrt(2.0 * brake * max(bound - angle, 0.0))
+        v_lo = -math.sqrt(2.0 * brake * max(bound + angle, 0.0))
+        clipped = min(max(accel, (v_lo - rate) / period), (v_hi - rate) / period)
+        if clipped != accel:
+            tau[i] = M[i] * (clipped - attitude_reference[6 + i]) + spring_damper
 
 
 @dataclasses.dataclass
@@ -420,8 +441,10 @@ class OrientationAdmittance(LeafSystem):
     rates from which the reference still stops at the bound), so the reference acceleration
     ``Theta_a'' = Theta_d'' + e''`` is clipped to ``[(v_lo - Theta_a') / T, (v_hi - Theta_a') / T]``. The
     admittance is then driven by the torque giving that acceleration, ``tau_lim = M e'' + D e' + S e``
-    (tau_lim = tau_a inside the band), published on ``tau_a_limited`` (3, output, N m). Yaw is free. The
-    sampled barrier may pass the bound by O(a_b T^2) before it holds.
+    (tau_lim = tau_a inside the band): the update at t_k computes it from its inputs at t_k, integrates it
+    exactly over the period and stores it; the outputs until the next update use the stored tau_lim,
+    published on ``tau_a_limited`` (3, output, N m; no direct feedthrough from the torque). Yaw is free.
+    The sampled barrier may pass the bound by O(a_b T^2) before it holds.
 
     Args:
         params: OrientationAdmittanceParams.
@@ -448,11 +471,20 @@ class OrientationAdmittance(LeafSystem):
                                                                     ATTITUDE_REFERENCE_SIZE)
         self.tau_a_input = self.DeclareVectorInputPort("tau_a", 3)
         self._torque = self.tau_a_input.Eval
+        reference_prerequisites = {self.all_sources_ticket()}
         if tilt_limit is not None:
-            self.tau_a_limited_output = self.DeclareVectorOutputPort("tau_a_limited", 3, self._calc_limited)
+            self._limited_state = self.DeclareDiscreteState(3)
+            limited_ticket = {self.discrete_state_ticket(self._limited_state)}
+            self.tau_a_limited_output = self.DeclareVectorOutputPort(
+                "tau_a_limited", 3, lambda context, out: out.SetFromVector(
+                    context.get_discrete_state(self._limited_state).value()),
+                prerequisites_of_calc=limited_ticket)
             self._torque = self.tau_a_limited_output.Eval
+            reference_prerequisites = {self.discrete_state_ticket(self._state), *limited_ticket,
+                                       self.attitude_reference_input.ticket()}
         self.admittance_attitude_reference_output = self.DeclareVectorOutputPort(
-            "admittance_attitude_reference", ATTITUDE_REFERENCE_SIZE, self._calc_reference)
+            "admittance_attitude_reference", ATTITUDE_REFERENCE_SIZE, self._calc_reference,
+            prerequisites_of_calc=reference_prerequisites)
         self.deviation_output = self.DeclareVectorOutputPort(
             "deviation", 6, lambda context, out: out.SetFromVector(
                 context.get_discrete_state(self._state).value()),
@@ -462,35 +494,24 @@ class OrientationAdmittance(LeafSystem):
     def admittance_params(self) -> OrientationAdmittanceParams:
         return self._params
 
-    def limited_torque(self, attitude_reference, e, edot, tau_a) -> np.ndarray:
-        """tau_lim (3) of the tilt limit (class doc) at deviation (e, e')."""
+    def limited_torque(self, context) -> np.ndarray:
+        """tau_lim (3) of the tilt limit (class doc) from the state and inputs in ``context``."""
         p, lim = self._params, self._tilt_limit
-        ref = np.asarray(attitude_reference, dtype=float)
-        spring_damper = p.damping * edot + p.stiffness * e
-        accel = ref[6:9] + (tau_a - spring_damper) / p.inertia
-        angle, rate = ref[0:2] + e[:2], ref[3:5] + edot[:2]
-        v_hi = np.sqrt(2.0 * lim.brake_accel_radps2 * np.maximum(lim.max_tilt_rad - angle, 0.0))
-        v_lo = -np.sqrt(2.0 * lim.brake_accel_radps2 * np.maximum(lim.max_tilt_rad + angle, 0.0))
-        T = p.period_s
-        clipped = np.clip(accel[:2], (v_lo - rate) / T, (v_hi - rate) / T)
-        if np.array_equal(clipped, accel[:2]):
-            return tau_a
-        tau = np.array(tau_a, dtype=float)
-        tau[:2] = p.inertia[:2] * (clipped - ref[6:8]) + spring_damper[:2]
+        x = context.get_discrete_state(self._state).value()
+        tau = np.array(self.tau_a_input.Eval(context), dtype=float)
+        _tilt_barrier(self.attitude_reference_input.Eval(context), x, p.inertia, p.damping, p.stiffness,
+                      lim.max_tilt_rad, lim.brake_accel_radps2, p.period_s, tau)
         return tau
 
-    def _calc_limited(self, context, output):
-        x = context.get_discrete_state(self._state).value()
-        output.SetFromVector(self.limited_torque(self.attitude_reference_input.Eval(context), x[:3], x[3:],
-                                                 self.tau_a_input.Eval(context)))
-
     def _update(self, context, discrete_state):
-        tau = self._torque(context)
+        tau = self.tau_a_input.Eval(context) if self._tilt_limit is None else self.limited_torque(context)
         if not np.all(np.isfinite(tau)):
             raise ValueError(f"OrientationAdmittance.tau_a = {tau}: non-finite entry at t = "
                              f"{context.get_time()} s")
         x = context.get_discrete_state(self._state).value()
         discrete_state.get_mutable_vector(self._state).SetFromVector(self._Ad @ x + self._Bd @ tau)
+        if self._tilt_limit is not None:
+            discrete_state.get_mutable_vector(self._limited_state).SetFromVector(tau)
 
     def reference_from_deviation(self, attitude_reference, e, edot, tau_a) -> np.ndarray:
         """The (15,) admittance attitude reference for deviation (e, e') and torque tau_a (see class doc)."""

@@ -10,9 +10,12 @@ and, for a fully actuated vehicle following an attitude reference ``(R_a, w_a, w
 
 A set here answers one question in closed form, once per estimator tick: along the segment from a need
 ``w0`` that is inside the set to a proposed need ``w1``, which fraction ``s in [0, 1]`` stays inside
-(:meth:`ray_fraction`). :class:`drake_hri.admittance.Admittance` uses it to blend its own reference
-acceleration with the acceleration that needs hover only (the vehicle yielding to the estimated push like a
-free body), keeping the largest admissible share of the admittance.
+(:meth:`ray_fraction`). :meth:`limited_force` uses it for :class:`drake_hri.admittance.Admittance`: with
+``A_adm = p_d'' + (F - D e' - S e) / M`` the admittance's reference acceleration and ``A_free = F / m``
+the one that needs hover only (the vehicle yielding to the estimated push F like a free body), the
+reference takes ``A = A_free + s (A_adm - A_free)`` with the largest admissible s, and the admittance is
+driven by the force that gives it, ``F_lim = M (A - p_d'') + D e' + S e`` (= F when s = 1). The whole
+tick is one compiled kernel (:func:`drake_hri.systems_util.kernel`).
 
 * :class:`RotorWrenchSet` (fully actuated, n = 6 rotors, rank Jbar = 6): the body wrenches
   ``Jbar u`` with ``u`` in ``[u_min + margin (u_max - u_min), u_max - margin (u_max - u_min)]^6`` -- the
@@ -32,7 +35,7 @@ import numpy as np
 
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
-from drake_hri.so3 import euler_matrix
+from drake_hri.systems_util import kernel
 
 
 def _margin(value) -> float:
@@ -43,6 +46,7 @@ def _margin(value) -> float:
     return value
 
 
+@kernel
 def _first_exit(a: float, b: float, c: float) -> float:
     """Smallest s in (0, 1] at which ``a s^2 + b s + c`` reaches 0 from ``c > 0`` (1 if it does not)."""
     if c <= 0.0 and (b < 0.0 or (b == 0.0 and a < 0.0)):
@@ -55,8 +59,123 @@ def _first_exit(a: float, b: float, c: float) -> float:
     sq = math.sqrt(disc)
     # Numerically stable roots; the first positive one is where the sign first changes.
     q = -0.5 * (b + math.copysign(sq, b))
-    roots = [r for r in ((q / a), (c / q if q != 0.0 else math.inf)) if r > 0.0]
-    return min([1.0] + roots)
+    s = 1.0
+    r1 = q / a
+    if r1 > 0.0:
+        s = min(s, r1)
+    if q != 0.0 and c / q > 0.0:
+        s = min(s, c / q)
+    return s
+
+
+@kernel
+def _thrust_tilt_fraction(f0, d, thrust_min, thrust_max, cos2):
+    """Largest s in [0, 1] keeping f0 + s d in the thrust-tilt set (f0 inside)."""
+    dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    fd = f0[0] * d[0] + f0[1] * d[1] + f0[2] * d[2]
+    ff = f0[0] * f0[0] + f0[1] * f0[1] + f0[2] * f0[2]
+    s = _first_exit(-dd, -2.0 * fd, thrust_max * thrust_max - ff)                   # |f| <= thrust_max
+    if thrust_min > 0.0:
+        s = min(s, _first_exit(dd, 2.0 * fd, ff - thrust_min * thrust_min))       # |f| >= thrust_min
+    return min(s, _first_exit(d[2] * d[2] - cos2 * dd, 2.0 * (f0[2] * d[2] - cos2 * fd),
+                              f0[2] * f0[2] - cos2 * ff))                         # f_z^2 >= cos^2 |f|^2
+
+
+@kernel
+def _thrust_tilt_limited_force(e, edot, F, pddot_d, M, D, S, m, g, thrust_min, thrust_max, cos2, out):
+    """F_lim into out[0:3], s into out[3] (module doc), for ThrustTiltSet."""
+    A_free = np.empty(3)
+    A_adm = np.empty(3)
+    sd = np.empty(3)
+    _blend(e, edot, F, pddot_d, M, D, S, m, A_free, A_adm, sd)
+    f0 = np.empty(3)
+    d = np.empty(3)
+    for i in range(3):
+        f0[i] = m * A_free[i] - F[i]
+        d[i] = m * (A_adm[i] - A_free[i])
+    f0[2] += m * g
+    n2 = f0[0] * f0[0] + f0[1] * f0[1] + f0[2] * f0[2]
+    inside = thrust_min * thrust_min <= n2 <= thrust_max * thrust_max and f0[2] >= 0.0 and f0[2] * f0[2] >= cos2 * n2
+    s = _thrust_tilt_fraction(f0, d, thrust_min, thrust_max, cos2) if inside else 0.0
+    _finish(s, A_free, A_adm, pddot_d, M, sd, F, out)
+
+
+@kernel
+def _box_fraction(J_inv, u_lo, u_hi, w0, dw):
+    """Largest s in [0, 1] with u_lo <= J_inv (w0 + s dw) <= u_hi; 0 if w0 is outside."""
+    s = 1.0
+    for k in range(J_inv.shape[0]):
+        u0 = 0.0
+        du = 0.0
+        for j in range(J_inv.shape[1]):
+            u0 += J_inv[k, j] * w0[j]
+            du += J_inv[k, j] * dw[j]
+        if u0 < u_lo[k] or u0 > u_hi[k]:
+            return 0.0
+        if du > 0.0:
+            s = min(s, (u_hi[k] - u0) / du)
+        elif du < 0.0:
+            s = min(s, (u_lo[k] - u0) / du)
+    return max(s, 0.0)
+
+
+@kernel
+def _blend(e, edot, F, pddot_d, M, D, S, m, A_free, A_adm, spring_damper):
+    """Fills A_free, A_adm, spring_damper (3 each) of the module doc's blend."""
+    for i in range(3):
+        spring_damper[i] = D[i] * edot[i] + S[i] * e[i]
+        A_adm[i] = pddot_d[i] + (F[i] - spring_damper[i]) / M[i]
+        A_free[i] = F[i] / m
+
+
+@kernel
+def _rotor_box_limited_force(e, edot, F, pddot_d, M, D, S, attitude, tau_ext, m, g, inertia, J_inv, u_lo, u_hi,
+                             out):
+    """F_lim into out[0:3], s into out[3] (module doc), for RotorWrenchSet."""
+    A_free = np.empty(3)
+    A_adm = np.empty(3)
+    sd = np.empty(3)
+    _blend(e, edot, F, pddot_d, M, D, S, m, A_free, A_adm, sd)
+    # R = Rz(psi) Ry(theta) Rx(phi); the force need in B is R^T f_W.
+    cr, sr = math.cos(attitude[0]), math.sin(attitude[0])
+    cp, sp = math.cos(attitude[1]), math.sin(attitude[1])
+    cy, sy = math.cos(attitude[2]), math.sin(attitude[2])
+    R = np.empty((3, 3))
+    R[0, 0], R[0, 1], R[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    R[1, 0], R[1, 1], R[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
+    f0 = np.empty(3)
+    df = np.empty(3)
+    for i in range(3):
+        f0[i] = m * A_free[i] - F[i]
+        df[i] = m * (A_adm[i] - A_free[i])
+    f0[2] += m * g
+    w0 = np.zeros(6)
+    dw = np.zeros(6)
+    for i in range(3):
+        for j in range(3):
+            w0[i] += R[j, i] * f0[j]
+            dw[i] += R[j, i] * df[j]
+    # tau = I w' + w x I w - tau_ext
+    w = attitude[9:12]
+    Iw = np.zeros(3)
+    Iwd = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            Iw[i] += inertia[i, j] * w[j]
+            Iwd[i] += inertia[i, j] * attitude[12 + j]
+    w0[3] = Iwd[0] + w[1] * Iw[2] - w[2] * Iw[1] - tau_ext[0]
+    w0[4] = Iwd[1] + w[2] * Iw[0] - w[0] * Iw[2] - tau_ext[1]
+    w0[5] = Iwd[2] + w[0] * Iw[1] - w[1] * Iw[0] - tau_ext[2]
+    s = _box_fraction(J_inv, u_lo, u_hi, w0, dw)
+    _finish(s, A_free, A_adm, pddot_d, M, sd, F, out)
+
+
+@kernel
+def _finish(s, A_free, A_adm, pddot_d, M, spring_damper, F, out):
+    for i in range(3):
+        out[i] = F[i] if s >= 1.0 else M[i] * (A_free[i] + s * (A_adm[i] - A_free[i]) - pddot_d[i]) + spring_damper[i]
+    out[3] = s
 
 
 class RotorWrenchSet:
@@ -93,18 +212,17 @@ class RotorWrenchSet:
         return bool(np.all(u >= self.u_lo) and np.all(u <= self.u_hi))
 
     def ray_fraction(self, w0, w1) -> float:
-        """Largest s in [0, 1] with ``w0 + s (w1 - w0)`` inside; 0 if ``w0`` itself is outside."""
-        u0 = self._J_inv @ w0
-        du = self._J_inv @ w1 - u0
-        if np.any(u0 < self.u_lo) or np.any(u0 > self.u_hi):
-            return 0.0
-        s = 1.0
-        for k in range(6):  # 12 bounds, each linear in s
-            if du[k] > 0.0:
-                s = min(s, (self.u_hi[k] - u0[k]) / du[k])
-            elif du[k] < 0.0:
-                s = min(s, (self.u_lo[k] - u0[k]) / du[k])
-        return max(s, 0.0)
+        """Largest s in [0, 1] with ``w0 + s (w1 - w0)`` inside; 0 if ``w0`` itself is outside (each of the
+        12 rotor bounds is linear in s)."""
+        w0 = np.asarray(w0, dtype=float)
+        return float(_box_fraction(self._J_inv, self.u_lo, self.u_hi, w0, np.asarray(w1, dtype=float) - w0))
+
+    def limited_force(self, e, edot, F, pddot_d, M, D, S, attitude_reference, tau_ext_B) -> np.ndarray:
+        """``[F_lim (3), s]`` of the admittance blend (module doc) at the attitude reference (15)."""
+        out = np.empty(4)
+        _rotor_box_limited_force(e, edot, F, pddot_d, M, D, S, attitude_reference, tau_ext_B, self.mass_kg,
+                                 self.gravity_mps2, self.inertia, self._J_inv, self.u_lo, self.u_hi, out)
+        return out
 
     def hover_feasible(self, roll, pitch) -> np.ndarray:
         """Whether hovering at each (roll, pitch) [rad] (arrays of one shape) is inside the set.
@@ -133,21 +251,6 @@ class RotorWrenchSet:
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if np.all(self.hover_feasible(mid * roll, mid * pitch)) else (lo, mid)
         return lo
-
-    def segment(self, accel0_W, accel1_W, F_ext_W, attitude_reference, tau_ext_B):
-        """The body wrenches (6,), (6,) that following reference accelerations ``accel0_W`` and
-        ``accel1_W`` (3, W) at the attitude reference (15: rpy, rpy', rpy'', w, w') need against the
-        estimated external wrench (module doc); the torque need is the same for both."""
-        R_T = euler_matrix(attitude_reference[0:3]).T
-        m = self.mass_kg
-        f_W = m * accel0_W - F_ext_W
-        f_W[2] += m * self.gravity_mps2
-        w, w_dot = attitude_reference[9:12], attitude_reference[12:15]
-        tau = self.inertia @ w_dot + np.cross(w, self.inertia @ w) - tau_ext_B
-        w0 = np.concatenate([R_T @ f_W, tau])
-        w1 = w0.copy()
-        w1[:3] += R_T @ (m * (accel1_W - accel0_W))
-        return w0, w1
 
 
 class ThrustTiltSet:
@@ -186,23 +289,17 @@ class ThrustTiltSet:
                 and f[2] * f[2] >= self._cos2 * n2)
 
     def ray_fraction(self, f0, f1) -> float:
-        """Largest s in [0, 1] with ``f0 + s (f1 - f0)`` inside; 0 if ``f0`` itself is outside."""
+        """Largest s in [0, 1] with ``f0 + s (f1 - f0)`` inside; 0 if ``f0`` itself is outside (each
+        constraint is a quadratic in s: its first root in (0, 1] bounds s)."""
+        f0 = np.asarray(f0, dtype=float)
         if not self.contains(f0):
             return 0.0
-        d = f1 - f0
-        dd, fd, ff = float(d @ d), float(f0 @ d), float(f0 @ f0)
-        s = _first_exit(-dd, -2.0 * fd, self.thrust_max_N ** 2 - ff)          # |f| <= thrust_max
-        if self.thrust_min_N > 0.0:
-            s = min(s, _first_exit(dd, 2.0 * fd, ff - self.thrust_min_N ** 2))  # |f| >= thrust_min
-        c2 = self._cos2                                                       # f_z^2 >= cos^2 |f|^2
-        s = min(s, _first_exit(d[2] * d[2] - c2 * dd, 2.0 * (f0[2] * d[2] - c2 * fd),
-                               f0[2] * f0[2] - c2 * ff))
-        return s
+        return float(_thrust_tilt_fraction(f0, np.asarray(f1, dtype=float) - f0, self.thrust_min_N,
+                                           self.thrust_max_N, self._cos2))
 
-    def segment(self, accel0_W, accel1_W, F_ext_W, attitude_reference=None, tau_ext_B=None):
-        """The world forces (3,), (3,) that following reference accelerations ``accel0_W`` and
-        ``accel1_W`` (3, W) need against the estimated external force (module doc)."""
-        m = self.mass_kg
-        f0 = m * accel0_W - F_ext_W
-        f0[2] += m * self.gravity_mps2
-        return f0, f0 + m * (accel1_W - accel0_W)
+    def limited_force(self, e, edot, F, pddot_d, M, D, S, attitude_reference=None, tau_ext_B=None) -> np.ndarray:
+        """``[F_lim (3), s]`` of the admittance blend (module doc)."""
+        out = np.empty(4)
+        _thrust_tilt_limited_force(e, edot, F, pddot_d, M, D, S, self.mass_kg, self.gravity_mps2,
+                                   self.thrust_min_N, self.thrust_max_N, self._cos2, out)
+        return out

@@ -124,7 +124,10 @@ def limited_context(adm, F, ref, x0, attitude=None, tau=None):
     if attitude is not None:
         adm.attitude_reference_input.FixValue(context, attitude)
         adm.tau_a_input.FixValue(context, tau)
-    context.SetDiscreteState(np.asarray(x0, dtype=float))
+    context.SetDiscreteState(0, np.asarray(x0, dtype=float))
+    # One update computes and stores F_lim at x0; the outputs then use it with the state put back to x0.
+    stored = adm.EvalUniquePeriodicDiscreteUpdate(context).get_vector(1).value().copy()
+    context.SetDiscreteState(1, stored)
     return context
 
 
@@ -141,6 +144,7 @@ def test_a_limit_that_never_binds_leaves_the_admittance_unchanged():
     np.testing.assert_allclose(a1.admittance_reference_output.Eval(c1)[:9],
                                a0.admittance_reference_output.Eval(c0)[:9], rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(a1.F_a_limited_output.Eval(c1), F)
+    assert a1.limited_force(c1)[3] == 1.0
 
 
 def test_limited_reference_needs_a_force_on_the_tilt_cone():
@@ -167,8 +171,10 @@ def test_limited_reference_needs_a_force_on_the_tilt_cone():
     Ad, Bd = zoh_discretize(np.block([[np.zeros((3, 3)), np.eye(3)], [np.zeros((3, 3)), -np.eye(3) / m]]),
                             np.vstack([np.zeros((3, 3)), np.eye(3) / m]), T)
     state = adm.EvalUniquePeriodicDiscreteUpdate(context)
-    np.testing.assert_allclose(state.get_vector().value(), Ad @ context.get_discrete_state_vector().value()
+    np.testing.assert_allclose(state.get_vector(0).value(), Ad @ context.get_discrete_state(0).value()
                                + Bd @ F_lim, rtol=1e-12)
+    # No direct feedthrough from the force with a limit: the outputs use the stored F_lim.
+    assert not adm.HasDirectFeedthrough(adm.F_a_input.get_index(), adm.admittance_reference_output.get_index())
 
 
 def test_fully_actuated_limit_keeps_the_rotor_commands_on_the_box():

@@ -1,6 +1,7 @@
 """drake_hri.wrench_set: the closed-form segment fractions against independent solvers (an LP through
 Drake's MathematicalProgram for the rotor box, dense sampling of the constraints for the thrust-tilt set),
-the hover-tilt bound against Drake's allocation solver, the needs against Newton-Euler, and bad input."""
+the hover-tilt bound against Drake's allocation solver, and bad input (the needs against Newton-Euler:
+tests/test_admittance.py)."""
 
 import math
 
@@ -89,22 +90,6 @@ def test_hover_tilt_bound_against_the_allocation_solver():
     assert RotorWrenchSet(HEXA, 0.2).max_hover_tilt_rad() < b < RotorWrenchSet(HEXA, 0.0).max_hover_tilt_rad()
 
 
-def test_rotor_wrench_need_is_newton_euler():
-    wrench_set = RotorWrenchSet(HEXA, 0.1)
-    rpy = np.array([0.1, -0.2, 0.3])
-    w, w_dot = np.array([0.2, -0.1, 0.3]), np.array([1.0, 2.0, -0.5])
-    att = np.concatenate([rpy, np.zeros(6), w, w_dot])
-    F, tau = np.array([1.0, -2.0, 0.5]), np.array([0.05, 0.0, -0.02])
-    a0, a1 = np.array([0.3, 0.1, -0.2]), np.array([-1.0, 2.0, 0.4])
-    w0, w1 = wrench_set.segment(a0, a1, F, att, tau)
-    R = RollPitchYaw(rpy).ToRotationMatrix().matrix()
-    I = HEXA.inertia_matrix
-    for a, wrench in ((a0, w0), (a1, w1)):
-        # m a = R f_B - m g e3 + F  and  I w' + w x I w = tau_B + tau
-        np.testing.assert_allclose(R @ wrench[:3] - [0, 0, HEXA.weight_N] + F, HEXA.mass_kg * a, atol=1e-12)
-        np.testing.assert_allclose(I @ w_dot + np.cross(w, I @ w), wrench[3:] + tau, atol=1e-12)
-
-
 def sampled_fraction(wrench_set, f0, f1, n=200001):
     s = np.linspace(0.0, 1.0, n)
     inside = np.array([wrench_set.contains(f0 + si * (f1 - f0)) for si in s[::100]])
@@ -143,9 +128,6 @@ def test_thrust_tilt_limits_are_the_rotor_range_and_the_cone():
     # Straight down: the minimum thrust.
     assert wrench_set.ray_fraction(hover, hover - [0, 0, 100.0]) == pytest.approx(
         (QUAD.weight_N - wrench_set.thrust_min_N) / 100.0, rel=1e-12)
-    f0, f1 = wrench_set.segment(np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 2.0]))
-    np.testing.assert_allclose(f0, [0.0, 0.0, QUAD.weight_N - 2.0])
-    np.testing.assert_allclose(f1 - f0, [QUAD.mass_kg, 0.0, 0.0])
 
 
 def test_bad_input_names_the_field():
