@@ -65,7 +65,7 @@ def test_saturation_is_reported_and_the_produced_wrench_is_what_the_clipped_roto
     u, wrench, sat = outputs(system, request)
     np.testing.assert_allclose(u, params.u_max)
     np.testing.assert_array_equal(sat, 1)
-    np.testing.assert_allclose(wrench, J @ params.u_max, rtol=1e-12)
+    np.testing.assert_allclose(wrench, J @ params.u_max, rtol=1e-12, atol=1e-12)  # torques cancel to ~1e-16
     assert wrench[2] < request[0]
     u, wrench, sat = outputs(system, np.array([-1.0, 0.0, 0.0, 0.0]))
     np.testing.assert_array_equal(u, 0.0)

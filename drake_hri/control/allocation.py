@@ -23,16 +23,45 @@ Inputs and outputs (body frame B, about the centre of mass):
 
 At its limits: per-rotor clipping (no re-allocation), reported on ``saturation``; a non-finite command
 raises a ValueError naming the port. A layout whose allocation is neither full rank 6 nor rank 4 with
-parallel axes is refused at construction with its rank. All outputs have direct feedthrough.
+parallel axes is refused at construction with its rank. All outputs have direct feedthrough; the three
+come from one cache entry, computed once per new command.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_hri.geometry import allocation_matrix, allocation_properties
 from drake_hri.params import MultirotorParams
+from drake_hri.systems_util import kernel
+
+
+@kernel
+def _allocate(w, A_pinv, J, u_min, u_max, out):
+    """Writes [u = clip(A^+ w) (n), Jbar u (6), saturation (n)] into ``out``; False (writing nothing) for a
+    non-finite w."""
+    total = 0.0
+    for j in range(w.shape[0]):
+        total += w[j]
+    if not math.isfinite(total):
+        return False
+    n = A_pinv.shape[0]
+    for i in range(n):
+        raw = 0.0
+        for j in range(w.shape[0]):
+            raw += A_pinv[i, j] * w[j]
+        out[i] = min(max(raw, u_min[i]), u_max[i])
+        out[n + 6 + i] = (1.0 if raw > u_max[i] else 0.0) - (1.0 if raw < u_min[i] else 0.0)
+    for k in range(6):
+        produced = 0.0
+        for i in range(n):
+            produced += J[k, i] * out[i]
+        out[n + k] = produced
+    return True
 
 
 class RotorAllocation(LeafSystem):
@@ -57,39 +86,37 @@ class RotorAllocation(LeafSystem):
                 f"{params.name}: allocation matrix Jbar has rank {props.rank}; RotorAllocation needs "
                 "rank 6 (fully actuated) or rank 4 with all rotor axes parallel to z_B")
         A = J[rows]
-        self._J = J
-        self._A_pinv = np.linalg.pinv(A)
-        self._u_min = params.u_min
-        self._u_max = params.u_max
+        self._J = np.ascontiguousarray(J)
+        self._A_pinv = np.ascontiguousarray(np.linalg.pinv(A))
+        self._u_min = np.asarray(params.u_min, dtype=float)
+        self._u_max = np.asarray(params.u_max, dtype=float)
         self.wrench_size = A.shape[0]
         self.fully_actuated = props.rank == 6
         self.wrench_cmd_input = self.DeclareVectorInputPort("wrench_cmd", self.wrench_size)
         # Outputs depend on the command only (not on time or state): with a discrete controller upstream
         # they are computed once per controller update, not at every integrator stage.
-        depends = {self.wrench_cmd_input.ticket()}
-        self.rotor_command_output = self.DeclareVectorOutputPort(
-            "rotor_command", n, self._calc_rotor_command, prerequisites_of_calc=depends)
-        self.produced_wrench_output = self.DeclareVectorOutputPort(
-            "produced_wrench_B", 6, self._calc_produced_wrench, prerequisites_of_calc=depends)
-        self.saturation_output = self.DeclareVectorOutputPort(
-            "saturation", n, self._calc_saturation, prerequisites_of_calc=depends)
+        self._all = self.DeclareCacheEntry(
+            "rotor_command, produced_wrench_B, saturation",
+            ValueProducer(allocate=lambda: AbstractValue.Make(BasicVector(2 * n + 6)), calc=self._calc_all),
+            prerequisites_of_calc={self.wrench_cmd_input.ticket()})
+        depends = {self._all.ticket()}
+
+        def output(name, block):
+            return self.DeclareVectorOutputPort(
+                name, len(range(2 * n + 6)[block]),
+                lambda context, out: out.SetFromVector(self._all.Eval(context).value()[block]),
+                prerequisites_of_calc=depends)
+
+        self.rotor_command_output = output("rotor_command", slice(0, n))
+        self.produced_wrench_output = output("produced_wrench_B", slice(n, n + 6))
+        self.saturation_output = output("saturation", slice(n + 6, 2 * n + 6))
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """A^+ w before clipping (for analysis and tests)."""
         return self._A_pinv @ np.asarray(wrench_cmd, dtype=float)
 
-    def _raw(self, context) -> np.ndarray:
+    def _calc_all(self, context, value):
         w = self.wrench_cmd_input.Eval(context)
-        if not np.all(np.isfinite(w)):
+        if not _allocate(w, self._A_pinv, self._J, self._u_min, self._u_max,
+                         value.get_mutable_value().get_mutable_value()):
             raise ValueError(f"RotorAllocation({self._params.name}).wrench_cmd = {w}: non-finite entry")
-        return self._A_pinv @ w
-
-    def _calc_rotor_command(self, context, output):
-        output.SetFromVector(np.clip(self._raw(context), self._u_min, self._u_max))
-
-    def _calc_produced_wrench(self, context, output):
-        output.SetFromVector(self._J @ np.clip(self._raw(context), self._u_min, self._u_max))
-
-    def _calc_saturation(self, context, output):
-        u = self._raw(context)
-        output.SetFromVector((u > self._u_max).astype(float) - (u < self._u_min).astype(float))
