@@ -8,14 +8,18 @@ run that logs the signals they read.
 
 import typing
 
+from drake_hri.analysis.feedback_linearization import TrackingAnalysis
 from drake_hri.analysis.hover import HoverDrift
 from drake_hri.analysis.near_hover import NearHoverAnalysis
 from drake_hri.analysis.sensor_ring import CircleStiffnessAnalysis, HilAnalysis, PushAnalysis
 from drake_hri.analysis.series import RunData, TimeSeries  # noqa: F401 (re-exported)
+from drake_hri.analysis.tilt_design import TiltDesignStudy
 
 #: Every analysis a scenario can name by tag (one line per module).
 AnalysisSpec = typing.Union[
     HoverDrift,
     NearHoverAnalysis,
     HilAnalysis, PushAnalysis, CircleStiffnessAnalysis,
+    TrackingAnalysis,
+    TiltDesignStudy,
 ]
