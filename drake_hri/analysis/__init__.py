@@ -11,6 +11,7 @@ import typing
 from drake_hri.analysis.feedback_linearization import TrackingAnalysis
 from drake_hri.analysis.hover import HoverDrift
 from drake_hri.analysis.near_hover import NearHoverAnalysis
+from drake_hri.analysis.observer import ObserverAnalysis
 from drake_hri.analysis.sensor_ring import CircleStiffnessAnalysis, HilAnalysis, PushAnalysis
 from drake_hri.analysis.series import RunData, TimeSeries  # noqa: F401 (re-exported)
 from drake_hri.analysis.tilt_design import TiltDesignStudy
@@ -19,6 +20,7 @@ from drake_hri.analysis.tilt_design import TiltDesignStudy
 AnalysisSpec = typing.Union[
     HoverDrift,
     NearHoverAnalysis,
+    ObserverAnalysis,
     HilAnalysis, PushAnalysis, CircleStiffnessAnalysis,
     TrackingAnalysis,
     TiltDesignStudy,

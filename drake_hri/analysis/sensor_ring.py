@@ -20,8 +20,9 @@ Analyses:
 * :class:`PushAnalysis` (sec 3.8.1, Fig. 3.8): real pushes (continuous, impacts, two points); buttons from
   the ring model. Metrics per push group k (pushes sharing a window): ``push<k>_displacement_along_m`` /
   ``_across_m`` (from the push's start to ``settle_s`` after its end, along / across the push direction),
-  ``push<k>_drift_after_m`` (from then to the next push); ``max_step_pddot_a_mps2`` (largest per-period
-  change of the admittance acceleration), ``max_step_rpy_d_rad_at_button_change`` and
+  ``push<k>_drift_after_m`` (from then to the next push); ``max_tilt_change_rad`` (largest change of roll or
+  pitch from the start); with a controller that commands the attitude (geometric): ``max_step_pddot_a_mps2``
+  (largest per-period change of the admittance acceleration), ``max_step_rpy_d_rad_at_button_change`` and
   ``max_step_rpy_d_rad_elsewhere`` (of the commanded roll/pitch).
 * :class:`CircleStiffnessAnalysis` (sec 3.8.2, Fig. 3.10): one vehicle per stiffness S on the same circle
   under the same pushes. Metrics ``offset_after_push_m_S<s>``: distance [m] of the vehicle from where the
@@ -72,8 +73,8 @@ def _interaction_figure(logs, title: str):
                 ylabel="F_int [N]")
     plot_series(axes[2, 0], d.t, d.values[:, :3], labels=["F_dis x (H)", "F_dis y (H)", "F_dis z (H)"],
                 ylabel="F_dis [N]")
-    r = logs["position_reference"]
-    dev = r.values[:, :3] - logs["desired_position"].values[:, :3]
+    r, d = logs["position_reference"], logs["desired_position"]
+    dev = r.values[:, :3] - np.column_stack([np.interp(r.t, d.t, d.values[:, k]) for k in range(3)])
     plot_series(axes[3, 0], r.t, dev, labels=["x_a - x_d", "y_a - y_d", "z_a - z_d"],
                 ylabel="admittance offset [m]")
     return fig
@@ -194,13 +195,16 @@ class PushAnalysis:
             metrics[f"push{k + 1}_displacement_across_m"] = float(np.linalg.norm(moved[:2] - (moved @ direction)
                                                                                  * direction[:2]))
             metrics[f"push{k + 1}_drift_after_m"] = float(np.linalg.norm(x.at(t_next)[P_W] - p_rest))
-        metrics.update(continuity_metrics(logs))
+        rpy = x.values[:, 3:5]
+        metrics["max_tilt_change_rad"] = float(np.abs(rpy - rpy[0]).max())
+        if "rpy_d" in logs:  # a controller that commands an attitude (the geometric one)
+            metrics.update(continuity_metrics(logs))
         return metrics
 
     def figures(self, run: RunData) -> dict:
         logs = run.vehicle_logs(_only_vehicle(run))
         x = logs["x"]
-        fig = _interaction_figure(logs, "Hover with pushes, impacts and a two-point push, S = 0 (Fig. 3.8)")
+        fig = _interaction_figure(logs, f"{run.scenario.description[:70]}... (cf. Fig. 3.8)")
         fig_xy, ax = figure(1, 1, title="XY path during the interaction (Fig. 3.8(b))", width=5.0,
                             height_per_row=4.5, sharex=False)
         ax = ax[0, 0]

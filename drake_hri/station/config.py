@@ -301,10 +301,13 @@ class RingSpec:
     Args:
         num_sensors: buttons, evenly spaced from x_B (s_1 at 0 deg).
         activation_threshold_N: F_sa [N], the force that closes a button (docs/deviations.md).
+        radius_m: the ring's radius [m]; 0 takes the vehicle's own (table 3.1: 0.34 m), a vehicle without a
+            ring gets one of this radius.
     """
 
     num_sensors: int = 8
     activation_threshold_N: float = 0.1
+    radius_m: float = 0.0
 
 
 @dataclasses.dataclass

@@ -132,6 +132,8 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     reference = make_reference(config.reference)
     steps = config.wrench_steps()
     params, tilt_result = vehicle_params(config.vehicle, reference=reference, steps=steps, duration_s=duration_s)
+    if config.ring is not None:
+        params = _with_ring(params, config.ring)
     gusts, pushes, presses = config.gusts(), config.pushes(), config.presses()
     human_needed = bool(pushes or presses or config.ring is not None)
     num_sources = int(bool(steps)) + len(gusts) + int(human_needed)
@@ -176,6 +178,15 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     return VehicleLoop(name=name, config=config, params=params, physical_params=physical_params(config.vehicle),
                        multirotor=vehicle, reference=reference, systems=w.systems, signals=w.signals, logs=logs,
                        x0=x0, tilt_optimization=tilt_result)
+
+
+def _with_ring(params: MultirotorParams, ring: cfg.RingSpec) -> MultirotorParams:
+    """``params`` carrying the ring of ``ring`` (its radius, or the vehicle's own)."""
+    radius = ring.radius_m or params.ring_radius_m
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"ring.radius_m = {ring.radius_m!r}: the vehicle {params.name} has no ring of its own; "
+                         "give the ring's radius (> 0 m)")
+    return dataclasses.replace(params, ring_radius_m=float(radius))
 
 
 def _add_measurement(w: _Wiring, config, x, vehicle, random_seed):
