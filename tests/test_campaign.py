@@ -1,8 +1,8 @@
 """Campaign engine: spec checks, variant draws, rows, Dask runs on 1 / 2 local workers and on a real
 ``dask scheduler`` + ``dask worker`` pair, a killed worker, Ctrl-C and resume, the summary.
 
-Engine runs use ``ch2_hover_constant_wind`` cut to 1.5 s (about 0.2 s of wall time per run); every wait
-has a timeout.
+Engine runs use ``ch2_hover_constant_wind`` cut to 1.5 s (a fraction of a second of wall time per run);
+every wait has a timeout.
 """
 
 import json
@@ -33,12 +33,15 @@ WALL_CLOCK = ("wall_time_s", "worker")
 BASE_SET = """
 set:
   duration_s: 1.5
-  disturbance_start_s: 0.5
-  steady_after_s: 0.3
-  controllers: [compensated]
-  wind_steps: [{t_start_s: 0.5, force_N: [1.0, 0.0, 0.0], frame: H}]
-  noise: {position_m: 0.001, velocity_mps: 0.005}
+  vehicles:
+    compensated:
+      disturbances: [!WrenchStep {t_start_s: 0.5, force_N: [1.0, 0.0, 0.0], frame: H}]
+      measurement: {noise: {position_m: 0.001, velocity_mps: 0.005}}
+    uncompensated:
+      disturbances: [!WrenchStep {t_start_s: 0.5, force_N: [1.0, 0.0, 0.0], frame: H}]
+  analysis: {disturbance_start_s: 0.5, steady_after_s: 0.3}
 """
+C = "vehicles.compensated."
 
 
 def write_campaign(tmp_path, body: str, name: str = "engine_check") -> pathlib.Path:
@@ -47,16 +50,17 @@ def write_campaign(tmp_path, body: str, name: str = "engine_check") -> pathlib.P
     return path
 
 
-TWENTY = """
+TWENTY = f"""
 seed: 11
-seed_path: noise.seed
 samples: 10
 grid:
-  observer.gains_per_s: [[5, 5, 5, 5, 5, 5], [10, 10, 10, 10, 10, 10]]
+  {C}observer.gains_per_s: [[5, 5, 5, 5, 5, 5], [10, 10, 10, 10, 10, 10]]
 random:
-  noise.attitude_rad: {uniform: [0.0, 0.002]}
-  start_position_m.2: {uniform: [0.8, 1.2]}
+  {C}measurement.noise.attitude_rad: {{uniform: [0.0, 0.002]}}
+  {C}reference.position_m.2: {{uniform: [0.8, 1.2]}}
 """
+GAINS, NOISE, ALTITUDE = (C + "observer.gains_per_s", C + "measurement.noise.attitude_rad",
+                          C + "reference.position_m.2")
 
 
 def deterministic(df: pd.DataFrame) -> pd.DataFrame:
@@ -68,11 +72,12 @@ def deterministic(df: pd.DataFrame) -> pd.DataFrame:
 # Campaign files, paths and draws (no runs)
 # --------------------------------------------------------------------------------------------------
 def test_unknown_paths_are_refused_naming_them(tmp_path):
-    for body, named in (("grid: {observer.gainz_per_s: [1]}", "observer.gainz_per_s"),
-                        ("random: {noize.seed: {uniform: [0, 1]}}", "noize.seed"),
-                        ("seed_path: random_seed", "random_seed"),
-                        ("grid: {wind_steps.0.force_N: [[1, 0, 0]]}", "wind_steps.0.force_N"),
-                        ("grid: {start_position_m.3: [1.0]}", "start_position_m.3")):
+    for body, named in ((f"grid: {{{C}observer.gainz_per_s: [1]}}", C + "observer.gainz_per_s"),
+                        (f"random: {{{C}measurement.noize.seed: {{uniform: [0, 1]}}}}", "noize"),
+                        ("random: {vehicles.compensatd.observer.period_s: {uniform: [0, 1]}}", "compensatd"),
+                        ("seed_path: noise.seed", "noise.seed"),
+                        (f"grid: {{{C}disturbances.0.force_N: [[1, 0, 0]]}}", C + "disturbances.0.force_N"),
+                        (f"grid: {{{C}reference.position_m.3: [1.0]}}", C + "reference.position_m.3")):
         path = write_campaign(tmp_path, body + "\n")
         with pytest.raises(ValueError, match=named.replace(".", r"\.")):
             run_campaign(path, tmp_path / "out", workers=1)
@@ -80,50 +85,53 @@ def test_unknown_paths_are_refused_naming_them(tmp_path):
 
 
 def test_malformed_campaigns_are_refused(tmp_path):
-    for body, message in (("samples: 0\nseed_path: noise.seed", "samples"),
-                          ("seed_path: noise.seed\nrandom: {noise.seed: {uniform: [1]}}", "two entries"),
-                          ("seed_path: noise.seed\nrandom: {noise.position_m: {gauss: [0, 1]}}", "one of"),
-                          ("seed_path: noise.seed\nrandom: {noise.position_m: {uniform: [2, 1]}}", "low <= high"),
-                          ("seed_path: noise.seed\ngrid: {noise.position_m: []}", "non-empty"),
-                          ("seed_path: noise.seed\nsweeps: 3", "unknown campaign key")):
+    for body, message in (("samples: 0", "samples"),
+                          ("random: {duration_s: {uniform: [1]}}", "two entries"),
+                          ("random: {duration_s: {gauss: [0, 1]}}", "one of"),
+                          ("random: {duration_s: {uniform: [2, 1]}}", "low <= high"),
+                          ("grid: {duration_s: []}", "non-empty"),
+                          ("sweeps: 3", "unknown campaign key")):
         with pytest.raises(ValueError, match=message):
             load_campaign(write_campaign(tmp_path, body + "\n"))
 
 
 def test_field_paths_and_overrides_follow_the_typed_config():
-    config = scenarios.load_config(scenarios.find("ch2_hover_constant_wind"))
-    assert field_value(config, "observer.gains_per_s") == config.observer.gains_per_s
-    assert field_value(config, "start_position_m.2") == config.start_position_m[2]
-    assert field_value(config, "gust.seed") is None  # an Optional record that is None still has its fields
-    over = nested_overrides({"start_position_m.2": 1.5, "observer.period_s": 0.01, "noise.seed": 3}, config)
-    assert over == {"start_position_m": [config.start_position_m[0], config.start_position_m[1], 1.5],
-                    "observer": {"period_s": 0.01}, "noise": {"seed": 3}}
-    merged = scenarios.load_config(scenarios.find("ch2_hover_constant_wind"), json.dumps(over))
-    assert merged.observer.period_s == 0.01 and merged.observer.gains_per_s == config.observer.gains_per_s
+    config = scenarios.load("ch2_hover_constant_wind")
+    loop = config.vehicles["compensated"]
+    assert field_value(config, GAINS) == loop.observer.gains_per_s
+    assert field_value(config, ALTITUDE) == loop.reference.position_m[2]
+    assert field_value(config, C + "splitter.period_s") is None  # an Optional record that is None has fields
+    over = nested_overrides({ALTITUDE: 1.5, C + "observer.period_s": 0.01, "random_seed": 3}, config)
+    assert over == {"vehicles": {"compensated": {"reference": {"position_m": loop.reference.position_m[:2] + [1.5]},
+                                                 "observer": {"period_s": 0.01}}}, "random_seed": 3}
+    merged = scenarios.load("ch2_hover_constant_wind", overrides_yaml=json.dumps(over))
+    assert merged.vehicles["compensated"].observer.period_s == 0.01 and merged.random_seed == 3
+    assert merged.vehicles["compensated"].observer.gains_per_s == loop.observer.gains_per_s
     assert deep_merge({"a": {"b": 1, "c": 2}, "d": 1}, {"a": {"b": 3}}) == {"a": {"b": 3, "c": 2}, "d": 1}
 
 
 def test_variants_are_paired_stable_and_inside_their_distributions(tmp_path):
     path = write_campaign(tmp_path, TWENTY)
     campaign = load_campaign(path)
-    config = scenarios.load_config(scenarios.find("ch2_hover_constant_wind"))
+    config = scenarios.load("ch2_hover_constant_wind")
     vs = variants(campaign, config)
     assert len(vs) == 20 and [v.key for v in vs] == [(g, s) for g in range(2) for s in range(10)]
     by_key = {v.key: v for v in vs}
     for s in range(10):  # the same sample draws the same values and seed at every grid point
         a, b = by_key[(0, s)], by_key[(1, s)]
         assert a.random_seed == b.random_seed
-        assert a.params["noise.attitude_rad"] == b.params["noise.attitude_rad"]
-        assert a.params["observer.gains_per_s"] == [5] * 6 and b.params["observer.gains_per_s"] == [10] * 6
+        assert a.params[NOISE] == b.params[NOISE]
+        assert a.params[GAINS] == [5] * 6 and b.params[GAINS] == [10] * 6
     assert len({v.random_seed for v in vs}) == 10
     for v in vs:
-        assert 0.0 <= v.params["noise.attitude_rad"] <= 0.002 and 0.8 <= v.params["start_position_m.2"] <= 1.2
+        assert 0.0 <= v.params[NOISE] <= 0.002 and 0.8 <= v.params[ALTITUDE] <= 1.2
         over = json.loads(v.overrides_yaml)
-        assert over["noise"] == {"position_m": 0.001, "velocity_mps": 0.005, "seed": v.random_seed,
-                                 "attitude_rad": v.params["noise.attitude_rad"]}
+        assert over["random_seed"] == v.random_seed
+        assert over["vehicles"]["compensated"]["measurement"] == {
+            "noise": {"position_m": 0.001, "velocity_mps": 0.005, "attitude_rad": v.params[NOISE]}}
     more = variants(load_campaign(path, samples=30), config)
     assert [m for m in more if m.key in by_key] == vs, "more samples leave the existing variants unchanged"
-    draws = np.array([m.params["start_position_m.2"] for m in more])
+    draws = np.array([m.params[ALTITUDE] for m in more])
     assert len(set(draws)) == 30
 
 
@@ -135,7 +143,7 @@ def task(overrides: dict, timeout_s=None, scenario="ch2_hover_constant_wind"):
 
 
 def test_a_bad_value_is_an_error_row_naming_the_field():
-    row = run_variant(task({"observer": {"gains_per_s": [-5.0] * 6}}))
+    row = run_variant(task({"vehicles": {"compensated": {"observer": {"gains_per_s": [-5.0] * 6}}}}))
     assert row["status"] == "error" and "MomentumObserverParams.gains_per_s" in row["error"]
     assert row["metrics"] == {}
 
@@ -148,15 +156,14 @@ def test_a_nan_metric_is_an_error_row(monkeypatch):
 
 def test_a_run_past_its_timeout_is_a_timeout_row():
     t0 = time.perf_counter()
-    row = run_variant(task({"duration_s": 1000.0}, timeout_s=1.0, scenario="hover"))
+    row = run_variant(task({"duration_s": 1000.0}, timeout_s=1.0))
     assert row["status"] == "timeout" and "timeout_s = 1.0" in row["error"]
     assert 1.0 <= row["wall_time_s"] < 10.0 and time.perf_counter() - t0 < 10.0
 
 
 def test_a_row_equals_a_direct_run():
-    overrides = {"duration_s": 1.5, "disturbance_start_s": 0.5, "steady_after_s": 0.3,
-                 "controllers": ["compensated"], "noise": {"position_m": 0.001, "seed": 5},
-                 "wind_steps": [{"t_start_s": 0.5, "force_N": [1.0, 0.0, 0.0], "frame": "H"}]}
+    overrides = {"duration_s": 1.5, "random_seed": 5, "analysis": {"disturbance_start_s": 0.5},
+                 "vehicles": {"compensated": {"measurement": {"noise": {"position_m": 0.001}}}}}
     row = run_variant(task(overrides))
     direct = scenarios.run("ch2_hover_constant_wind", overrides_yaml=json.dumps(overrides)).metrics
     assert row["status"] == "ok" and set(row["metrics"]) == set(direct)
@@ -236,35 +243,39 @@ def test_twenty_variants_give_the_same_rows_on_1_and_2_workers_and_a_real_cluste
     assert len(set(runs["scheduler + workers"].results["worker"])) == 2
     # A row is the direct run of its variant: the overrides rebuilt by hand from the row's columns.
     row = ref.iloc[13]
-    overrides = deep_merge(load_campaign(path).set, {
-        "observer": {"gains_per_s": json.loads(row["observer.gains_per_s"])},
-        "noise": {"attitude_rad": row["noise.attitude_rad"], "seed": int(row["random_seed"])},
-        "start_position_m": [0.0, 0.0, row["start_position_m.2"]]})
+    overrides = deep_merge(load_campaign(path).set, {"random_seed": int(row["random_seed"]), "vehicles": {
+        "compensated": {"observer": {"gains_per_s": json.loads(row[GAINS])},
+                        "measurement": {"noise": {"attitude_rad": row[NOISE]}},
+                        "reference": {"position_m": [0.0, 0.0, row[ALTITUDE]]}}}})
     direct = scenarios.run("ch2_hover_constant_wind", overrides_yaml=json.dumps(overrides)).metrics
     for k, v in direct.items():
         if not k.startswith("real_time_factor"):
             assert row[k] == v, k
     # The parquet columns: one per parameter and per metric, named as they are.
-    assert {"campaign", "random_seed", "status", "observer.gains_per_s", "noise.attitude_rad",
-            "start_position_m.2"} | set(direct) <= set(ref.columns) | {"real_time_factor_compensated"}
+    assert {"campaign", "random_seed", "status", GAINS, NOISE, ALTITUDE} | set(direct) <= \
+        set(ref.columns) | {"real_time_factor"}
 
 
-def test_bad_values_are_error_rows_and_the_others_finish(tmp_path, external_pair):
-    path = write_campaign(tmp_path, """
-seed_path: noise.seed
+def test_bad_values_and_timeouts_are_rows_and_the_others_finish(tmp_path, external_pair):
+    path = write_campaign(tmp_path, f"""
 samples: 2
+timeout_s: 4.0
 grid:
-  observer.gains_per_s: [[5, 5, 5, 5, 5, 5], [-5, 5, 5, 5, 5, 5]]
+  {GAINS}: [[5, 5, 5, 5, 5, 5], [-5, 5, 5, 5, 5, 5]]
+  duration_s: [1.5, 500.0]
 """)
     run = run_campaign(path, tmp_path / "out", scheduler=external_pair.address, wait_timeout_s=WAIT_S)
     df = run.results.set_index(["grid_index", "sample"])
+    assert len(df) == 8
     assert (df.loc[0, "status"] == "ok").all()
-    assert (df.loc[1, "status"] == "error").all()
-    assert df.loc[1, "error"].str.contains("MomentumObserverParams.gains_per_s").all()
+    assert (df.loc[1, "status"] == "timeout").all() and (df.loc[1, "wall_time_s"] < 30.0).all()
+    for g in (2, 3):
+        assert (df.loc[g, "status"] == "error").all()
+        assert df.loc[g, "error"].str.contains("MomentumObserverParams.gains_per_s").all()
 
 
 def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones(tmp_path, external_pair):
-    path = write_campaign(tmp_path, "seed_path: noise.seed\nsamples: 12\n")
+    path = write_campaign(tmp_path, "samples: 12\n")
     out = tmp_path / "out"
     cmd = [PYTHON, "-m", "drake_hri.campaign", "sweep", str(path), "--out", str(out), "--scheduler",
            external_pair.address, "--no-progress"]
@@ -292,7 +303,7 @@ def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones
 def test_a_killed_worker_loses_only_its_run_in_flight(tmp_path):
     cluster = ExternalCluster(2, tmp_path)
     try:
-        path = write_campaign(tmp_path, "seed_path: noise.seed\nsamples: 12\n")
+        path = write_campaign(tmp_path, "samples: 12\n")
         out = tmp_path / "out"
         seen = {}
 
@@ -315,7 +326,7 @@ def test_a_killed_worker_loses_only_its_run_in_flight(tmp_path):
 
 
 def test_a_changed_campaign_is_not_mixed_into_old_rows(tmp_path):
-    path = write_campaign(tmp_path, "seed_path: noise.seed\n")
+    path = write_campaign(tmp_path, "")
     campaign = load_campaign(path)
     ResultStore(tmp_path / "out", campaign)
     ResultStore(tmp_path / "out", load_campaign(path, samples=5))  # more samples: the same campaign
@@ -330,17 +341,16 @@ def test_summary_statistics_derived_columns_and_files(tmp_path):
     path = write_campaign(tmp_path, TWENTY + """
 derived:
   fast_estimate: estimate_time_constant_s < 0.15
-  error_per_gain: max_position_error_compensated_m / `noise.attitude_rad`
+  error_per_gain: max_position_error_compensated_m / `vehicles.compensated.measurement.noise.attitude_rad`
   missing: no_such_metric * 2
 """)
     campaign = load_campaign(path)
     rng = np.random.default_rng(0)
     rows = []
-    for v in variants(campaign, scenarios.load_config(scenarios.find("ch2_hover_constant_wind"))):
+    for v in variants(campaign, scenarios.load("ch2_hover_constant_wind")):
         rows.append({"campaign": campaign.campaign, "grid_index": v.grid_index, "sample": v.sample,
-                     "random_seed": v.random_seed, "observer.gains_per_s": json.dumps(v.params[
-                         "observer.gains_per_s"]), "noise.attitude_rad": v.params["noise.attitude_rad"],
-                     "start_position_m.2": v.params["start_position_m.2"],
+                     "random_seed": v.random_seed, GAINS: json.dumps(v.params[GAINS]),
+                     NOISE: v.params[NOISE], ALTITUDE: v.params[ALTITUDE],
                      "status": "error" if v.sample == 9 else "ok", "error": "", "wall_time_s": 0.1,
                      "worker": "w", "estimate_time_constant_s": rng.uniform(0.1, 0.2),
                      "max_position_error_compensated_m": rng.uniform(0.01, 0.05)})
@@ -350,13 +360,13 @@ derived:
     stats = statistics(campaign, derived).set_index(["group", "metric"])
     for g, gains in enumerate(([5] * 6, [10] * 6)):
         ok = df[(df["grid_index"] == g) & (df["status"] == "ok")]
-        label = f"observer.gains_per_s={json.dumps(gains)}"
+        label = f"{GAINS}={json.dumps(gains)}"
         tau = ok["estimate_time_constant_s"].to_numpy()
         s = stats.loc[(label, "estimate_time_constant_s")]
         assert s["n"] == 9 and s["mean"] == pytest.approx(tau.mean()) and s["min"] == tau.min()
         assert s["std"] == pytest.approx(tau.std(ddof=1)) and s["max"] == tau.max()
         assert stats.loc[(label, "fast_estimate"), "mean"] == pytest.approx(np.mean(tau < 0.15))
-        ratio = ok["max_position_error_compensated_m"] / ok["noise.attitude_rad"]
+        ratio = ok["max_position_error_compensated_m"] / ok[NOISE]
         assert stats.loc[(label, "error_per_gain"), "max"] == pytest.approx(ratio.max())
     html = write_summary(campaign, df, tmp_path / "summary").read_text()
     assert "estimate_time_constant_s" in html and "Failures" in html and "missing" in html

@@ -31,9 +31,6 @@ def run_sweep(args) -> int:
     from drake_hri.campaign.engine import run_campaign
     from drake_hri.campaign.report import write_summary
     from drake_hri.campaign.spec import find_campaign
-    if args.workers is not None and args.workers < 1:
-        print(f"drake-hri sweep: error: --workers = {args.workers}: must be >= 1", file=sys.stderr)
-        return 2
     try:
         out = args.out or f"out/campaigns/{find_campaign(args.campaign).stem}"
         run = run_campaign(args.campaign, out, scheduler=args.scheduler, workers=args.workers,

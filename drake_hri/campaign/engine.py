@@ -20,6 +20,7 @@ import json
 import math
 import os
 import pathlib
+import sys
 import threading
 import time
 import typing
@@ -46,17 +47,19 @@ def deadline(timeout_s: typing.Optional[float]):
 
     The exception is delivered with ``PyThreadState_SetAsyncExc`` at the thread's next Python bytecode;
     a Drake simulation reaches one at every Python system callback (every controller step), so a run
-    stops within one step of the limit.
+    stops within one step of the limit. Leaving the block in time cancels it (a pending one included).
     """
     if timeout_s is None:
         yield
         return
-    tid = threading.get_ident()
-    done = threading.Event()
+    tid = ctypes.c_ulong(threading.get_ident())
+    lock = threading.Lock()
+    state = {"done": False}
 
     def fire():
-        if not done.is_set():
-            ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(tid), ctypes.py_object(RunTimeout))
+        with lock:
+            if not state["done"]:
+                ctypes.pythonapi.PyThreadState_SetAsyncExc(tid, ctypes.py_object(RunTimeout))
 
     timer = threading.Timer(timeout_s, fire)
     timer.daemon = True
@@ -64,13 +67,23 @@ def deadline(timeout_s: typing.Optional[float]):
     try:
         yield
     finally:
-        done.set()
+        with lock:
+            state["done"] = True
+            ctypes.pythonapi.PyThreadState_SetAsyncExc(tid, None)  # drop one not yet raised
         timer.cancel()
 
 
 def run_variant(task: dict) -> dict:
-    """Runs one variant (in a worker) and returns its row: ``task``'s identity and parameters, every
-    metric, ``status`` (ok / error / timeout), ``error`` (the message), ``wall_time_s`` and ``worker``."""
+    """Runs one variant in the calling process (a Dask worker) and returns its outcome.
+
+    Args:
+        task: ``scenario`` (name or file), ``overrides_yaml`` (the variant's YAML over the scenario's
+            config) and ``timeout_s`` (None: no limit).
+
+    Returns:
+        ``metrics`` ({name: float or None}), ``status`` (ok / error / timeout), ``error`` (the message, ""
+        when ok), ``wall_time_s`` of the call and ``worker`` (the Dask worker's address).
+    """
     t0 = time.perf_counter()
     metrics, status, error = {}, "ok", ""
     try:
@@ -177,9 +190,9 @@ def dask_client(*, scheduler: typing.Optional[str] = None, workers: typing.Optio
         finally:
             client.close()
         return
-    n = workers or os.cpu_count() or 1
-    if n < 1:
+    if workers is not None and workers < 1:
         raise ValueError(f"workers = {workers!r}: must be >= 1")
+    n = workers or os.cpu_count() or 1
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=dashboard_address,
                       memory_limit=0) as cluster, Client(cluster, timeout=connect_timeout_s) as client:
         yield client
@@ -226,8 +239,6 @@ def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Option
 
 
 def _execute(client, campaign, pending, store, progress, wait_timeout_s, on_row):
-    import sys
-
     from tqdm.auto import tqdm
     by_key = {}
     for v in pending:

@@ -68,9 +68,7 @@ def write_summary(campaign: Campaign, results: pd.DataFrame, out_dir) -> pathlib
     """Writes DIR/summary.html, DIR/summary.csv (the statistics) and one PNG per metric under DIR/plots:
     a box plot per group and the metric against every scalar numeric parameter (grid: mean and spread per
     value; random: every run)."""
-    import matplotlib
-    import matplotlib.pyplot as plt
-    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure  # no pyplot: no backend, nothing left open
     out = pathlib.Path(out_dir)
     plots = out / "plots"
     plots.mkdir(parents=True, exist_ok=True)
@@ -85,7 +83,8 @@ def write_summary(campaign: Campaign, results: pd.DataFrame, out_dir) -> pathlib
         values = ok[metric].astype(float)
         if not np.isfinite(values).any():
             continue
-        fig, axes = plt.subplots(1, 1 + len(numeric), figsize=(4.5 * (1 + len(numeric)), 3.6), squeeze=False)
+        fig = Figure(figsize=(4.5 * (1 + len(numeric)), 3.6))
+        axes = fig.subplots(1, 1 + len(numeric), squeeze=False)
         groups = sorted(set(labels))
         data = [values[(labels == g) & np.isfinite(values)] for g in groups]
         axes[0, 0].boxplot(data, showmeans=True)
@@ -107,7 +106,6 @@ def write_summary(campaign: Campaign, results: pd.DataFrame, out_dir) -> pathlib
         fig.tight_layout()
         name = re.sub(r"[^A-Za-z0-9_.-]", "_", metric) + ".png"
         fig.savefig(plots / name, dpi=90)
-        plt.close(fig)
         images.append((metric, f"plots/{name}"))
     failures = df[df["status"] != "ok"]
     fail_cols = [c for c in list(ID_COLUMNS) + campaign.parameters() + ["status", "error"] if c in df.columns]

@@ -210,7 +210,10 @@ def field_value(config, path: str):
             node = getattr(node, part) if node is not None else None
             cls = type(node) if node is not None else _optional_inner(hint)
         elif isinstance(node, dict):
-            node, cls = node.get(part), type(node.get(part))
+            if part not in node:
+                raise ValueError(f"campaign path {path!r}: {here} has no key {part!r}; its keys: {list(node)}")
+            node = node[part]
+            cls = type(node)
         elif isinstance(node, list) and part.isdigit():
             if int(part) >= len(node) or not all(isinstance(v, (int, float)) for v in node):
                 raise ValueError(f"campaign path {path!r}: {here} = {node!r}; an index part needs a list of "
