@@ -338,9 +338,11 @@ class SensorRing(LeafSystem):
         return loads
 
     def _contacts_B(self, context):
+        forces = self.contact_forces_input.Eval(context)
+        if not forces:
+            return []  # no contact (most ticks): no attitude needed
         R_BW = RollPitchYaw(self.x_input.Eval(context)[RPY]).ToRotationMatrix().inverse()
-        return [(np.asarray(F.p_BoBq_B), R_BW.multiply(F.F_Bq_W.translational()))
-                for F in self.contact_forces_input.Eval(context)]
+        return [(np.asarray(F.p_BoBq_B), R_BW.multiply(F.F_Bq_W.translational())) for F in forces]
 
     def _calc_loads(self, context, output):
         output.SetFromVector(self.button_loads(self._contacts_B(context)))
