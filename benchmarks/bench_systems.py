@@ -8,7 +8,8 @@ hover, small attitude, rate and tracking errors, a 2 N external force), then
 ``system.EvalUniquePeriodicDiscreteUpdate(context)`` (the periodic update the Simulator runs, computed
 into the context's cache) runs ``--calls`` times per repeat, each after ``context.SetTime`` moved the time
 on so that the cached result is stale;
-the printed number is the median over ``--repeats`` repeats of the mean time per call. ``framework`` is a
+the printed number is the median over ``--repeats`` repeats of the mean time per call. ``--python`` runs
+the compiled kernels as plain Python (the same scalar code, interpreted). ``framework`` is a
 LeafSystem whose update copies one input into its state: Drake's own cost of one update, included in
 every other row. Fixed inputs are cached, so this measures the update itself, not the systems upstream.
 """
@@ -106,6 +107,18 @@ def cases():
     return rows
 
 
+def uncompile():
+    """Replaces every numba kernel in drake_hri's modules by its Python original (same arithmetic, run by
+    the interpreter): the plain-Python cost of the same per-tick code."""
+    import sys
+    from numba.core.registry import CPUDispatcher
+    for name, module in list(sys.modules.items()):
+        if name.startswith("drake_hri"):
+            for attribute, value in list(vars(module).items()):
+                if isinstance(value, CPUDispatcher):
+                    setattr(module, attribute, value.py_func)
+
+
 def measure(system, context, calls: int, repeats: int) -> float:
     """Median over ``repeats`` of the mean microseconds per update over ``calls`` updates."""
     t = context.get_time()
@@ -125,7 +138,11 @@ def main(argv=None):
     parser.add_argument("systems", nargs="*", help="names to run (default: all)")
     parser.add_argument("--calls", type=int, default=500)
     parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--python", action="store_true",
+                        help="run every compiled kernel as the plain Python it is written in (numba's py_func)")
     args = parser.parse_args(argv)
+    if args.python:
+        uncompile()
     print(f"{'system':28s} {'us/update':>10s}")
     for name, make in cases():
         if args.systems and name not in args.systems:
