@@ -200,14 +200,15 @@ class Multirotor:
         if self.rotor_lag is not None:
             self.rotor_lag.set_initial_output(self.rotor_lag.GetMyMutableContextFromRoot(root_context), u)
 
-    def external_force(self, *, p_BoBq_B, F_W) -> ExternallyAppliedSpatialForce:
-        """An ExternallyAppliedSpatialForce on the body: ``F_W = [tau_W; f_W]`` at point ``p_BoBq_B``."""
+    def external_force(self, *, p_BoBq_B, wrench_W) -> ExternallyAppliedSpatialForce:
+        """An ExternallyAppliedSpatialForce on the body: ``wrench_W = [f_W; tau_W]`` (N, N m, in W; the
+        library's [force; torque] order) applied at the body point ``p_BoBq_B`` [m, B]."""
         from pydrake.multibody.math import SpatialForce
         force = ExternallyAppliedSpatialForce()
         force.body_index = self.body.index()
         force.p_BoBq_B = np.asarray(p_BoBq_B, dtype=float)
-        F_W = np.asarray(F_W, dtype=float)
-        force.F_Bq_W = SpatialForce(tau=F_W[:3], f=F_W[3:])
+        wrench_W = np.asarray(wrench_W, dtype=float)
+        force.F_Bq_W = SpatialForce(tau=wrench_W[3:], f=wrench_W[:3])
         return force
 
 

@@ -109,7 +109,6 @@ class InteractionOverlay(LeafSystem):
             meshcat.SetTransform(button, RigidTransform(p))
         meshcat.SetObject(f"{path}/force/shaft", Cylinder(0.012, 1.0), Rgba(0.9, 0.1, 0.1, 1.0))
         meshcat.SetTransform(f"{path}/force/shaft", RigidTransform([0.0, 0.0, 0.5]))
-        self._last = None
         self.DeclarePeriodicPublishEvent(period_s, 0.0, self._publish)
         self.DeclareForcedPublishEvent(self._publish)
 
@@ -118,12 +117,9 @@ class InteractionOverlay(LeafSystem):
         x = self.x_input.Eval(context)
         X_WB = RigidTransform(RollPitchYaw(x[3:6]), x[P_W])
         self._meshcat.SetTransform(f"{self._path}/body", X_WB, t)
-        active = self.buttons_input.Eval(context) > 0.5
-        for i, on in enumerate(active):
-            if self._last is None or on != self._last[i]:
-                self._meshcat.SetProperty(f"{self._path}/body/s{i + 1}", "color",
-                                          list((_BUTTON_ON if on else _BUTTON_OFF).rgba), t)
-        self._last = active
+        for i, on in enumerate(self.buttons_input.Eval(context) > 0.5):
+            self._meshcat.SetProperty(f"{self._path}/body/s{i + 1}", "color",
+                                      list((_BUTTON_ON if on else _BUTTON_OFF).rgba), t)
         F = self.F_int_input.Eval(context)
         length = self._scale * float(np.linalg.norm(F))
         R = RotationMatrix.MakeFromOneVector(F, 2) if length > 1e-6 else RotationMatrix()

@@ -104,13 +104,13 @@ def test_external_force_at_com_and_offset_point():
     p_B = np.array([params.ring_radius_m, 0.0, 0.0])  # a point of the ring
     tau_B = R.inverse().multiply(tau_W)
 
-    at_com = m.external_force(p_BoBq_B=np.zeros(3), F_W=np.concatenate([tau_W, f_W]))
+    at_com = m.external_force(p_BoBq_B=np.zeros(3), wrench_W=np.concatenate([f_W, tau_W]))
     pddot, wdot, _ = evaluate(diagram, m, x, u, [at_com])
     pddot_ref, wdot_ref = newton_euler(params, x, u, f_W, tau_B)
     np.testing.assert_allclose(pddot, pddot_ref, atol=1e-12)
     np.testing.assert_allclose(wdot, wdot_ref, atol=1e-10)
 
-    at_point = m.external_force(p_BoBq_B=p_B, F_W=np.concatenate([np.zeros(3), f_W]))
+    at_point = m.external_force(p_BoBq_B=p_B, wrench_W=np.concatenate([f_W, np.zeros(3)]))
     pddot, wdot, _ = evaluate(diagram, m, x, u, [at_point])
     torque_B = np.cross(p_B, R.inverse().multiply(f_W))  # p x F, in B
     pddot_ref, wdot_ref = newton_euler(params, x, u, f_W, torque_B)
