@@ -327,6 +327,10 @@ class WrenchSplitter(LeafSystem):
     * ``wrench_int_H`` (6): ``[F_int_H; tau_int_B]``, the resultant as the thesis plots it.
     * ``solver_failures`` (1): number of failed solves so far.
 
+    Outside the context the system keeps diagnostics and scratch only: the durations of the latest solves
+    (:meth:`solve_times_s`, a bounded ring) and the KKT solve's starting guess of held bounds, which changes
+    how many pivots a solve takes, never its result (the QP's minimiser is unique).
+
     Args:
         layout: the contact sensors (points, normals, F_sa).
         params: WrenchSplitterParams.
