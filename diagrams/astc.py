@@ -1,14 +1,42 @@
-"""Sec 4.4.2: ASTC on a sinusoid in X and Y (about 20 deg of tilt) from a 1 m initial z error, with
-force steps fx = 2 N, fy = 3 N, fz = 1 N applied and removed at different times, the controller's m
-and I_B 10 % off, and Gaussian noise on p, p', p'' and omega_B.
+#!/usr/bin/env python3
+"""Chapter 4 (thesis sec 4.4.2): the adaptive super-twisting controller (4.23)-(4.28) flies the table-4.1
+quadrotor on a sinusoid in X and Y from a 1 m initial z error, with force steps, its model's m and I_B 10 % off
+and Gaussian noise on p, p', p'' and omega_B.
 
-Scenario `ch4_astc_robustness` of scenarios/ch4.yaml (builder `ch4_astc`); writes metrics.json,
-one PNG per figure and replay.html (a Meshcat recording) into --out.
+The catalogue scenario ``ch4_astc_robustness`` (scenarios/ch4.yaml) is loaded and built by ``BuildScenario``
+into one diagram::
 
-    python diagrams/ch4_astc_robustness.py [--out DIR] [--set "YAML overrides"]
+    reference ──► AdaptiveSuperTwistingController ──wrench_cmd──► RotorAllocation ──u──► multirotor ◄── force steps
+                    ▲ x_meas              ▲ p''                                             │ x, p''
+                    └── AdditiveNoise ◄───┴── AdditiveNoise (accelerometer) ◄───────────────┘
+
+then simulated by ``Simulate``; the report prints each vehicle's adapted gains alpha at the end of the run.
+Writes metrics.json, the figures, scenario.yaml, diagram.dot and diagram.svg into --out.
+
+    diagrams/astc.py [--out DIR] [--duration S]
 """
 
-from drake_hri.cli import run_scenario_script
+import numpy as np
+
+from _script import duration_override, parse_args, report, write_diagram
+from drake_hri import scenarios
+from drake_hri.station import BuildScenario, Simulate
+
+NAME = "ch4_astc_robustness"
+
+
+def main():
+    args = parse_args(__doc__, "astc")
+    scenario = scenarios.load(NAME, duration_override(args))
+    diagram, handles = BuildScenario(scenario)
+    write_diagram(diagram, args.out)
+    sim = Simulate(scenario, diagram, handles, progress=False)
+    for name in handles.loops:
+        alpha = sim.logs[f"{name}/alpha"]
+        print(f"{name}: adapted gains alpha (x, y, z, psi) at {alpha.t[-1]:.2f} s = "
+              f"{np.array2string(alpha.values[-1], precision=3)}")
+    report(NAME, scenario, handles.loops, sim, args.out)
+
 
 if __name__ == "__main__":
-    run_scenario_script("ch4_astc_robustness", __doc__)
+    main()

@@ -1,14 +1,39 @@
-"""Sec 5.5.1 with the thesis' tilts (13.6, 10.6 deg) and the rotor lower bound lifted: hold p = 0 while
-reorienting to roll -12, pitch 12, yaw 15 deg (XYZ); force [4, 2, 1] N (B) during 4-9 s, torque
-[0.2, 0.175, 0.15] N m (B) during 12-18 s; controller at 1 kHz.
+#!/usr/bin/env python3
+"""Chapter 5 (thesis sec 5.5.1): exact feedback linearisation (5.17)-(5.23) of the tilted-propeller hexarotor
+(alpha = 13.6, beta = 10.6 deg, rotor bounds lifted): it holds p = 0 while reorienting to roll -12, pitch 12,
+yaw 15 deg, against a body force during 4-9 s and a body torque during 12-18 s.
 
-Scenario `ch5_reorient_hover` of scenarios/ch5.yaml (builder `ch5_tracking`); writes metrics.json,
-one PNG per figure and replay.html (a Meshcat recording) into --out.
+The catalogue scenario ``ch5_reorient_hover`` (scenarios/ch5.yaml) is loaded and built by ``BuildScenario``::
 
-    python diagrams/ch5_reorient_hover.py [--out DIR] [--set "YAML overrides"]
+    reference ──► FeedbackLinearizationController ──wrench_cmd──► RotorAllocation (Jbar^-1) ──u──► hexarotor
+                    ▲ x (true state)                                                               │ x  ▲ wrench steps
+                    └──────────────────────────────────────────────────────────────────────────────┘
+
+The report prints the allocation's rank (6: fully actuated, sec 5.4.1) and condition number, then simulates
+(``Simulate``) and writes metrics.json, the figures, scenario.yaml, diagram.dot and diagram.svg into --out.
+
+    diagrams/feedback_linearization.py [--out DIR] [--duration S]
 """
 
-from drake_hri.cli import run_scenario_script
+from _script import duration_override, parse_args, report, write_diagram
+from drake_hri import scenarios
+from drake_hri.geometry import allocation_properties
+from drake_hri.station import BuildScenario, Simulate
+
+NAME = "ch5_reorient_hover"
+
+
+def main():
+    args = parse_args(__doc__, "feedback_linearization")
+    scenario = scenarios.load(NAME, duration_override(args))
+    diagram, handles = BuildScenario(scenario)
+    write_diagram(diagram, args.out)
+    for name, loop in handles.loops.items():
+        props = allocation_properties(loop.params)
+        print(f"{name}: Jbar rank {props.rank}, condition number {props.condition_number:.3g}")
+    sim = Simulate(scenario, diagram, handles, progress=False)
+    report(NAME, scenario, handles.loops, sim, args.out)
+
 
 if __name__ == "__main__":
-    run_scenario_script("ch5_reorient_hover", __doc__)
+    main()

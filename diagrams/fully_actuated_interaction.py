@@ -1,15 +1,38 @@
-"""Sec 6.4.1 (Figs. 6.5, 6.6): table-6.1 hexarotor under the fully actuated ASTC, hovering at z = 1 m; at t
-= 2 s a new hover pose p = [4, 3, 1] m, Theta = [0.1, 0.2, 0.3] rad; interaction force [3, 4, 5] N (B)
-during 10-15 s, torque [0.1, 0.15, 0.2] N m (B) during 20-23 s, both during 30-33 s; admittance M = D =
-1, S = 0 for force and torque; observer K = 5; T_e = 1 ms.
+#!/usr/bin/env python3
+"""Chapter 6 (thesis sec 6.4.1, Figs. 6.5, 6.6): the table-6.1 hexarotor under the fully actuated ASTC
+(6.27)-(6.35) moves to a new hover pose and yields to an interaction force, then a torque, then both, through
+its position admittance (6.15) and orientation admittance (6.16) driven by the momentum observer (6.8)-(6.13).
 
-Scenario `ch6_hri_fully_actuated` of scenarios/ch6.yaml (builder `ch6_hri`); writes metrics.json,
-one PNG per figure and replay.html (a Meshcat recording) into --out.
+The catalogue scenario ``ch6_hri_fully_actuated`` (scenarios/ch6.yaml) is loaded and built by
+``BuildScenario``::
 
-    python diagrams/ch6_hri_fully_actuated.py [--out DIR] [--set "YAML overrides"]
+    reference ──► Admittance ──► OrientationAdmittance ──► FullyActuatedAstcController ──► RotorAllocation ──► hexarotor
+                    ▲ F_ext_W          ▲ tau_ext_B                    ▲ x_meas                 │ produced wrench  │ x
+                    └──────────────────┴──── MomentumObserver ◄───────┴────────────────────────┘  ◄─────────────┘
+
+then simulated by ``Simulate``. Writes metrics.json, the figures, scenario.yaml, diagram.dot and diagram.svg
+into --out.
+
+    diagrams/fully_actuated_interaction.py [--out DIR] [--duration S]
 """
 
-from drake_hri.cli import run_scenario_script
+from _script import duration_override, parse_args, report, write_diagram
+from drake_hri import scenarios
+from drake_hri.station import BuildScenario, Simulate
+
+NAME = "ch6_hri_fully_actuated"
+
+
+def main():
+    args = parse_args(__doc__, "fully_actuated_interaction")
+    scenario = scenarios.load(NAME, duration_override(args))
+    diagram, handles = BuildScenario(scenario)
+    write_diagram(diagram, args.out)
+    for name, loop in handles.loops.items():
+        print(f"{name}: {', '.join(loop.systems)}")
+    sim = Simulate(scenario, diagram, handles, progress=False)
+    report(NAME, scenario, handles.loops, sim, args.out)
+
 
 if __name__ == "__main__":
-    run_scenario_script("ch6_hri_fully_actuated", __doc__)
+    main()
