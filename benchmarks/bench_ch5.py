@@ -9,7 +9,8 @@ import time
 import numpy as np
 
 from drake_hri import design, scenarios
-from drake_hri.scenarios import ch5
+from drake_hri.station.config import TiltedHexarotor
+from drake_hri.station.parts import physical_params
 from drake_hri.trajectories import WaypointReference
 
 
@@ -19,11 +20,12 @@ def main():
     args = parser.parse_args()
     for name in ("ch5_reorient_hover", "ch5_6dof_square"):
         for period in (1e-3, 0.0):
-            r = scenarios.run(name, duration_s=args.duration, controller_period_s=period)
+            r = scenarios.run(name, duration_s=args.duration, progress=False,
+                              overrides_yaml=f"{{vehicles: {{hexarotor: {{controller: {{period_s: {period}}}}}}}}}")
             label = "1 kHz" if period else "continuous"
             print(f"{name:24s} controller {label:10s}: real-time factor "
                   f"{r.metrics['real_time_factor']:.2f} ({args.duration:.0f} s simulated)")
-    base = ch5.Ch5VehicleConfig().base_params()
+    base = physical_params(TiltedHexarotor(base="sec_5_5", alpha_deg=13.6, beta_deg=10.6))
     ref = WaypointReference.thesis_sec_5_5_1()
     samples = design.required_wrenches(base, ref, np.linspace(0.0, ref.end_time, 60))
     pattern = design.SignPattern.configuration_b()
