@@ -13,7 +13,8 @@ from pydrake.common.yaml import yaml_dump, yaml_load
 
 from drake_hri import design, scenarios
 from drake_hri.campaign import add_derived, find_campaign, load_campaign, run_campaign, statistics
-from drake_hri.scenarios.ch5 import Ch5VehicleConfig
+from drake_hri.station.config import TiltedHexarotor
+from drake_hri.station.parts import physical_params
 
 WAIT_S = 300.0
 
@@ -61,10 +62,10 @@ def test_ch3_split_montecarlo(tmp_path, client):
     # wind starts: e^-20 of the step left) has converged to the wind, which is all disturbance.
     assert (df["F_int_error_none_N"] == 0.0).all()
     assert (df["F_dis_error_none_N"] < 1e-3).all()
+    d = "vehicles.quadrotor.disturbances."
     for _, row in df.iterrows():
-        press = json.loads(row["presses"])[0]
-        name = "s" + "s".join(str(s) for s in press["sensors"])
-        wind = np.array([row["force_H_N.0"], row["force_H_N.1"], 0.0])
+        name = "s" + "s".join(str(s) for s in json.loads(row[d + "1.sensors"]))
+        wind = np.array([row[d + "0.force_N.0"], row[d + "0.force_N.1"], 0.0])
         f_int = np.array([row[f"hil_{name}_F_int_{a}_N"] for a in "xyz"])
         f_dis = np.array([row[f"hil_{name}_F_dis_{a}_N"] for a in "xyz"])
         # Buttons pressed without a push: the split still sums to the observed external force (the
@@ -77,17 +78,18 @@ def test_ch3_split_montecarlo(tmp_path, client):
 
 def test_ch5_tilt_design(tmp_path, client):
     spec = yaml_load(filename=str(find_campaign("ch5_tilt_design")))
-    spec["grid"] = {"vehicle.preset": ["sec_5_5"], "max_amplitude_deg": [15.0, 22.5], "sinusoid_period_s": [5.0]}
+    spec["grid"] = {"analysis.base": ["sec_5_5"], "analysis.max_amplitude_deg": [15.0, 22.5],
+                    "analysis.sinusoid_period_s": [5.0]}
     path = tmp_path / "ch5_tilt_design.yaml"
     path.write_text(yaml_dump(spec))
-    fast = {"ranking_samples": 20, "sweep_samples": 11}
+    fast = {"analysis": {"ranking_samples": 20, "sweep_samples": 11}}
     run = run_campaign(path, tmp_path / "out", client=client, set_yaml=json.dumps(fast), wait_timeout_s=WAIT_S)
     df, notes = add_derived(run.campaign, run.results)
     assert len(df) == 2 and set(df["status"]) == {"ok"}
-    base = Ch5VehicleConfig(preset="sec_5_5").base_params()
-    t = np.linspace(0.0, 5.0, fast["sweep_samples"])
+    base = physical_params(TiltedHexarotor(base="sec_5_5"))
+    t = np.linspace(0.0, 5.0, fast["analysis"]["sweep_samples"])
     for _, row in df.iterrows():
-        ref = design.RollPitchSinusoidReference(float(np.radians(row["max_amplitude_deg"])), 5.0)
+        ref = design.RollPitchSinusoidReference(float(np.radians(row["analysis.max_amplitude_deg"])), 5.0)
         best = design.optimize_tilts(base, design.required_wrenches(base, ref, t),
                                      design.SignPattern.configuration_b())
         assert row["alpha_star_rad_step2"] == pytest.approx(best.alpha_rad, abs=1e-6)
@@ -97,4 +99,4 @@ def test_ch5_tilt_design(tmp_path, client):
         assert row["best_pattern_alternating"] == 1.0
         assert row["objective_a_pm_b_pm"] <= 1.01 * min(row[c] for c in df.columns
                                                       if c.startswith("objective_") and np.isfinite(row[c]))
-    assert load_campaign(path).group_by == ("vehicle.preset",)
+    assert load_campaign(path).group_by == ("analysis.base",)

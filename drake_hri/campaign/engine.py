@@ -222,8 +222,8 @@ def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Option
         on_row: called with each new row after it is on disk.
     """
     campaign = load_campaign(name_or_path, set_yaml=set_yaml, samples=samples)
-    store = ResultStore(out_dir, campaign)
     every = plan(campaign)
+    store = ResultStore(out_dir, campaign)
     done = store.finished(retry_failed)
     pending = [v for v in every if v.key not in done]
     link = None

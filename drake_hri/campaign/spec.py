@@ -2,8 +2,9 @@
 
 A campaign is a YAML mapping (see the package docstring for the keys). :func:`load_campaign` reads and
 checks it against the base scenario's typed config *before* anything runs: every varied path must name a
-field of the config (``observer.gains_per_s``; an integer part indexes a list of numbers,
-``force_H_N.0``), every distribution must be well formed. :func:`variants` expands the grid times the
+field of the config (``observer.gains_per_s``; an integer part indexes a list: ``force_N.0`` of a list of
+numbers, ``disturbances.1.inward_N`` of a list of records written out in the campaign's ``set``), every
+distribution must be well formed. :func:`variants` expands the grid times the
 samples into :class:`Variant` objects that carry the YAML text merged over the base scenario.
 
 Randomness: variant ``(grid_index, sample)`` gets ``random_seed`` from ``numpy.random.SeedSequence([seed,
@@ -177,7 +178,7 @@ def variants(campaign: Campaign, base_config) -> typing.List[Variant]:
             values = dict(params)
             if campaign.seed_path:
                 values[campaign.seed_path] = seed
-            overrides = deep_merge(campaign.set, nested_overrides(values, base_config))
+            overrides = deep_merge(campaign.set, nested_overrides(values, base_config, campaign.set))
             result.append(Variant(grid_index=grid_index, sample=sample, random_seed=seed, params=params,
                                   overrides_yaml=json.dumps(overrides)))
     return result
@@ -215,33 +216,44 @@ def field_value(config, path: str):
             node = node[part]
             cls = type(node)
         elif isinstance(node, list) and part.isdigit():
-            if int(part) >= len(node) or not all(isinstance(v, (int, float)) for v in node):
-                raise ValueError(f"campaign path {path!r}: {here} = {node!r}; an index part needs a list of "
-                                 f"numbers with more than {part} entries")
+            if int(part) >= len(node):
+                raise ValueError(f"campaign path {path!r}: {here} has {len(node)} entries, no entry {part}")
             node = node[int(part)]
             cls = type(node)
         else:
             raise ValueError(f"campaign path {path!r}: {here} is a {type(node).__name__} value with no field "
-                             f"{part!r} (a campaign sets lists of records whole)")
+                             f"{part!r}")
     return node
 
 
-def nested_overrides(values: dict, base_config) -> dict:
-    """{dotted path: value} as the nested mapping of a YAML override; an index part (``force_H_N.1``)
-    replaces the whole list, the base config's entries elsewhere."""
+def nested_overrides(values: dict, base_config, raw_set: typing.Optional[dict] = None) -> dict:
+    """{dotted path: value} as the nested mapping of a YAML override.
+
+    A path through a list (an integer part: ``force_N.1``, ``disturbances.0.inward_N``) replaces the whole
+    list: a copy of the one written in ``raw_set`` (the campaign's ``set``, raw YAML), else of the base
+    config's (lists of numbers only), with the entry changed.
+    """
     out: dict = {}
     for path, value in values.items():
         parts = path.split(".")
-        last = max([i for i, p in enumerate(parts) if p.isdigit()], default=None)
-        if last is not None:
-            list_path = ".".join(parts[:last])
-            node = _get(out, parts[:last]) or list(field_value(base_config, list_path))
-            node[int(parts[last])] = value
-            parts, value = parts[:last], node
-        target = out
-        for p in parts[:-1]:
-            target = target.setdefault(p, {})
-        target[parts[-1]] = value
+        first = next((i for i, p in enumerate(parts) if p.isdigit()), None)
+        if first is None:
+            _put(out, parts, value)
+            continue
+        head = parts[:first]
+        items = _get(out, head)
+        if items is None:
+            raw = _get(raw_set or {}, head)
+            if isinstance(raw, list):
+                items = copy.deepcopy(raw)
+            else:
+                typed = field_value(base_config, ".".join(head))
+                if not all(isinstance(v, (int, float)) for v in typed):
+                    raise ValueError(f"campaign path {path!r}: {'.'.join(head)} is a list of records; write it "
+                                     "out in the campaign's set to vary its entries")
+                items = list(typed)
+            _put(out, head, items)
+        _put(items, parts[first:], value)
     return out
 
 
@@ -253,12 +265,25 @@ def deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
-def _get(tree: dict, parts):
+def _get(tree, parts):
     for p in parts:
-        if not isinstance(tree, dict) or p not in tree:
+        if isinstance(tree, list) and p.isdigit() and int(p) < len(tree):
+            tree = tree[int(p)]
+        elif isinstance(tree, dict) and p in tree:
+            tree = tree[p]
+        else:
             return None
-        tree = tree[p]
     return tree
+
+
+def _put(tree, parts, value):
+    """Sets ``tree[parts[0]]...[parts[-1]] = value`` through mappings (created) and lists (by index)."""
+    for p in parts[:-1]:
+        tree = tree[int(p)] if isinstance(tree, list) else tree.setdefault(p, {})
+    if isinstance(tree, list):
+        tree[int(parts[-1])] = value
+    else:
+        tree[parts[-1]] = value
 
 
 def _optional_inner(hint):

@@ -11,38 +11,38 @@ description: >-
 scenario: ch3_hil
 set:
   duration_s: 16.5
-  force_start_s: 2.0
+  vehicles:
+    quadrotor:
+      disturbances:
+        - !WrenchStep {t_start_s: 2.0, force_N: [2.0, -2.0, 0.0], frame: H}
+        - !Press {t_start_s: 10.0, t_end_s: 16.0, sensors: [3]}
 seed: 303
-seed_path: null
 samples: 200
 timeout_s: 1800
 random:
-  force_H_N.0: {uniform: [-2.1, 2.1]}
-  force_H_N.1: {uniform: [-2.1, 2.1]}
-  presses:
-    choice:
-      - [{t_start_s: 10.0, t_end_s: 16.0, sensors: [3]}]
-      - [{t_start_s: 10.0, t_end_s: 16.0, sensors: [4, 5]}]
-      - [{t_start_s: 10.0, t_end_s: 16.0, sensors: [6, 7, 8]}]
-group_by: [presses]
+  vehicles.quadrotor.disturbances.0.force_N.0: {uniform: [-2.1, 2.1]}
+  vehicles.quadrotor.disturbances.0.force_N.1: {uniform: [-2.1, 2.1]}
+  vehicles.quadrotor.disturbances.1.sensors: {choice: [[3], [4, 5], [6, 7, 8]]}
+group_by: [vehicles.quadrotor.disturbances.1.sensors]
 derived:
-  wind_N: sqrt(`force_H_N.0` ** 2 + `force_H_N.1` ** 2)
+  wind_N: >-
+    sqrt(`vehicles.quadrotor.disturbances.0.force_N.0` ** 2
+    + `vehicles.quadrotor.disturbances.0.force_N.1` ** 2)
   F_int_error_none_N: sqrt(hil_none_F_int_x_N ** 2 + hil_none_F_int_y_N ** 2 + hil_none_F_int_z_N ** 2)
   F_dis_error_none_N: >-
-    sqrt((hil_none_F_dis_x_N - `force_H_N.0`) ** 2 + (hil_none_F_dis_y_N - `force_H_N.1`) ** 2
+    sqrt((hil_none_F_dis_x_N - `vehicles.quadrotor.disturbances.0.force_N.0`) ** 2 + (hil_none_F_dis_y_N - `vehicles.quadrotor.disturbances.0.force_N.1`) ** 2
     + hil_none_F_dis_z_N ** 2)
   F_int_error_s3_N: sqrt(hil_s3_F_int_x_N ** 2 + hil_s3_F_int_y_N ** 2 + hil_s3_F_int_z_N ** 2)
   F_dis_error_s3_N: >-
-    sqrt((hil_s3_F_dis_x_N - `force_H_N.0`) ** 2 + (hil_s3_F_dis_y_N - `force_H_N.1`) ** 2
+    sqrt((hil_s3_F_dis_x_N - `vehicles.quadrotor.disturbances.0.force_N.0`) ** 2 + (hil_s3_F_dis_y_N - `vehicles.quadrotor.disturbances.0.force_N.1`) ** 2
     + hil_s3_F_dis_z_N ** 2)
   F_int_error_s4s5_N: sqrt(hil_s4s5_F_int_x_N ** 2 + hil_s4s5_F_int_y_N ** 2 + hil_s4s5_F_int_z_N ** 2)
   F_dis_error_s4s5_N: >-
-    sqrt((hil_s4s5_F_dis_x_N - `force_H_N.0`) ** 2 + (hil_s4s5_F_dis_y_N - `force_H_N.1`) ** 2
+    sqrt((hil_s4s5_F_dis_x_N - `vehicles.quadrotor.disturbances.0.force_N.0`) ** 2 + (hil_s4s5_F_dis_y_N - `vehicles.quadrotor.disturbances.0.force_N.1`) ** 2
     + hil_s4s5_F_dis_z_N ** 2)
-  F_int_error_s6s7s8_N: >-
-    sqrt(hil_s6s7s8_F_int_x_N ** 2 + hil_s6s7s8_F_int_y_N ** 2 + hil_s6s7s8_F_int_z_N ** 2)
+  F_int_error_s6s7s8_N: sqrt(hil_s6s7s8_F_int_x_N ** 2 + hil_s6s7s8_F_int_y_N ** 2 + hil_s6s7s8_F_int_z_N ** 2)
   F_dis_error_s6s7s8_N: >-
-    sqrt((hil_s6s7s8_F_dis_x_N - `force_H_N.0`) ** 2 + (hil_s6s7s8_F_dis_y_N - `force_H_N.1`) ** 2
+    sqrt((hil_s6s7s8_F_dis_x_N - `vehicles.quadrotor.disturbances.0.force_N.0`) ** 2 + (hil_s6s7s8_F_dis_y_N - `vehicles.quadrotor.disturbances.0.force_N.1`) ** 2
     + hil_s6s7s8_F_dis_z_N ** 2)
 metrics:
   - wind_N

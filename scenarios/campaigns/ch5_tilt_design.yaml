@@ -1,5 +1,5 @@
-# Thesis sec 5.4.2 as a design sweep: the ch5_tilt_sweep study (the tilt optimisation of drake_hri.design,
-# no simulation) per vehicle and per roll = pitch sinusoid of the Fig. 5.7 family (amplitude x period).
+# Thesis sec 5.4.2 as a design sweep: the ch5_tilt_sweep study (TiltDesignStudy: the tilt optimisation of
+# drake_hri.design, no simulation) per vehicle and per roll = pitch sinusoid of the Fig. 5.7 family (amplitude x period).
 # Per variant: the least-effort configuration-(b) tilts (alpha_h*, beta_h*) for that sinusoid
 # (alpha_star_rad_step2 / beta_star_rad_step2: num_steps = 2 makes step 2 the amplitude itself), and
 # the table-5.1 ranking of every sign pattern on the sec 5.5.1 reorientation: objective_<pattern> (the
@@ -12,17 +12,16 @@ description: >-
   (alpha, beta) per pattern and its effort.
 scenario: ch5_tilt_sweep
 set:
-  num_steps: 2
-  grid_size: 5
+  analysis: {num_steps: 2, grid_size: 5}
 seed: 505
 seed_path: null
 samples: 1
 timeout_s: 1800
 grid:
-  vehicle.preset: [sec_5_5, table_5_2]
-  max_amplitude_deg: [7.5, 15.0, 22.5]
-  sinusoid_period_s: [2.5, 5.0, 10.0]
-group_by: [vehicle.preset]
+  analysis.base: [sec_5_5, table_5_2]
+  analysis.max_amplitude_deg: [7.5, 15.0, 22.5]
+  analysis.sinusoid_period_s: [2.5, 5.0, 10.0]
+group_by: [analysis.base]
 derived:
   alpha_star_deg_sinusoid: alpha_star_rad_step2 * 57.29577951308232
   beta_star_deg_sinusoid: beta_star_rad_step2 * 57.29577951308232
