@@ -25,6 +25,9 @@ tick is one compiled kernel (:func:`drake_hri.systems_util.kernel`).
   forces whose magnitude lies in ``[n k_f u_lo, n k_f u_hi]`` (the same margin on the rotor range; it also
   leaves the torque share of the rotors to the attitude loop) and whose tilt from e3 is at most
   ``max_tilt_rad``. Along a segment, each of the three constraints is a quadratic in s.
+
+:class:`TorquePriorityAllocation` uses the same segment fraction for the allocation itself: a request
+outside the rotor box gives up force before torque, instead of clipping each rotor.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydrake.systems.framework import LeafSystem
 
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
@@ -303,3 +307,118 @@ class ThrustTiltSet:
         _thrust_tilt_limited_force(e, edot, F, pddot_d, M, D, S, self.mass_kg, self.gravity_mps2,
                                    self.thrust_min_N, self.thrust_max_N, self._cos2, out)
         return out
+
+
+@kernel
+def _torque_first_command(J, J_inv, u_min, u_max, w_center, wrench, u):
+    """u (n) of TorquePriorityAllocation (class doc); returns 1.0 if the request was scaled, else 0.0."""
+    n = J_inv.shape[0]
+    inside = True
+    for k in range(n):
+        acc = 0.0
+        for j in range(6):
+            acc += J_inv[k, j] * wrench[j]
+        u[k] = acc
+        if acc < u_min[k] or acc > u_max[k]:
+            inside = False
+    if inside:
+        return 0.0
+    torque_kept = np.empty(6)
+    torque_kept[:3] = w_center[:3]
+    torque_kept[3:] = wrench[3:]
+    d = np.empty(6)
+    if _inside(J_inv, u_min, u_max, torque_kept):
+        for j in range(6):
+            d[j] = wrench[j] - torque_kept[j]
+        s = _box_fraction(J_inv, u_min, u_max, torque_kept, d)
+        start = torque_kept
+    else:
+        for j in range(6):
+            d[j] = torque_kept[j] - w_center[j]
+        s = _box_fraction(J_inv, u_min, u_max, w_center, d)
+        start = w_center
+    for k in range(n):
+        acc = 0.0
+        for j in range(6):
+            acc += J_inv[k, j] * (start[j] + s * d[j])
+        u[k] = min(max(acc, u_min[k]), u_max[k])
+    return 1.0
+
+
+@kernel
+def _inside(J_inv, u_min, u_max, w):
+    for k in range(J_inv.shape[0]):
+        acc = 0.0
+        for j in range(6):
+            acc += J_inv[k, j] * w[j]
+        if acc < u_min[k] or acc > u_max[k]:
+            return False
+    return True
+
+
+class TorquePriorityAllocation(LeafSystem):
+    """Allocation of a fully actuated six-rotor vehicle that saturates the wrench, not each rotor.
+
+    .. pydrake_system::
+
+        name: TorquePriorityAllocation
+        input_ports:
+        - wrench_cmd
+        output_ports:
+        - rotor_command
+        - produced_wrench_B
+        - saturation
+
+    Same ports as :class:`drake_hri.control.allocation.RotorAllocation` (``wrench_cmd`` (6): ``[f_B;
+    tau_B]``; ``rotor_command`` (6) [(rad/s)^2]; ``produced_wrench_B`` (6) = Jbar u; ``saturation`` (6):
+    +1 / -1 where the request ``Jbar^-1 w`` is above u_max / below u_min, 0 otherwise). A request inside
+    the rotor box is allocated exactly, ``u = Jbar^-1 w``. Outside, instead of clipping each rotor (which
+    turns a saturated force into a torque error the attitude loop must fight), the force is given up
+    first: with ``w_c = Jbar u_c`` the wrench of the box centre, the produced wrench is the point of the
+    segment from ``[f_c; tau]`` to the request that is furthest along it inside the box; if even
+    ``[f_c; tau]`` is outside, the torque is scaled too, along the segment from ``w_c`` to it
+    (:meth:`RotorWrenchSet.ray_fraction`, closed form). All outputs have direct feedthrough and depend
+    on the command only.
+
+    Args:
+        params: the vehicle; Jbar 6 x 6 and invertible.
+    """
+
+    def __init__(self, params: MultirotorParams):
+        super().__init__()
+        box = RotorWrenchSet(params, margin=0.0)  # validates Jbar
+        self._J = allocation_matrix(params)
+        self._J_inv = box._J_inv
+        self._u_min, self._u_max = params.u_min, params.u_max
+        self._w_center = self._J @ (0.5 * (params.u_min + params.u_max))
+        self._name = params.name
+        self.wrench_size = 6
+        self.fully_actuated = True
+        self.wrench_cmd_input = self.DeclareVectorInputPort("wrench_cmd", 6)
+        depends = {self.wrench_cmd_input.ticket()}
+        n = params.num_rotors
+        command = lambda c: self.rotor_commands(self.wrench_cmd_input.Eval(c))  # noqa: E731
+        self.rotor_command_output = self.DeclareVectorOutputPort(
+            "rotor_command", n, lambda c, o: o.SetFromVector(command(c)), prerequisites_of_calc=depends)
+        self.produced_wrench_output = self.DeclareVectorOutputPort(
+            "produced_wrench_B", 6, lambda c, o: o.SetFromVector(self._J @ command(c)),
+            prerequisites_of_calc=depends)
+        self.saturation_output = self.DeclareVectorOutputPort(
+            "saturation", n, self._calc_saturation, prerequisites_of_calc=depends)
+
+    def unclipped_command(self, wrench_cmd) -> np.ndarray:
+        """``Jbar^-1 w``, the request before saturation."""
+        return self._J_inv @ np.asarray(wrench_cmd, dtype=float)
+
+    def rotor_commands(self, wrench_cmd) -> np.ndarray:
+        """The saturated rotor command of one wrench request (class doc)."""
+        w = np.asarray(wrench_cmd, dtype=float)
+        if not np.all(np.isfinite(w)):
+            raise ValueError(f"TorquePriorityAllocation({self._name}).wrench_cmd = {w}: non-finite entry")
+        u = np.empty(6)
+        _torque_first_command(self._J, self._J_inv, self._u_min, self._u_max, self._w_center, w, u)
+        return u
+
+    def _calc_saturation(self, context, output):
+        u = self.unclipped_command(self.wrench_cmd_input.Eval(context))
+        output.SetFromVector((u > self._u_max).astype(float) - (u < self._u_min).astype(float))

@@ -12,7 +12,8 @@ from pydrake.solvers import MathematicalProgram, Solve
 
 from drake_hri.geometry import allocation_matrix, solve_rotor_commands
 from drake_hri.params import MultirotorParams
-from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet
+from drake_hri.control.allocation import RotorAllocation
+from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, TorquePriorityAllocation
 
 HEXA = MultirotorParams.thesis_table_6_1()
 QUAD = MultirotorParams.thesis_table_3_1()
@@ -143,3 +144,47 @@ def test_bad_input_names_the_field():
         ThrustTiltSet(QUAD.with_rotor_bounds(u_max=QUAD.u_max * 0.3), margin=0.2)
     with pytest.raises(ValueError, match="hovering level"):
         RotorWrenchSet(HEXA.with_rotor_bounds(u_max=HEXA.u_max * 0.3), margin=0.3).max_hover_tilt_rad()
+
+
+def produced(allocation, wrench):
+    context = allocation.CreateDefaultContext()
+    allocation.wrench_cmd_input.FixValue(context, np.asarray(wrench, dtype=float))
+    return (allocation.rotor_command_output.Eval(context), allocation.produced_wrench_output.Eval(context),
+            allocation.saturation_output.Eval(context))
+
+
+def test_torque_priority_allocation_inside_the_box_is_the_exact_inverse():
+    allocation = TorquePriorityAllocation(HEXA)
+    wrench = hover_wrench([0.1, 0.2, 0.3]) + np.array([0.5, -0.3, 0.2, 0.02, -0.01, 0.01])
+    u, w, sat = produced(allocation, wrench)
+    np.testing.assert_allclose(u, RotorAllocation(HEXA).unclipped_command(wrench), rtol=1e-9)
+    np.testing.assert_allclose(w, wrench, rtol=1e-9, atol=1e-12)
+    assert np.all(sat == 0)
+
+
+def test_torque_priority_allocation_gives_up_force_before_torque():
+    """A push-sized force request beyond the box: the torque is produced exactly, the force is the point of
+    the segment from the box centre's force to the request that an LP finds furthest inside the box."""
+    allocation = TorquePriorityAllocation(HEXA)
+    w_center = allocation_matrix(HEXA) @ (0.5 * (HEXA.u_min + HEXA.u_max))
+    request = hover_wrench([0.1, 0.2, 0.3]) + np.array([-6.0, -4.0, -3.0, 0.05, -0.03, 0.02])
+    u, w, sat = produced(allocation, request)
+    assert np.any(sat != 0)
+    assert np.all(u >= HEXA.u_min) and np.all(u <= HEXA.u_max)
+    np.testing.assert_allclose(w[3:], request[3:], rtol=1e-9)
+    start = np.concatenate([w_center[:3], request[3:]])
+    s = lp_fraction(HEXA, 0.0, start, request)
+    assert 0.0 < s < 1.0
+    np.testing.assert_allclose(w, start + s * (request - start), rtol=1e-5, atol=1e-6)
+    # A torque beyond the box is scaled too, from the box centre's wrench.
+    big_torque = np.concatenate([w_center[:3], [3.0, 0.0, 0.0]])
+    _, w, _ = produced(allocation, big_torque)
+    s = lp_fraction(HEXA, 0.0, w_center, big_torque)
+    np.testing.assert_allclose(w, w_center + s * (big_torque - w_center), rtol=1e-5, atol=1e-6)
+
+
+def test_torque_priority_allocation_refuses_bad_input():
+    with pytest.raises(ValueError, match="rank 4"):
+        TorquePriorityAllocation(QUAD)
+    with pytest.raises(ValueError, match="wrench_cmd"):
+        produced(TorquePriorityAllocation(HEXA), [np.nan, 0, 0, 0, 0, 0])
