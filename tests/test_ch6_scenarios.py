@@ -1,8 +1,11 @@
 """Chapter-6 scenario regression tests: the claims of sec 6.4.1 and 6.4.2 on the scenarios of ch6.yaml.
 
-Both scenarios run as ch6.yaml defines them, in two processes (the machine has 2 cores). Oracles are
-computed here from the configuration (the admittance driven by a first-order estimate of the applied
-step, (6.11) with (6.15)/(6.16)), never pasted from a run.
+``ch6_astc_vs_stc`` flies the ``ch6_hri_fully_actuated`` configuration with the ASTC and then with the
+STC; the tests run it once and read the sec 6.4.1 checks from its ASTC half, after checking that the two
+scenarios load the same configuration (so that half *is* the sec 6.4.1 run). It and
+``ch6_fully_vs_underactuated`` run as ch6.yaml defines them (the full thesis timelines), in two processes
+(the machine has 2 cores). Oracles are computed here from the configuration (the admittance driven by a
+first-order estimate of the applied step, (6.11) with (6.15)/(6.16)), never pasted from a run.
 """
 
 import concurrent.futures
@@ -17,18 +20,23 @@ from drake_hri.scenarios import ch6
 K = 5.0  # observer gain K_h of table 6.1 (1/s)
 
 
+KEPT_LOGS = ("x", "position_deviation", "attitude_reference", "desired_attitude", "position_reference")
+
+
 def _run(name):
     r = scenarios.run(name)
-    keep = [k for k in r.logs if k.split("/")[1] in ("x", "position_deviation", "attitude_reference",
-                                                     "desired_attitude", "position_reference")]
-    return r.metrics, {k: r.logs[k] for k in keep}
+    if name == "ch6_astc_vs_stc":  # the ASTC half, unsuffixed (the sec 6.4.1 run), and the comparison
+        astc = {k[:-5]: v for k, v in r.metrics.items() if k.endswith("_astc")}
+        logs = {k[:-5]: v for k, v in r.logs.items() if k.endswith("_astc") and k.split("/")[1][:-5] in KEPT_LOGS}
+        return astc, logs, r.metrics
+    return r.metrics, {k: r.logs[k] for k in r.logs if k.split("/")[1] in KEPT_LOGS}, r.metrics
 
 
 @pytest.fixture(scope="module")
 def runs():
     with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
-        hri, cmp = pool.map(_run, ["ch6_hri_fully_actuated", "ch6_fully_vs_underactuated"])
-    return {"hri": hri, "cmp": cmp}
+        vs, cmp = pool.map(_run, ["ch6_astc_vs_stc", "ch6_fully_vs_underactuated"])
+    return {"hri": vs[:2], "cmp": cmp[:2], "astc_vs_stc": vs[2]}
 
 
 def _config(name):
@@ -113,15 +121,20 @@ def test_both_window_moves_both_references(runs):
     assert metrics["both_delta_theta_ref_rad"] > 0.5 * metrics["torque_delta_theta_ref_rad"]
 
 
+def test_the_comparison_flies_the_sec_6_4_1_configuration():
+    from drake_hri.params import save_dataclass
+    assert save_dataclass(_config("ch6_astc_vs_stc")) == save_dataclass(_config("ch6_hri_fully_actuated"))
+
+
 def test_estimate_reaches_95_percent_and_converges_within_1s(runs):
     metrics, logs = runs["hri"]
     t = logs["hexarotor/x"].t
     rates = logs["hexarotor/attitude_reference"].values[:, 3:6]
-    # (6.11) is a first-order lag of gain K: 95 % after ln(20) / K = 0.60 s (the thesis' "suddenly > 95 %"
-    # needs K >> 5; docs/deviations.md); + 2 estimator periods and one 10 ms log sample.
-    slack = 0.002 + 0.01
+    # (6.11) is a first-order lag of gain K: 95 % at ln(20) / K = 0.60 s after each step, within 0.05 s (the
+    # thesis' "suddenly > 95 %" needs K >> 5; docs/deviations.md); 1 % left 1 s after it (exp(-5) = 0.7 %).
     for w in ("force", "torque"):
-        assert metrics[f"{w}_estimate_t95_s"] <= math.log(20.0) / K + slack, w
+        assert abs(metrics[f"{w}_estimate_t95_s"] - math.log(20.0) / K) <= 0.05, w
+        assert metrics[f"{w}_estimate_rel_error_after_1s"] <= 0.01, w
     # In the "both" window the body-fixed force turns with the vehicle (|w| up to w_max), which the estimate
     # follows with a lag of about |w| |F| / K (a few % of each component): 95 % within the thesis' 1 s.
     cfg = _config("ch6_hri_fully_actuated")
@@ -135,8 +148,20 @@ def test_estimate_reaches_95_percent_and_converges_within_1s(runs):
     assert metrics["both_estimate_rel_error_after_1s"] < math.exp(-K) + w_max / K + 0.005
 
 
+def test_force_and_torque_channels_are_decoupled(runs):
+    """During the force-only window the reference orientation does not move and the torque fed to the
+    orientation admittance stays below 1e-4 N m; during the torque-only window the force fed to the
+    position admittance stays below 1e-3 N (both after the observer's 1 s convergence)."""
+    metrics, _ = runs["hri"]
+    assert metrics["force_delta_theta_ref_rad"] < 1e-9
+    assert metrics["force_window_max_torque_input_Nm"] < 1e-4
+    assert metrics["torque_window_max_force_input_N"] < 1e-3
+
+
 def test_tracking_errors_remain_limited(runs):
     metrics, _ = runs["hri"]
+    assert metrics["max_position_error_m"] < 0.01
+    assert metrics["max_orientation_error_rad"] < 0.02
     # "the errors remain very limited" (no number printed): below 1 % of the 27 m the force window moves the
     # reference, and below 10 % of the 0.5 rad one torque window turns it.
     assert metrics["max_position_error_m"] < 0.01 * metrics["force_delta_p_ref_m"]
@@ -150,8 +175,13 @@ def test_fully_actuated_attitude_stays_still_while_the_quadrotor_tilts(runs):
     # Both references move the same way under the same force (same admittance, same observer).
     assert metrics["quadrotor_force_delta_p_ref_m"] == pytest.approx(metrics["hexarotor_force_delta_p_ref_m"],
                                                                      rel=0.02)
-    # Hexarotor: attitude held by a fully actuated vehicle (0.06 deg).
-    assert metrics["hexarotor_max_tilt_change_rad"] < 1e-3
+    # Hexarotor: attitude held by a fully actuated vehicle; the quadrotor must tilt.
+    assert metrics["hexarotor_max_tilt_change_rad"] < 1e-6
+    assert metrics["quadrotor_max_tilt_change_rad"] > 0.3
+    # Both are displaced along the force (the W-frame push is constant: its direction is the window's).
+    for vehicle in ("hexarotor", "quadrotor"):
+        assert metrics[f"{vehicle}_force_displacement_along_force_m"] > 0.5
+        assert metrics[f"{vehicle}_force_displacement_force_cosine"] > 0.99
     # Quadrotor: to follow the reference it must itself produce the admittance's horizontal damping force
     # D p_a' (the push is absorbed by M p_a'' = F_a, M = m), i.e. tilt by about atan(D |p_a'_h| / (m g)):
     # roll for y, pitch for x. Require at least half of that from the reference velocity alone.
@@ -166,11 +196,61 @@ def test_fully_actuated_attitude_stays_still_while_the_quadrotor_tilts(runs):
     assert metrics["quadrotor_max_tilt_change_rad"] > 100 * metrics["hexarotor_max_tilt_change_rad"]
 
 
+def test_astc_chatters_at_most_a_third_of_the_stc(runs):
+    """Sec 6.4.1's controller against itself with adaptation off and its gains fixed at the ASTC's peak
+    alpha of the same run (per channel): the STC chatters at least 3x more."""
+    m = runs["astc_vs_stc"]
+    assert m["chattering_index_astc"] <= m["chattering_index_stc"] / 3.0
+    assert all(m[f"stc_alpha_{k}"] >= 0.1 for k in range(6))  # alpha_m of table 6.1
+
+
+def test_chattering_index_of_a_known_signal():
+    """TV per second of a force ramp and a torque square wave, normalised by the ranges over the box."""
+    hexa = ch6.Ch6Config(lift_rotor_bounds=False).hexarotor()
+    ranges = ch6.wrench_ranges(hexa, slice(0, 6))
+    # Each component's range is the sum over rotors of |Jbar_ci| (u_max - u_min) (u_min = 0 here).
+    from drake_hri.geometry import allocation_matrix
+    J = allocation_matrix(hexa)
+    for c in range(6):
+        corners = [J[c] @ np.where(J[c] > 0, hexa.u_max, hexa.u_min), J[c] @ np.where(J[c] > 0, hexa.u_min, hexa.u_max)]
+        assert ranges[c] == pytest.approx(corners[0] - corners[1], rel=1e-12)
+    t = np.arange(0.0, 2.0 + 1e-9, 1e-3)
+    w = np.zeros((len(t), 6))
+    w[:, 2] = 9.81 + 0.5 * ranges[2] * t                         # TV = 0.5 range per s
+    w[:, 4] = 0.01 * np.sign(np.sin(2 * np.pi * 5 * t + 0.1))    # 10 switches of 0.02 N m per s
+    expected = 0.5 + 10 * 0.02 / ranges[4]
+    assert ch6.chattering_index(t, w, ranges, 0.0, 2.0) == pytest.approx(expected, rel=0.02)
+
+
 def test_window_names_and_config_validation():
     steps = _config("ch6_hri_fully_actuated").interactions
     assert ch6.window_names(steps) == ["force", "torque", "both"]
     cfg = ch6.Ch6Config(observer_gain_per_s=-1.0)
     with pytest.raises(ValueError, match="observer_gain_per_s"):
         cfg.validate()
-    with pytest.raises(ValueError, match="damping"):
-        ch6.Ch6Config(admittance_damping_Nmsprad=-1.0).validate()
+
+
+@pytest.mark.parametrize("field, value", [("admittance_mass_kg", 0.0), ("admittance_mass_kg", -1.0),
+                                          ("admittance_inertia_kgm2", 0.0), ("admittance_damping_Nspm", -0.1),
+                                          ("admittance_damping_Nmsprad", -1.0), ("admittance_stiffness_Npm", -1.0),
+                                          ("admittance_stiffness_Nmprad", math.nan)])
+def test_bad_admittance_parameters_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        ch6.Ch6Config(**{field: value}).validate()
+
+
+def test_observer_gain_outside_the_observer_range_names_the_field():
+    # K_h T = 5 >= pi: above the Nyquist frequency of the 1 ms estimator.
+    with pytest.raises(ValueError, match=r"observer_gain_per_s = 5000.0 .*K_h T = 5"):
+        ch6.Ch6Config(observer_gain_per_s=5000.0, estimator_period_s=1e-3).validate()
+    with pytest.raises(ValueError, match="allocation"):
+        ch6.Ch6Config(allocation="least_squares").validate()
+
+
+def test_fully_actuated_loop_refuses_a_rank_deficient_vehicle():
+    """rank(Jbar) < 6 given to the fully actuated controller: the quadrotor (rank 4) in the hexarotor's loop."""
+    from pydrake.systems.framework import DiagramBuilder
+    cfg = ch6.Ch6Config()
+    with pytest.raises(ValueError, match="rank 4"):
+        ch6.add_interaction_loop(DiagramBuilder(), cfg, cfg.quadrotor(), cfg.reference.build(), name="quadrotor",
+                                 fully_actuated=True, steps=[])

@@ -9,6 +9,12 @@ Builders (see ``scenarios/ch6.yaml``):
 * ``ch6_fully_vs_underactuated`` (sec 6.4.2, Fig. 6.7): the same loop, and a quadrotor with the same
   mass, inertia, k_f, k_m and arm length under the chapter-4 ASTC with the same position admittance and
   observer, both pushed by the same force.
+* ``ch6_astc_vs_stc`` (sec 6.4.1's chattering, as sec 4.4.3 for chapter 4): the ``ch6_hri`` run with the
+  ASTC, then with the same controller with adaptation off and its gains fixed to the ASTC's peak alpha.
+
+Beyond the thesis, ``Ch6Config.wrench_limit`` limits the admittances to the rotors' wrench set
+(:mod:`drake_hri.wrench_set`) and ``Ch6Config.allocation`` picks the hexarotor's saturation; the
+``*_bounded`` scenarios of ch6.yaml fly the thesis timelines with the rotor bounds enforced.
 
 Diagram (each vehicle)::
 
@@ -29,14 +35,32 @@ Metrics (times in s, angles in rad, forces in N, torques in N m):
 * ``<w>_delta_p_ref_m`` / ``<w>_delta_theta_ref_rad``: norm of the change of the admittance deviation
   (p_a - p_d, Theta_a - Theta_d) over the window; ``<w>_max_position_error_m``,
   ``<w>_max_orientation_error_rad``: tracking errors (|p - p_a|, angle of R_a^T R) in the window;
+* ``<w>_max_position_error_after_1s_m``, ``<w>_max_orientation_error_after_1s_rad``: the same from onset
+  + 1 s (the observer's convergence); ``<w>_window_max_force_input_N``, ``<w>_window_max_torque_input_Nm``:
+  max norm of the force / torque that drives the position / orientation admittance (the estimate, or its
+  limited version) from onset + 1 s to the end of the window (so ``force_window_max_torque_input_Nm`` and
+  ``torque_window_max_force_input_N`` measure the decoupling); ``<w>_displacement_along_force_m`` and
+  ``<w>_displacement_force_cosine``: the vehicle's displacement over the window projected on the window's
+  mean applied force (W) and the cosine of their angle; ``<w>_outside_bounds_s``: time in the window
+  with a requested rotor command outside the real rotors' bounds, ``<w>_outside_bounds_last_s``: the last
+  such time after the onset (0 if none);
 * ``max_position_error_m``, ``max_orientation_error_rad``, ``rms_...`` over the whole run after the
-  first second, ``saturated_fraction``; ``rotor_command_min``, ``rotor_command_max_over_u_max`` and
-  ``outside_physical_bounds_fraction`` (fraction of samples with some u < 0 or u > u_max of the real
-  rotors, whatever bounds are flown: see ``Ch6Config.lift_rotor_bounds``);
+  first second, ``saturated_fraction`` (samples where the allocation saturated); ``rotor_command_min``,
+  ``rotor_command_max_over_u_max`` and ``outside_physical_bounds_fraction`` (fraction of samples with some
+  u < 0 or u > u_max of the real rotors, whatever bounds are flown: see ``Ch6Config.lift_rotor_bounds``)
+  of the rotor commands the controller *requests* (``A^+ w_cmd``, before the allocation saturates them);
+  ``flown_rotor_command_min``, ``flown_rotor_command_max_over_u_max``: the same for the commands sent to the
+  rotors; ``max_position_error_within_bounds_m``, ``max_orientation_error_within_bounds_rad``: the
+  tracking errors over the samples after the first second with no request outside the bounds in the
+  previous 0.5 s; ``chattering_index`` [1/s]: total variation per second of the commanded wrench (every
+  T_e, after the first second), each component divided by its range over the real rotors' box
+  (:func:`chattering_index`);
 * comparison: every metric above prefixed ``hexarotor_`` / ``quadrotor_`` (the quadrotor's orientation
   error is against its reference roll = pitch = 0, i.e. its tilt), and ``<vehicle>_max_roll_change_rad``,
   ``<vehicle>_max_pitch_change_rad``, ``<vehicle>_max_tilt_change_rad`` -- max over the interaction
   windows and the 5 s after them of |roll - roll(t_on)|, |pitch - pitch(t_on)| and the larger of the two;
+* ``ch6_astc_vs_stc``: the loop metrics of the ASTC run and of the STC run suffixed ``_astc`` / ``_stc``,
+  and ``stc_alpha_<k>`` (k = 0..5: x, y, z, then the body axes), the STC's fixed gains;
 * ``real_time_factor``.
 """
 
@@ -53,20 +77,22 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import MatrixGain
 
 from drake_hri.admittance import (Admittance, AdmittanceParams, OrientationAdmittance,
-                                  OrientationAdmittanceParams)
+                                  OrientationAdmittanceParams, TiltLimit)
 from drake_hri.control.allocation import RotorAllocation
 from drake_hri.control.astc import (AdaptiveSuperTwistingController, AstcParams,
                                     FullyActuatedAstcController, FullyActuatedAstcParams)
 from drake_hri.disturbances import ExternalWrenchSchedule, WrenchStep
+from drake_hri.geometry import allocation_matrix
 from drake_hri.observers import MomentumObserver, MomentumObserverParams
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, RPY, STATE_SIZE
 from drake_hri.scenarios import (Builder, ScenarioResult, collect_logs, default_simulator_config, log_port,
                                  simulate)
-from drake_hri.scenarios.ch5 import orientation_errors
+from drake_hri.analysis.feedback_linearization import orientation_errors
 from drake_hri.sensors import StateMeasurement
 from drake_hri.trajectories import HoverReference, ReferenceSource, WaypointReference
 from drake_hri.viz import AddMeshcatVisualizer, figure, plot_series
+from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, TorquePriorityAllocation
 
 STATE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw", "xdot", "ydot", "zdot", "p", "q", "r")
 WRENCH_LABELS = ("f_x", "f_y", "f_z", "tau_x", "tau_y", "tau_z")
@@ -111,6 +137,9 @@ class Ch6ReferenceConfig:
                                  start_time=self.move_start_s)
 
 
+ALLOCATIONS = ("clip", "torque_priority")
+
+
 def _default_interactions():
     return [WrenchStep(t_start_s=10.0, t_end_s=15.0, force_N=[3.0, 4.0, 5.0], frame="B"),
             WrenchStep(t_start_s=20.0, t_end_s=23.0, torque_Nm=[0.1, 0.15, 0.2], frame="B"),
@@ -135,6 +164,19 @@ class Ch6Config:
         observer_gain_per_s: K_h (5).
         estimator_period_s: period of the state measurement, observer and admittances [s] (T_e).
         quadrotor_arm_length_m: arm length of the comparison quadrotor (table 6.1's l = 0.4 m).
+        wrench_limit: limit both admittances so that the reference never needs a wrench outside the rotor
+            bounds flown (beyond the thesis; :mod:`drake_hri.wrench_set`): the hexarotor's position
+            admittance with :class:`RotorWrenchSet` and its orientation admittance with a
+            :class:`TiltLimit` at the largest roll/pitch box where hover stays inside the set of margin
+            ``tilt_limit_margin``; the quadrotor's with :class:`ThrustTiltSet`.
+        wrench_limit_margin: fraction of each rotor's range kept free for the feedback, in [0, 0.5).
+        tilt_limit_margin: the margin of the hover set that bounds the hexarotor's reference roll and pitch
+            (larger than ``wrench_limit_margin``, so the position keeps room at the tilt bound).
+        tilt_brake_accel_radps2: the deceleration with which the reference attitude stops at that bound.
+        quadrotor_max_tilt_rad: the quadrotor's tilt bound of its :class:`ThrustTiltSet`.
+        allocation: the hexarotor's allocation, ``"clip"`` (:class:`RotorAllocation`, each rotor clipped to
+            its bounds) or ``"torque_priority"`` (:class:`TorquePriorityAllocation`: a request outside the
+            rotor box gives up force before torque); the quadrotor always clips.
         lift_rotor_bounds: fly with the rotor bounds lifted to +-10 u_max (u_max = 3x the hover share,
             params.py), as the thesis' Matlab simulations evidently do (table 6.1 prints no bound; with
             u in [0, u_max] the 40-deg-tilt hexarotor can produce only 4.2-5.5 N of horizontal force at
@@ -158,6 +200,12 @@ class Ch6Config:
     observer_gain_per_s: float = 5.0
     estimator_period_s: float = 1e-3
     quadrotor_arm_length_m: float = 0.4
+    wrench_limit: bool = False
+    wrench_limit_margin: float = 0.1
+    tilt_limit_margin: float = 0.1
+    tilt_brake_accel_radps2: float = 1.0
+    quadrotor_max_tilt_rad: float = 0.5
+    allocation: str = "clip"
     lift_rotor_bounds: bool = True
     log_period_s: float = 0.01
     simulator_config: SimulatorConfig = dataclasses.field(default_factory=default_simulator_config)
@@ -168,6 +216,23 @@ class Ch6Config:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"Ch6Config.{name} = {v!r}: must be a finite number > 0")
+        for name, minimum in (("admittance_mass_kg", None), ("admittance_inertia_kgm2", None),
+                              ("admittance_damping_Nspm", 0.0), ("admittance_damping_Nmsprad", 0.0),
+                              ("admittance_stiffness_Npm", 0.0), ("admittance_stiffness_Nmprad", 0.0)):
+            v = getattr(self, name)
+            ok = isinstance(v, (int, float)) and math.isfinite(v) and (v > 0 if minimum is None else v >= 0)
+            if not ok:
+                raise ValueError(f"Ch6Config.{name} = {v!r}: must be a finite number "
+                                 f"{'> 0' if minimum is None else '>= 0'} (M > 0, D >= 0, S >= 0 of (6.15), (6.16))")
+        try:
+            self.observer_params()
+        except ValueError as e:
+            raise ValueError(f"Ch6Config.observer_gain_per_s = {self.observer_gain_per_s!r} with "
+                             f"estimator_period_s = {self.estimator_period_s!r} (K_h T = "
+                             f"{self.observer_gain_per_s * self.estimator_period_s:.4g}) is outside the "
+                             f"observer's range: {e}") from e
+        if self.allocation not in ALLOCATIONS:
+            raise ValueError(f"Ch6Config.allocation = {self.allocation!r}: must be one of {ALLOCATIONS}")
         for s in self.interactions:
             s.validate()
         self.admittance_params()
@@ -217,8 +282,13 @@ def add_interaction_loop(builder, config: Ch6Config, params: MultirotorParams, r
     source = add("reference", ReferenceSource(reference))
     measurement = add("measurement", StateMeasurement(config.estimator_period_s))
     observer = add("observer", MomentumObserver(params, config.observer_params()))
-    allocation = add("allocation", RotorAllocation(params))
-    position_admittance = add("admittance", Admittance(config.admittance_params()))
+    allocation = add("allocation", TorquePriorityAllocation(params) if fully_actuated and
+                     config.allocation == "torque_priority" else RotorAllocation(params))
+    limit = None
+    if config.wrench_limit:
+        limit = (RotorWrenchSet(params, config.wrench_limit_margin) if fully_actuated else
+                 ThrustTiltSet(params, config.wrench_limit_margin, config.quadrotor_max_tilt_rad))
+    position_admittance = add("admittance", Admittance(config.admittance_params(), limit=limit))
     schedule = add("interaction", ExternalWrenchSchedule(vehicle.body.index(), steps))
     builder.Connect(vehicle.state_output, measurement.x_input)
     builder.Connect(measurement.x_measured_output, observer.x_measured_input)
@@ -227,11 +297,18 @@ def add_interaction_loop(builder, config: Ch6Config, params: MultirotorParams, r
     builder.Connect(observer.F_ext_W_output, position_admittance.F_a_input)   # (6.14): F_a = R_WB F_int_B
     if fully_actuated:
         controller = add("controller", FullyActuatedAstcController(params, config.astc))
+        tilt = None
+        if config.wrench_limit:
+            tilt = TiltLimit(RotorWrenchSet(params, config.tilt_limit_margin).max_hover_tilt_rad(),
+                             config.tilt_brake_accel_radps2)
         orientation = add("orientation_admittance",
-                          OrientationAdmittance(config.orientation_admittance_params()))
+                          OrientationAdmittance(config.orientation_admittance_params(), tilt_limit=tilt))
         builder.Connect(source.GetOutputPort("attitude_reference"), orientation.attitude_reference_input)
         builder.Connect(observer.tau_ext_B_output, orientation.tau_a_input)
         attitude_port = orientation.admittance_attitude_reference_output
+        if limit is not None:
+            builder.Connect(attitude_port, position_admittance.attitude_reference_input)
+            builder.Connect(observer.tau_ext_B_output, position_admittance.tau_a_input)
     else:
         controller = add("controller", AdaptiveSuperTwistingController(params, config.quadrotor_astc))
         select_a_W = add("select_a_W", MatrixGain(np.hstack([np.zeros((3, 3)), np.eye(3)])))
@@ -272,7 +349,24 @@ def add_interaction_loop(builder, config: Ch6Config, params: MultirotorParams, r
         "alpha": log_port(builder, controller.alpha_output,
                           labels=[f"alpha_{i}" for i in range(controller.alpha_output.size())], unit="-",
                           period_s=period),
+        "wrench_cmd": log_port(builder, controller.wrench_cmd_output,
+                               labels=[f"w{i}" for i in range(controller.wrench_cmd_output.size())],
+                               unit="N, N m (B)", period_s=period),
+        "wrench_cmd_fast": log_port(builder, controller.wrench_cmd_output,
+                                    labels=[f"w{i}" for i in range(controller.wrench_cmd_output.size())],
+                                    unit="N, N m (B)", period_s=controller.sampling_time_s),
+        "alpha_fast": log_port(builder, controller.alpha_output,
+                               labels=[f"alpha_{i}" for i in range(controller.alpha_output.size())], unit="-",
+                               period_s=controller.sampling_time_s),
+        # What drives each admittance: the estimate, or its limited version.
+        "force_input": log_port(builder, (position_admittance.F_a_limited_output if limit is not None
+                                          else observer.F_ext_W_output),
+                                labels=("F_x", "F_y", "F_z"), unit="N (W)", period_s=period),
     }
+    if fully_actuated:
+        specs["torque_input"] = log_port(
+            builder, orientation.tau_a_limited_output if tilt is not None else observer.tau_ext_B_output,
+            labels=("tau_x", "tau_y", "tau_z"), unit="N m (B)", period_s=period)
     return vehicle, specs
 
 
@@ -344,6 +438,64 @@ def physical_u_max(config: Ch6Config, fully_actuated: bool) -> np.ndarray:
     return (plain.hexarotor() if fully_actuated else plain.quadrotor()).u_max
 
 
+def requested_rotor_commands(wrench_cmd, params: MultirotorParams) -> np.ndarray:
+    """(N, n) rotor commands the controller asks for, ``A^+ w`` before the allocation clips them."""
+    allocation = RotorAllocation(params)
+    return np.array([allocation.unclipped_command(w) for w in np.asarray(wrench_cmd, dtype=float)])
+
+
+def wrench_ranges(params: MultirotorParams, rows: slice) -> np.ndarray:
+    """Range (max - min) of each body-wrench component over the rotor box ``Jbar [u_min, u_max]^n``:
+    ``sum_i |Jbar_ci| (u_max_i - u_min_i)`` (each component is linear in u, extreme at a corner)."""
+    return np.abs(allocation_matrix(params)[rows]) @ (params.u_max - params.u_min)
+
+
+def chattering_index(t, wrench_cmd, ranges, t0: float, t1: float) -> float:
+    """Total variation per second over [t0, t1] of the commanded wrench, each component divided by its
+    range over the real rotors' box (:func:`wrench_ranges`) and summed [1/s] (chapter 4's index, with
+    the six wrench components of a fully actuated vehicle)."""
+    inside = (t >= t0) & (t <= t1)
+    w, tw = np.asarray(wrench_cmd)[inside], np.asarray(t)[inside]
+    tv = np.sum(np.abs(np.diff(w, axis=0)), axis=0)
+    return float(np.sum(tv / ranges) / (tw[-1] - tw[0]))
+
+
+def settled_mask(t, outside, hold_s: float) -> np.ndarray:
+    """True at the samples with no request outside the bounds in the last ``hold_s`` seconds (inclusive)."""
+    t_out = np.asarray(t)[outside]
+    if len(t_out) == 0:
+        return np.ones(len(t), dtype=bool)
+    k = np.searchsorted(t_out, t, side="right") - 1     # last outside sample at or before each t
+    last = np.where(k >= 0, t_out[np.maximum(k, 0)], -np.inf)
+    return np.asarray(t) - last > hold_s
+
+
+def window_input_peaks(t, force_input, torque_input, t_on: float, t_off: float) -> typing.Tuple[float, float]:
+    """(max |force input| [N], max |torque input| [N m]) of the admittances over [t_on + 1 s, t_off), after
+    the observer's 1 s convergence (nan if the window is shorter; torque nan without orientation)."""
+    late = (t >= t_on + 1.0) & (t < t_off)
+    if not np.any(late):
+        return math.nan, math.nan
+    force = float(np.linalg.norm(force_input[late], axis=1).max())
+    torque = math.nan if torque_input is None else float(np.linalg.norm(torque_input[late], axis=1).max())
+    return force, torque
+
+
+def displacement_along_force(t, p_W, force_W, t_on: float, t_off: float) -> typing.Tuple[float, float]:
+    """(displacement p(t_off) - p(t_on) projected on the window's mean applied force direction [m], cosine
+    of the angle between the two) (nan if no force is applied)."""
+    inside = (t >= t_on) & (t < t_off)
+    direction = np.mean(force_W[inside], axis=0)
+    if not np.any(inside) or np.linalg.norm(direction) == 0.0:
+        return math.nan, math.nan
+    k_on = int(np.argmax(t >= t_on))
+    k_off = int(np.argmax(t >= t_off)) if t[-1] >= t_off else len(t) - 1
+    d = p_W[k_off] - p_W[k_on]
+    unit = direction / np.linalg.norm(direction)
+    along = float(d @ unit)
+    return along, along / float(np.linalg.norm(d))
+
+
 def loop_metrics(logs, config: Ch6Config, name: str, *, fully_actuated: bool) -> dict:
     t = logs[f"{name}/x"].t
     m = {}
@@ -359,11 +511,28 @@ def loop_metrics(logs, config: Ch6Config, name: str, *, fully_actuated: bool) ->
     m["rms_position_error_m"] = float(np.sqrt(np.mean(e_p[after] ** 2)))
     m["rms_orientation_error_rad"] = float(np.sqrt(np.mean(e_R[after] ** 2)))
     m["saturated_fraction"] = float(np.mean(np.any(logs[f"{name}/saturation"].values != 0, axis=1)))
-    u = logs[f"{name}/rotor_command"].values
+    flown = config.hexarotor() if fully_actuated else config.quadrotor()
+    u = requested_rotor_commands(logs[f"{name}/wrench_cmd"].values, flown)
     u_phys = float(np.min(physical_u_max(config, fully_actuated)))
     m["rotor_command_min"] = float(u.min())
     m["rotor_command_max_over_u_max"] = float(u.max() / u_phys)
-    m["outside_physical_bounds_fraction"] = float(np.mean(np.any((u < 0) | (u > u_phys), axis=1)))
+    outside = np.any((u < 0) | (u > u_phys), axis=1)
+    m["outside_physical_bounds_fraction"] = float(np.mean(outside))
+    settled = after & settled_mask(t, outside, 0.5)
+    m["max_position_error_within_bounds_m"] = float(e_p[settled].max()) if np.any(settled) else math.nan
+    m["max_orientation_error_within_bounds_rad"] = float(e_R[settled].max()) if np.any(settled) else math.nan
+    flown_u = logs[f"{name}/rotor_command"].values
+    m["flown_rotor_command_min"] = float(flown_u.min())
+    m["flown_rotor_command_max_over_u_max"] = float(flown_u.max() / u_phys)
+    plain = dataclasses.replace(config, lift_rotor_bounds=False)
+    fast = logs[f"{name}/wrench_cmd_fast"]
+    m["chattering_index"] = chattering_index(
+        fast.t, fast.values, wrench_ranges(plain.hexarotor() if fully_actuated else plain.quadrotor(),
+                                           slice(0, 6) if fully_actuated else slice(2, 6)), 1.0, t[-1])
+    force_input = logs[f"{name}/force_input"].values
+    torque_input = logs[f"{name}/torque_input"].values if fully_actuated else None
+    p_W = logs[f"{name}/x"].values[:, P_W]
+    applied_W = logs[f"{name}/applied_W"].values
     for wname, s in zip(window_names(config.interactions), config.interactions):
         t_on, t_off = s.t_start_s, min(s.t_end_s, t[-1])
         inside = (t >= t_on) & (t < t_off)
@@ -375,6 +544,23 @@ def loop_metrics(logs, config: Ch6Config, name: str, *, fully_actuated: bool) ->
         m[f"{wname}_delta_theta_ref_rad"] = float(np.linalg.norm(dev_theta[k_off] - dev_theta[k_on]))
         m[f"{wname}_max_position_error_m"] = float(e_p[inside].max())
         m[f"{wname}_max_orientation_error_rad"] = float(e_R[inside].max())
+        late = inside & (t >= t_on + 1.0)
+        if np.any(late):
+            m[f"{wname}_max_position_error_after_1s_m"] = float(e_p[late].max())
+            m[f"{wname}_max_orientation_error_after_1s_rad"] = float(e_R[late].max())
+        dt = float(np.median(np.diff(t)))
+        m[f"{wname}_outside_bounds_s"] = float(np.count_nonzero(outside & inside) * dt)
+        m[f"{wname}_outside_bounds_last_s"] = (float(t[outside & inside][-1] - t_on)
+                                               if np.any(outside & inside) else 0.0)
+        f_peak, tau_peak = window_input_peaks(t, force_input, torque_input, t_on, t_off)
+        if math.isfinite(f_peak):
+            m[f"{wname}_window_max_force_input_N"] = f_peak
+        if math.isfinite(tau_peak):
+            m[f"{wname}_window_max_torque_input_Nm"] = tau_peak
+        along, cosine = displacement_along_force(t, p_W, applied_W[:, :3], t_on, t_off)
+        if math.isfinite(along):
+            m[f"{wname}_displacement_along_force_m"] = along
+            m[f"{wname}_displacement_force_cosine"] = cosine
         # Estimate vs applied: components the step applies (in B; its B-frame steps are constant in B).
         ref = applied[inside]
         cols = [c for c in range(6) if np.max(np.abs(ref[:, c])) > 0]
@@ -499,10 +685,37 @@ def run_comparison(config: Ch6Config, meshcat=None) -> ScenarioResult:
     return ScenarioResult(name="ch6_fully_vs_underactuated", metrics=metrics, logs=logs, figures=figures)
 
 
+def stc_params(astc: FullyActuatedAstcParams, alpha) -> FullyActuatedAstcParams:
+    """The same controller with adaptation off and the super-twisting gains fixed to ``alpha`` (6)."""
+    st = dataclasses.replace(astc.super_twisting, adaptive=False, alpha_initial=tuple(float(a) for a in alpha))
+    return dataclasses.replace(astc, super_twisting=st)
+
+
+def run_astc_vs_stc(config: Ch6Config, meshcat=None) -> ScenarioResult:
+    """The sec 6.4.1 run with the ASTC, then with the STC whose fixed gains are the ASTC's peak alpha per
+    channel (max over every controller sample of that run); metrics suffixed ``_astc`` / ``_stc``, and
+    ``stc_alpha_<k>`` the gains used."""
+    logs_astc, rtf_astc = run_loops(config, [("hexarotor", config.hexarotor(), True)], meshcat, label="ch6 astc")
+    peak = logs_astc["hexarotor/alpha_fast"].values.max(axis=0)
+    stc_config = dataclasses.replace(config, astc=stc_params(config.astc, peak))
+    logs_stc, rtf_stc = run_loops(stc_config, [("hexarotor", stc_config.hexarotor(), True)], None, label="ch6 stc")
+    metrics, logs = {}, {}
+    for suffix, lg, rtf in (("astc", logs_astc, rtf_astc), ("stc", logs_stc, rtf_stc)):
+        m = loop_metrics(lg, config, "hexarotor", fully_actuated=True)
+        m["real_time_factor"] = rtf
+        metrics.update({f"{k}_{suffix}": v for k, v in m.items()})
+        logs.update({f"{k}_{suffix}": v for k, v in lg.items()})
+    metrics.update({f"stc_alpha_{k}": float(a) for k, a in enumerate(peak)})
+    return ScenarioResult(name="ch6_astc_vs_stc", metrics=metrics, logs=logs)
+
+
 BUILDERS = {
     "ch6_hri": Builder(Ch6Config, run_hri,
                        "Fully actuated hexarotor: interaction wrench observer, 6-DoF admittance, ASTC (sec 6.4.1)"),
     "ch6_fully_vs_underactuated": Builder(
         Ch6Config, run_comparison,
         "Hexarotor vs quadrotor (same dynamics, comparable gains) under the same interaction force (sec 6.4.2)"),
+    "ch6_astc_vs_stc": Builder(
+        Ch6Config, run_astc_vs_stc,
+        "The sec 6.4.1 run with the fully actuated ASTC and with the STC fixed at the ASTC's peak gains"),
 }
