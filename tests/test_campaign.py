@@ -76,7 +76,7 @@ def test_unknown_paths_are_refused_naming_them(tmp_path):
                         (f"random: {{{C}measurement.noize.seed: {{uniform: [0, 1]}}}}", "noize"),
                         ("random: {vehicles.compensatd.observer.period_s: {uniform: [0, 1]}}", "compensatd"),
                         ("seed_path: noise.seed", "noise.seed"),
-                        (f"grid: {{{C}disturbances.0.force_N: [[1, 0, 0]]}}", C + "disturbances.0.force_N"),
+                        (f"grid: {{{C}disturbances.1.force_N: [[1, 0, 0]]}}", "no entry 1"),
                         (f"grid: {{{C}reference.position_m.3: [1.0]}}", C + "reference.position_m.3")):
         path = write_campaign(tmp_path, body + "\n")
         with pytest.raises(ValueError, match=named.replace(".", r"\.")):
@@ -133,6 +133,27 @@ def test_variants_are_paired_stable_and_inside_their_distributions(tmp_path):
     assert [m for m in more if m.key in by_key] == vs, "more samples leave the existing variants unchanged"
     draws = np.array([m.params[ALTITUDE] for m in more])
     assert len(set(draws)) == 30
+
+
+def test_one_parameter_can_set_several_fields(tmp_path):
+    path = write_campaign(tmp_path, """
+random:
+  gain:
+    uniform: [5.0, 10.0]
+    paths: [vehicles.compensated.observer.gains_per_s.0, vehicles.uncompensated.observer.gains_per_s.0]
+""")
+    campaign = load_campaign(path, samples=3)
+    for v in variants(campaign, scenarios.load("ch2_hover_constant_wind", overrides_yaml=json.dumps(campaign.set))):
+        loops = json.loads(v.overrides_yaml)["vehicles"]
+        assert loops["compensated"]["observer"]["gains_per_s"] == [v.params["gain"]] + [10.0] * 5
+        assert loops["uncompensated"]["observer"]["gains_per_s"] == [v.params["gain"]] + [10.0] * 5
+    assert load_campaign(path).resolved()["random"]["gain"]["paths"][1].startswith("vehicles.uncompensated")
+    with pytest.raises(ValueError, match="more than one parameter"):
+        load_campaign(write_campaign(tmp_path, f"""
+grid:
+  {GAINS}: [[5, 5, 5, 5, 5, 5]]
+  both: {{values: [[6, 6, 6, 6, 6, 6]], paths: [{GAINS}]}}
+"""))
 
 
 # --------------------------------------------------------------------------------------------------

@@ -47,8 +47,11 @@ class Campaign:
         seed_path: the config field that receives each variant's ``random_seed`` (None: no seed field).
         samples: variants per grid point.
         timeout_s: wall-time limit of one run [s] (None: no limit).
-        grid: {path: [values]} whose Cartesian product is run.
-        random: {path: {kind: args}} drawn per sample.
+        grid: {name: [values]} whose Cartesian product is run.
+        random: {name: {kind: args}} drawn per sample.
+        paths: {name: (path, ...)} for the parameters that set several config fields to one value (in the
+            file: ``{values: [...], paths: [...]}`` in grid, ``{uniform: [...], paths: [...]}`` in random);
+            any other parameter's name is its path.
         derived: {column: pandas expression} evaluated over each result row (see ``report``).
         metrics: the metrics (and derived columns) the summary shows; empty: every metric.
         group_by: parameter paths that split the summary into groups; default the grid's.
@@ -67,17 +70,26 @@ class Campaign:
     derived: dict
     metrics: tuple
     group_by: tuple
+    paths: dict = dataclasses.field(default_factory=dict)
     description: str = ""
 
     def parameters(self) -> typing.List[str]:
-        """The varied paths, grid first, in file order."""
+        """The varied parameters' names, grid first, in file order."""
         return list(self.grid) + list(self.random)
+
+    def targets(self, name: str) -> typing.Tuple[str, ...]:
+        """The config paths parameter ``name`` sets."""
+        return tuple(self.paths.get(name, (name,)))
 
     def resolved(self) -> dict:
         """Everything that defines the rows (written as DIR/campaign.yaml)."""
         return {"campaign": self.campaign, "description": self.description, "scenario": self.scenario,
                 "set": self.set, "seed": self.seed, "seed_path": self.seed_path, "samples": self.samples,
-                "timeout_s": self.timeout_s, "grid": self.grid, "random": self.random,
+                "timeout_s": self.timeout_s,
+                "grid": {k: {"values": v, "paths": list(self.paths[k])} if k in self.paths else v
+                         for k, v in self.grid.items()},
+                "random": {k: dict(v, paths=list(self.paths[k])) if k in self.paths else v
+                           for k, v in self.random.items()},
                 "derived": self.derived, "metrics": list(self.metrics), "group_by": list(self.group_by)}
 
 
@@ -130,6 +142,8 @@ def load_campaign(name_or_path, *, set_yaml: str = "", samples: typing.Optional[
     if "scenario" not in data:
         raise ValueError(f"{path}: needs 'scenario' (the base scenario's name or file)")
     overlay = _mapping(data.get("set") or {}, "set")
+    grid, random, paths = _parameters(_mapping(data.get("grid") or {}, "grid"),
+                                      _mapping(data.get("random") or {}, "random"))
     if set_yaml.strip():
         overlay = deep_merge(overlay, _mapping(yaml_load(data=set_yaml), "--set"))
     campaign = Campaign(
@@ -141,18 +155,23 @@ def load_campaign(name_or_path, *, set_yaml: str = "", samples: typing.Optional[
         seed_path=data.get("seed_path", "random_seed"),
         samples=_int(data.get("samples", 1) if samples is None else samples, "samples", low=1),
         timeout_s=_timeout(data.get("timeout_s")),
-        grid=_mapping(data.get("grid") or {}, "grid"),
-        random=_mapping(data.get("random") or {}, "random"),
+        grid=grid,
+        random=random,
+        paths=paths,
         derived={str(k): str(v) for k, v in _mapping(data.get("derived") or {}, "derived").items()},
         metrics=tuple(str(m) for m in data.get("metrics") or ()),
         group_by=tuple(str(g) for g in data.get("group_by", list(data.get("grid") or {}))),
     )
     base = load_scenario(campaign.scenario, json.dumps(campaign.set))
-    for path_ in campaign.parameters() + ([campaign.seed_path] if campaign.seed_path else []):
+    targets = [t for name in campaign.parameters() for t in campaign.targets(name)]
+    for path_ in targets + ([campaign.seed_path] if campaign.seed_path else []):
         field_value(base, path_)
+    twice = sorted({t for t in targets if targets.count(t) > 1})
+    if twice:
+        raise ValueError(f"campaign paths {twice} are set by more than one parameter")
     both = set(campaign.grid) & set(campaign.random)
     if both:
-        raise ValueError(f"campaign paths {sorted(both)} are both in grid and random")
+        raise ValueError(f"campaign parameters {sorted(both)} are both in grid and random")
     for p, values in campaign.grid.items():
         if not isinstance(values, list) or not values:
             raise ValueError(f"grid.{p} = {values!r}: must be a non-empty list of values")
@@ -160,7 +179,7 @@ def load_campaign(name_or_path, *, set_yaml: str = "", samples: typing.Optional[
         _check_distribution(p, spec)
     for g in campaign.group_by:
         if g not in campaign.parameters():
-            raise ValueError(f"group_by {g!r}: not a varied path; varied: {campaign.parameters()}")
+            raise ValueError(f"group_by {g!r}: not a varied parameter; varied: {campaign.parameters()}")
     return campaign
 
 
@@ -175,7 +194,7 @@ def variants(campaign: Campaign, base_config) -> typing.List[Variant]:
             params = dict(zip(grid_paths, combo))
             for p, spec in campaign.random.items():
                 params[p] = draw(spec, np.random.default_rng([seed, zlib.crc32(p.encode())]))
-            values = dict(params)
+            values = {t: v for p, v in params.items() for t in campaign.targets(p)}
             if campaign.seed_path:
                 values[campaign.seed_path] = seed
             overrides = deep_merge(campaign.set, nested_overrides(values, base_config, campaign.set))
@@ -307,6 +326,28 @@ def _check_distribution(path: str, spec):
             raise ValueError(f"random.{path}.uniform = {args!r}: needs low <= high")
         if kind == "normal" and not np.all(b >= 0):
             raise ValueError(f"random.{path}.normal = {args!r}: needs std >= 0")
+
+
+def _parameters(grid: dict, random: dict):
+    """(grid {name: values}, random {name: {kind: args}}, paths {name: tuple}) of the file's entries."""
+    paths = {}
+    out_grid = {}
+    for name, entry in grid.items():
+        if isinstance(entry, dict):
+            if set(entry) != {"values", "paths"}:
+                raise ValueError(f"grid.{name} = {entry!r}: a list of values, or {{values: [...], paths: [...]}}")
+            paths[name], entry = entry["paths"], entry["values"]
+        out_grid[name] = entry
+    out_random = {}
+    for name, entry in random.items():
+        if isinstance(entry, dict) and "paths" in entry:
+            entry = dict(entry)
+            paths[name] = entry.pop("paths")
+        out_random[name] = entry
+    for name, targets in paths.items():
+        if not (isinstance(targets, list) and targets and all(isinstance(t, str) for t in targets)):
+            raise ValueError(f"{name}.paths = {targets!r}: must be a non-empty list of config paths")
+    return out_grid, out_random, {k: tuple(v) for k, v in paths.items()}
 
 
 def _mapping(value, name: str) -> dict:

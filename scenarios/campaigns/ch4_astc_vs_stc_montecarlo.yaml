@@ -1,6 +1,7 @@
-# Thesis sec 4.4.3 over many runs: the ch4_astc_vs_stc scenario (the same run flown by the ASTC and by the
-# standard STC, metrics suffixed _astc / _stc) over 200 noise seeds and a controller model whose mass and
-# inertia are each off by a uniform draw in [-20 %, +20 %] (the thesis: one run, +10 % each).
+# Thesis sec 4.4.3 over many runs: the ch4_astc_vs_stc scenario (the ASTC and the standard STC flying the
+# same run in one diagram with the same noise, metrics suffixed _astc / _stc) over 200 noise seeds
+# (random_seed) and a controller model whose mass and inertia are each off by a uniform draw in
+# [-20 %, +20 %], the same draw for both controllers (the thesis: one run, +10 % each).
 campaign: ch4_astc_vs_stc_montecarlo
 description: >-
   ASTC vs STC over 200 noise seeds x model mass error in [-20 %, +20 %] x model inertia error in
@@ -8,12 +9,15 @@ description: >-
   ASTC's RMS error is within 25 % of the STC's while it chatters at least 3x less.
 scenario: ch4_astc_vs_stc
 seed: 404
-seed_path: noise.seed
 samples: 200
 timeout_s: 1800
 random:
-  model_mass_error: {uniform: [-0.2, 0.2]}
-  model_inertia_error: {uniform: [-0.2, 0.2]}
+  model_mass_error:
+    uniform: [-0.2, 0.2]
+    paths: [vehicles.astc.controller.model_mass_error, vehicles.stc.controller.model_mass_error]
+  model_inertia_error:
+    uniform: [-0.2, 0.2]
+    paths: [vehicles.astc.controller.model_inertia_error, vehicles.stc.controller.model_inertia_error]
 derived:
   rms_ratio_astc_over_stc: rms_position_error_m_astc / rms_position_error_m_stc
   chattering_ratio_stc_over_astc: chattering_index_stc / chattering_index_astc
