@@ -2,15 +2,16 @@
 
     python benchmarks/bench_campaign.py [--runs N] [--duration S] [--overhead-runs N] [--overhead-duration S]
 
-Throughput: a campaign of ``--runs`` ``ch4_astc_robustness`` variants (random model errors, ``--duration`` simulated
-seconds each) on a LocalCluster of 1 and of 2 single-threaded worker processes, warmed up first (every
-worker has imported the library), timed from submission to the last row on disk; runs per minute and the
-2-worker speed-up. Overhead: ``--overhead-runs`` variants of ``--overhead-duration`` simulated seconds
-run one after the other in this process with ``scenarios.run`` (through the campaign's scenario adapter),
-then the same variants as a campaign on one warm worker; overhead = (campaign wall time - direct wall
-time) / direct wall time, and Dask's own share = (campaign wall time - the runs' wall time inside the
-worker) / the latter (insensitive to load changing between the two phases). Everything else on the machine competes for the same cores: run it on a quiet
-machine and repeat.
+Throughput: a campaign of ``--runs`` ``ch2_hover_constant_wind`` variants (both vehicles at a random
+hover altitude, a new noise seed each, ``--duration`` simulated seconds) on a LocalCluster of 1 and of 2
+single-threaded worker processes, warmed up first (every worker has run the scenario once: imports and
+compiled kernels ready), timed from submission to the last row on disk; runs per minute and the 2-worker
+speed-up. Overhead: ``--overhead-runs`` variants of ``--overhead-duration`` simulated seconds run one
+after the other in this process through the campaign's scenario adapter (``scenarios.run``), then the
+same variants as a campaign on one warm worker; overhead = (campaign wall time - direct wall time) /
+direct wall time, and Dask's own share = (campaign wall time - the runs' wall time inside the worker) /
+the latter (insensitive to load changing between the two phases). Everything else on the machine
+competes for the same cores: run it on a quiet machine and repeat.
 """
 
 import argparse
@@ -23,26 +24,26 @@ from drake_hri.campaign.adapter import scenario_api
 from drake_hri.campaign.engine import plan
 
 CAMPAIGN = """campaign: bench_campaign
-scenario: ch4_astc_robustness
-set: {{duration_s: {duration}, transient_s: {transient}}}
+scenario: ch2_hover_constant_wind
+set: {{duration_s: {duration}}}
 seed: 7
-seed_path: noise.seed
 samples: {samples}
 random:
-  model_mass_error: {{uniform: [-0.2, 0.2]}}
-  model_inertia_error: {{uniform: [-0.2, 0.2]}}
+  altitude_m:
+    uniform: [0.8, 1.2]
+    paths: [vehicles.compensated.reference.position_m.2, vehicles.uncompensated.reference.position_m.2]
 """
 
 
 def write_campaign(folder: pathlib.Path, samples: int, duration: float) -> pathlib.Path:
     path = folder / f"bench_{samples}_{duration:g}.yaml"
-    path.write_text(CAMPAIGN.format(samples=samples, duration=duration, transient=min(6.0, duration / 3)))
+    path.write_text(CAMPAIGN.format(samples=samples, duration=duration))
     return path
 
 
 def _warm():
     """One short run: imports, the scenario catalogue and compiled kernels ready in this process."""
-    scenario_api("ch4_astc_robustness", '{"duration_s": 0.5, "transient_s": 0.1}', run=True)
+    scenario_api("ch2_hover_constant_wind", '{"duration_s": 2.5}', run=True)
 
 
 def timed_campaign(path, out, client):
@@ -59,9 +60,9 @@ def timed_campaign(path, out, client):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=8)
-    parser.add_argument("--duration", type=float, default=8.0)
+    parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--overhead-runs", type=int, default=3)
-    parser.add_argument("--overhead-duration", type=float, default=20.0)
+    parser.add_argument("--overhead-duration", type=float, default=30.0)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
