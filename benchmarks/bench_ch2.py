@@ -1,4 +1,5 @@
-"""Chapter 2 benchmark: real-time factor of ch2_track_constant_wind and microseconds per observer update.
+"""Chapter 2 benchmark: real-time factor of ch2_track_constant_wind (each controller alone in its diagram) and
+microseconds per observer update.
 
 Run: python benchmarks/bench_ch2.py  (plain script, prints the numbers).
 """
@@ -47,16 +48,21 @@ def periodic_observer_update_us(n: int = 20000) -> np.ndarray:
     return (time.perf_counter() - t0) / n * 1e6
 
 
+def track_rtf(vehicle: str) -> float:
+    """Real-time factor of ch2_track_constant_wind with only ``vehicle``'s loop in the diagram."""
+    scenario = scenarios.load("ch2_track_constant_wind")
+    scenario.vehicles = {vehicle: scenario.vehicles[vehicle]}
+    return scenarios.run_scenario(scenario, progress=False).metrics["real_time_factor"]
+
+
 def main():
     u = observer_update_us()
     print(f"observer update callback: median {np.median(u):.1f} us, p99 {np.percentile(u, 99):.1f} us "
           f"({len(u)} updates)")
     t = periodic_observer_update_us()
     print(f"observer update via Simulator (dispatch included): {t:.1f} us/update (mean of 20000)")
-    r = scenarios.run("ch2_track_constant_wind")
     for c in ("compensated", "uncompensated"):
-        print(f"ch2_track_constant_wind {c}: real-time factor {r.metrics[f'real_time_factor_{c}']:.2f} "
-              "(60 s simulated)")
+        print(f"ch2_track_constant_wind {c}: real-time factor {track_rtf(c):.2f} (60 s simulated)")
 
 
 if __name__ == "__main__":

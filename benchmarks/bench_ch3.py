@@ -39,14 +39,15 @@ def main():
     parser.add_argument("--updates", type=int, default=2000)
     parser.add_argument("--skip-hil", action="store_true")
     args = parser.parse_args()
-    print("WrenchSplitter discrete update [us] (OSQP, 8-button ring)")
+    solver = WrenchSplitter(ContactSensorLayout.ring()).splitter_params.solver
+    print(f"WrenchSplitter discrete update [us] (solver {solver}, 8-button ring)")
     print(f"{'active':>7} {'median':>9} {'p99':>9} {'% of 8 ms (median)':>20}")
     for n in (0, 1, 2, 8):
         t = time_updates(n, args.updates)[50:]  # drop the warm-up
         print(f"{n:>7} {np.median(t):>9.1f} {np.percentile(t, 99):>9.1f} {np.median(t) / 8000 * 100:>19.2f}%")
     if not args.skip_hil:
         from drake_hri import scenarios
-        result = scenarios.run("ch3_hil")
+        result = scenarios.run("ch3_hil", progress=False)
         m = result.metrics
         print(f"ch3_hil: real-time factor {m['real_time_factor']:.2f} (86 s simulated), QP solve "
               f"median {m['qp_solve_time_us_median']:.1f} us, p99 {m['qp_solve_time_us_p99']:.1f} us, "

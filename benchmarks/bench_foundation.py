@@ -9,6 +9,7 @@ Numbers are printed, not asserted (timing is not a test).
 import time
 
 import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_hri import scenarios
@@ -16,7 +17,7 @@ from drake_hri.control.allocation import RotorAllocation
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, STATE_SIZE, V_W
-from drake_hri.scenarios import simulate
+from drake_hri.station.scenario import default_simulator_config
 
 
 class _PdHover(LeafSystem):
@@ -38,7 +39,7 @@ class _PdHover(LeafSystem):
 
 
 def hover_rtf(repeats=3):
-    rtf = [scenarios.run("hover").metrics["real_time_factor"] for _ in range(repeats)]
+    rtf = [scenarios.run("hover", progress=False).metrics["real_time_factor"] for _ in range(repeats)]
     return float(np.median(rtf))
 
 
@@ -52,11 +53,15 @@ def python_controller_rtf(duration_s=10.0):
     builder.Connect(ctrl.wrench_output, alloc.wrench_cmd_input)
     builder.Connect(alloc.rotor_command_output, m.rotor_command_input)
     diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(default_simulator_config(), simulator)   # the station's integrator settings
     x0 = np.zeros(STATE_SIZE)
     x0[P_W] = [0.1, 0, 0.9]
-    run = simulate(diagram, duration_s=duration_s, initialize=lambda c: m.set_thesis_state(c, x0),
-                   progress=False)
-    return run.real_time_factor
+    m.set_thesis_state(simulator.get_mutable_context(), x0)
+    simulator.Initialize()
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(duration_s)
+    return duration_s / (time.perf_counter() - t0)
 
 
 def allocation_cost_us(samples=20000):
