@@ -26,8 +26,6 @@ from drake_hri import design
 from drake_hri.analysis.series import RunData
 from drake_hri.trajectories import WaypointReference
 
-BASES = ("sec_5_5", "table_5_2")
-
 
 @dataclasses.dataclass
 class _Study:
@@ -68,8 +66,9 @@ class TiltDesignStudy:
     grid_size: int = 41
 
     def _check(self) -> None:
-        if self.base not in BASES:
-            raise ValueError(f"analysis.base = {self.base!r}: must be one of {list(BASES)}")
+        from drake_hri.station.parts import TILTED_BASES  # here, not at the top: the station imports the analyses
+        if self.base not in TILTED_BASES:
+            raise ValueError(f"analysis.base = {self.base!r}: must be one of {list(TILTED_BASES)}")
         if not 0 < self.max_amplitude_deg < 90:
             raise ValueError(f"analysis.max_amplitude_deg = {self.max_amplitude_deg!r}: must lie in (0, 90)")
         if not self.sinusoid_period_s > 0:
@@ -89,7 +88,7 @@ class TiltDesignStudy:
             return cached[1]
         self._check()
         from drake_hri.station.config import TiltedHexarotor
-        from drake_hri.station.parts import physical_params  # the station imports the analyses
+        from drake_hri.station.parts import physical_params
         base = physical_params(TiltedHexarotor(base=self.base))
         pattern_b = design.SignPattern.configuration_b()
         reference = WaypointReference.thesis_sec_5_5_1()
