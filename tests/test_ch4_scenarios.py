@@ -1,44 +1,46 @@
 """Regression tests of the chapter-4 scenarios against the issue's checks (sec 4.4 of the thesis).
 
-``ch4_astc_vs_stc`` runs the ``ch4_astc_robustness`` configuration twice (ASTC and STC); the test runs it
-once and reads the robustness checks from its ASTC half, after checking that the two scenarios load the
-same configuration (so that half *is* the robustness run).
+``ch4_astc_vs_stc`` flies the ``ch4_astc_robustness`` loop twice in one diagram (ASTC and STC); the test runs
+it once and reads the robustness checks from its ASTC vehicle, after checking that the ASTC vehicle's loop is
+the robustness scenario's (so that half *is* the robustness run).
 """
-
-import dataclasses
 
 import numpy as np
 import pytest
 
 from drake_hri import scenarios
-from drake_hri.params import save_dataclass
-from drake_hri.scenarios import ch4
+from drake_hri.analysis import astc as ch4
+from drake_hri.analysis.series import TimeSeries
+from drake_hri.params import MultirotorParams, save_dataclass
+from drake_hri.station import BuildScenario
 
 
 @pytest.fixture(scope="module")
-def nominal():
-    return scenarios.run("ch4_astc_nominal")
+def nominal(catalogue_run):
+    return catalogue_run("ch4_astc_nominal")
 
 
 @pytest.fixture(scope="module")
-def comparison():
-    return scenarios.run("ch4_astc_vs_stc")
+def comparison(catalogue_run):
+    return catalogue_run("ch4_astc_vs_stc")
 
 
 @pytest.fixture(scope="module")
 def config():
-    return scenarios.load_config(scenarios.find("ch4_astc_robustness"))
+    """The robustness run's loop (the ASTC vehicle of the comparison)."""
+    return scenarios.load("ch4_astc_robustness").vehicles["quadrotor"]
 
 
 def test_robustness_and_comparison_share_one_configuration(config):
-    other = scenarios.load_config(scenarios.find("ch4_astc_vs_stc"))
+    other = scenarios.load("ch4_astc_vs_stc").vehicles["astc"]
     assert save_dataclass(config) == save_dataclass(other)
     # The thesis' setup (sec 4.4.2): 10 % model error, 1 m initial z error, the three force steps.
-    assert config.model_mass_error == 0.1 and config.model_inertia_error == 0.1
-    assert config.initial_position_error_m == [0.0, 0.0, 1.0]
-    forces = sorted(np.abs(np.sum([s.force_N for s in config.force_steps], axis=0)))
+    assert config.controller.model_mass_error == 0.1 and config.controller.model_inertia_error == 0.1
+    assert config.initial_state.position_offset_m == [0.0, 0.0, 1.0]
+    steps = config.wrench_steps()
+    forces = sorted(np.abs(np.sum([s.force_N for s in steps], axis=0)))
     assert forces == [1.0, 2.0, 3.0]
-    assert len({s.t_start_s for s in config.force_steps}) == 3 and len({s.t_end_s for s in config.force_steps}) == 3
+    assert len({s.t_start_s for s in steps}) == 3 and len({s.t_end_s for s in steps}) == 3
 
 
 def test_noise_free_exact_model_tracks_the_sinusoid_within_a_millimetre(nominal):
@@ -58,7 +60,7 @@ def test_astc_converges_from_the_initial_error_and_tracks_through_the_disturbanc
 
 
 def _half(result, name):
-    return {k[:-len(name) - 1]: v for k, v in result.logs.items() if k.endswith("_" + name)}
+    return {k[len(name) + 1:]: v for k, v in result.logs.items() if k.startswith(name + "/")}
 
 
 def test_adaptive_gains_rise_at_each_force_step_and_fall_back(comparison, config):
@@ -66,7 +68,7 @@ def test_adaptive_gains_rise_at_each_force_step_and_fall_back(comparison, config
     1 s (over its noise-driven baseline, the median before the first step) and is back below 1.5 times the
     baseline 1 to 2 s later (median)."""
     alpha = _half(comparison, "astc")["alpha"]
-    for step in config.force_steps:
+    for step in config.wrench_steps():
         axis = int(np.argmax(np.abs(step.force_N)))
         baseline = comparison.metrics[f"alpha_baseline_{ch4.CHANNELS[axis]}_astc"]
         for t_event in (step.t_start_s, step.t_end_s):
@@ -81,10 +83,11 @@ def test_noise_driven_gain_matches_the_median_of_the_sliding_variable_noise(comp
     of |sigma_z|, and the measurement noise sets it: sigma_z = e''' + l3 e'' + l2 e' + l1 e sees
     l1 n_p + l2 n_v + l3 n_a (the gyro reaches the z jerk only through sin(tilt) <= 0.34, under 3 %), so
     alpha* = 0.6745 std / (4 T_e). This couples the noise level to the chattering ratio."""
-    astc = config.astc
-    std = np.sqrt((astc.lambda_1[2] * config.noise.position_m) ** 2
-                  + (astc.lambda_2[2] * config.noise.velocity_mps) ** 2
-                  + (astc.lambda_3[2] * config.acceleration_noise_mps2) ** 2)
+    astc = config.controller.params
+    noise = config.measurement.noise
+    std = np.sqrt((astc.lambda_1[2] * noise.position_m) ** 2
+                  + (astc.lambda_2[2] * noise.velocity_mps) ** 2
+                  + (astc.lambda_3[2] * config.measurement.acceleration_std_mps2) ** 2)
     predicted = 0.6744897501960817 * std / (4.0 * astc.sampling_time_s)
     assert comparison.metrics["alpha_baseline_z_astc"] == pytest.approx(predicted, rel=0.15)
 
@@ -140,27 +143,27 @@ def test_high_frequency_part_of_known_signals():
 
 def test_chattering_index_of_a_known_signal():
     """TV per second of a thrust ramp and a torque square wave, normalised by hand."""
-    plant = ch4.Ch4Config().plant_params()
+    plant = MultirotorParams.thesis_table_4_1()
     t = np.arange(0.0, 2.0 + 1e-9, 1e-3)
     values = np.zeros((len(t), 4))
     values[:, 0] = plant.weight_N * (1.0 + 0.5 * t)          # TV = 0.5 m g per s
     values[:, 1] = 0.01 * np.sign(np.sin(2 * np.pi * 5 * t + 0.1))  # 10 switches of 0.02 N m per s
-    series = scenarios.TimeSeries(t, values, ("rho", "tau_x", "tau_y", "tau_z"), "N")
+    series = TimeSeries(t, values, ("rho", "tau_x", "tau_y", "tau_z"), "N")
     rotor = plant.rotors[0]
     tau_max = rotor.k_f * rotor.arm_length_m * float(np.max(plant.u_max))
     expected = 0.5 + 10 * 0.02 / tau_max
     assert ch4.chattering_index(series, plant, 0.0, 2.0) == pytest.approx(expected, rel=0.02)
 
 
-@pytest.mark.parametrize("field, value, message", [("model_mass_error", 1.0, "model_mass_error"),
-                                                   ("transient_s", 40.0, "transient_s"),
-                                                   ("stc_alpha", [20.0], "stc_alpha")])
-def test_config_rejects_bad_values(field, value, message):
-    config = dataclasses.replace(ch4.Ch4Config(), **{field: value})
+@pytest.mark.parametrize("override, message", [
+    ("{vehicles: {quadrotor: {controller: {model_mass_error: 1.0}}}}", "vehicles.quadrotor.controller.model_mass_error"),
+    ("{analysis: {transient_s: 40.0}}", r"analysis.transient_s: 40.0; must lie in \[0, duration_s"),
+    ("{vehicles: {quadrotor: {controller: !Stc {alpha: [20.0]}}}}", "vehicles.quadrotor.controller.alpha"),
+    ("{vehicles: {quadrotor: {reference: !Spiral {}}}}", "unknown tag !Spiral"),
+])
+def test_bad_values_are_refused_naming_the_field(override, message):
+    from drake_hri.scenarios import run_scenario
     with pytest.raises(ValueError, match=message):
-        config.validate()
-
-
-def test_reference_kind_is_checked():
-    with pytest.raises(ValueError, match="kind"):
-        ch4.Ch4ReferenceConfig(kind="spiral").build()
+        scenario = scenarios.load("ch4_astc_robustness", override, duration_s=0.5)
+        BuildScenario(scenario)
+        run_scenario(scenario, progress=False)

@@ -8,6 +8,7 @@ run that logs the signals they read.
 
 import typing
 
+from drake_hri.analysis.astc import AstcAnalysis
 from drake_hri.analysis.feedback_linearization import TrackingAnalysis
 from drake_hri.analysis.hover import HoverDrift
 from drake_hri.analysis.near_hover import NearHoverAnalysis
@@ -22,6 +23,7 @@ AnalysisSpec = typing.Union[
     NearHoverAnalysis,
     ObserverAnalysis,
     HilAnalysis, PushAnalysis, CircleStiffnessAnalysis,
+    AstcAnalysis,
     TrackingAnalysis,
     TiltDesignStudy,
 ]

@@ -31,7 +31,7 @@ from drake_hri.scenarios.loading import ScenarioEntry, catalog, find, load, scen
 from drake_hri.scenarios.outputs import write_outputs
 
 #: Chapter modules that define ``BUILDERS``.
-_BUILDER_MODULES = ("ch4", "ch6")
+_BUILDER_MODULES = ("ch6",)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -146,6 +146,8 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
                  progress: typing.Optional[bool] = None) -> ScenarioResult:
     """Build, simulate and evaluate a :class:`~drake_hri.station.Scenario` object."""
     from drake_hri.station import BuildScenario, Simulate
+    if hasattr(scenario.analysis, "validate"):  # settings that depend on the scenario, checked before building
+        scenario.analysis.validate(scenario)
     diagram, handles = BuildScenario(scenario, meshcat=meshcat)
     sim = None
     logs, rtf = {}, math.nan

@@ -116,6 +116,7 @@ class _Wiring:
 
 def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, name: str, meshcat=None,
                    log_period_s: float = 0.01, log_periods_s: typing.Mapping[str, float] = None,
+                   fast_logs: typing.Sequence[str] = (), fast_log_period_s: float = 1e-3,
                    random_seed: int = 0, duration_s: float = 0.0) -> VehicleLoop:
     """Adds one vehicle and its loop to ``builder`` (see the module docstring).
 
@@ -124,7 +125,8 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
         config: what to wire.
         name: the loop's name; every system is ``<name>/<role>``.
         meshcat: draw the vehicle (and its ring's buttons and interaction force) in this Meshcat.
-        log_period_s: sampling period of the logs [s]; ``log_periods_s`` overrides it per signal.
+        log_period_s: sampling period of the logs [s]; ``log_periods_s`` overrides it per signal; the
+            ``fast_logs`` signals are logged again every ``fast_log_period_s`` as ``<signal>_fast``.
         random_seed: added to every noise and gust seed of the loop (same seed, same run).
         duration_s: the run's length [s] (an optimised tilt samples the reference over it).
     """
@@ -170,7 +172,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
             w.connect(w.signals["buttons"], overlay.buttons_input)
             w.connect(w.signals["F_int_W"], overlay.F_int_input)
 
-    logs = _add_logs(w, params, log_period_s, dict(log_periods_s or {}))
+    logs = _add_logs(w, params, log_period_s, dict(log_periods_s or {}), list(fast_logs), fast_log_period_s)
     x0 = np.zeros(STATE_SIZE)
     x0[P_W] = reference.position(0.0)[0] + cfg.as_array(config.initial_state.position_offset_m, (3,),
                                                           "initial_state.position_offset_m")
@@ -444,16 +446,20 @@ def _labels(signal: str, size: int, params: MultirotorParams) -> typing.Tuple[st
     return tuple(f"{signal}_{i}" for i in range(size))
 
 
-def _add_logs(w: _Wiring, params, log_period_s: float, log_periods_s: dict) -> typing.Dict[str, LogSpec]:
-    unknown = set(log_periods_s) - set(w.signals)
-    if unknown:
-        raise ValueError(f"log_periods_s: no signal {sorted(unknown)} in loop '{w.name}'; "
-                         f"signals: {sorted(w.signals)}")
+def _add_logs(w: _Wiring, params, log_period_s: float, log_periods_s: dict, fast_logs: list,
+              fast_log_period_s: float) -> typing.Dict[str, LogSpec]:
+    for field, names in (("log_periods_s", log_periods_s), ("fast_logs", fast_logs)):
+        unknown = set(names) - set(w.signals)
+        if unknown:
+            raise ValueError(f"{field}: no signal {sorted(unknown)} in this loop; its signals: "
+                             f"{', '.join(sorted(w.signals))}")
     logs = {}
-    for signal, port in w.signals.items():
-        period = log_periods_s.get(signal, log_period_s)
+    sinks = [(signal, signal, log_periods_s.get(signal, log_period_s)) for signal in w.signals]
+    sinks += [(f"{signal}_fast", signal, fast_log_period_s) for signal in fast_logs]
+    for log_name, signal, period in sinks:
+        port = w.signals[signal]
         sink = LogVectorOutput(port, w.builder, period)
-        sink.set_name(f"{w.name}/log/{signal}")
-        logs[signal] = LogSpec(sink=sink, labels=_labels(signal, port.size(), params),
-                               unit=_UNITS.get(signal, "-"))
+        sink.set_name(f"{w.name}/log/{log_name}")
+        logs[log_name] = LogSpec(sink=sink, labels=_labels(signal, port.size(), params),
+                                 unit=_UNITS.get(signal, "-"))
     return logs

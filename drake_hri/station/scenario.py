@@ -52,7 +52,8 @@ class Scenario:
         duration_s: simulated time [s], finite and > 0.
         random_seed: added to every noise and gust seed (same seed, bit-identical run).
         log_period_s: sampling period of the logs [s]; ``log_periods_s`` overrides it per signal name
-            (e.g. ``{wrench_cmd: 0.001}`` to log the commands at every controller tick).
+            (e.g. ``{wrench_cmd: 0.001}`` to log the commands at every controller tick); the signals in
+            ``fast_logs`` are logged a second time every ``fast_log_period_s``, as ``<signal>_fast``.
         simulator_config: Drake's SimulatorConfig.
         vehicles: the loops, by name (the name prefixes their systems, logs and metrics).
         analysis: what to compute from the logs (``drake_hri.analysis``); none gives no metrics.
@@ -64,6 +65,8 @@ class Scenario:
     random_seed: int = 0
     log_period_s: float = 0.01
     log_periods_s: typing.Dict[str, float] = dataclasses.field(default_factory=dict)
+    fast_logs: typing.List[str] = dataclasses.field(default_factory=list)
+    fast_log_period_s: float = 1e-3
     simulator_config: SimulatorConfig = dataclasses.field(default_factory=default_simulator_config)
     vehicles: typing.Dict[str, VehicleLoopConfig] = dataclasses.field(default_factory=dict)
     analysis: typing.Optional[AnalysisSpec] = None
@@ -89,6 +92,7 @@ def BuildScenario(scenario: Scenario, meshcat=None):
         try:
             loops[name] = AddVehicleLoop(builder, loop_config, name=name, meshcat=meshcat,
                                          log_period_s=scenario.log_period_s, log_periods_s=scenario.log_periods_s,
+                                         fast_logs=scenario.fast_logs, fast_log_period_s=scenario.fast_log_period_s,
                                          random_seed=scenario.random_seed, duration_s=scenario.duration_s)
         except ValueError as e:
             raise ValueError(f"vehicles.{name}.{e}" if not str(e).startswith("vehicles.") else str(e)) from None
@@ -119,19 +123,19 @@ class SimulationResult:
         return self.simulated_s / max(self.wall_time_s, 1e-9)
 
 
-class _Interrupted(Exception):
-    pass
-
-
 def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress: typing.Optional[bool] = None,
              label: str = "") -> SimulationResult:
     """Runs ``diagram`` for ``scenario.duration_s`` and collects every loop's logs.
 
-    A progress bar (tqdm) follows the simulator's time through ``Simulator.set_monitor``, so how the run is
-    watched never changes what it computes: in a terminal or notebook by default, one line per 10 % when
-    stderr is not a terminal, none with ``progress=False``. SIGINT and SIGTERM stop the run at the next
-    step and keep what was simulated (``partial``); so does an exception inside a system (``error``).
+    A progress bar follows the simulator's time through ``Simulator.set_monitor``, so how the run is watched
+    never changes what it computes (``AdvanceTo`` is called once, for the whole duration): tqdm in a terminal
+    or notebook by default, one line per 10 % on stderr otherwise, none with ``progress=False``. SIGINT and
+    SIGTERM (in the main thread) make the monitor end the run after the current step and keep what was
+    simulated (``partial``, ``error = "interrupted by SIGINT"``; a second signal abandons the run with
+    KeyboardInterrupt); an exception raised inside a system (a NaN refused by a controller, a solver failure)
+    ends it too, ``error`` then holds its type and message.
     """
+    from pydrake.systems.framework import EventStatus
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
@@ -147,8 +151,7 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
         if bar is not None:
             bar.update(root_context.get_time())
         if stop["signal"] is not None:
-            raise _Interrupted()
-        from pydrake.systems.framework import EventStatus
+            return EventStatus.ReachedTermination(diagram, f"interrupted by {signal.Signals(stop['signal']).name}")
         return EventStatus.DidNothing()
 
     simulator.set_monitor(monitor)
@@ -158,11 +161,8 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
     try:
         simulator.Initialize()
         simulator.AdvanceTo(duration)
-    except _Interrupted:
-        pass
-    except RuntimeError as e:
-        if stop["signal"] is None:
-            error = str(e)
+    except Exception as e:  # noqa: BLE001 - any failure inside a system ends the run with its logs kept
+        error = f"{type(e).__name__}: {e}"
     finally:
         wall = time.perf_counter() - t0
         _restore_signal_handlers(previous)
@@ -178,15 +178,18 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
             log = spec.sink.FindLog(context)
             logs[f"{name}/{signal_name}"] = TimeSeries(t=log.sample_times().copy(), values=log.data().T.copy(),
                                                        labels=spec.labels, unit=spec.unit)
-    interrupted = stop["signal"] is not None
-    if interrupted:
+    if stop["signal"] is not None and not error:
         error = f"interrupted by {signal.Signals(stop['signal']).name}"
     return SimulationResult(logs=logs, simulated_s=simulated, wall_time_s=wall,
-                            partial=bool(interrupted or error or simulated < duration), error=error)
+                            partial=bool(error or simulated < duration), error=error)
 
 
 def _install_signal_handlers(stop):
+    """SIGINT/SIGTERM set ``stop["signal"]`` (the monitor ends the run); a second one, if the run does not
+    reach its next step, raises KeyboardInterrupt (the run is abandoned)."""
     def handler(signum, frame):
+        if stop["signal"] is not None:
+            raise KeyboardInterrupt
         stop["signal"] = signum
     previous = {}
     try:
