@@ -73,7 +73,7 @@ def test_overrides_merge_over_the_catalogue_entry():
      r"vehicles\.quadrotor\.vehicle\.like: unknown key; valid keys at vehicles\.quadrotor\.vehicle: name"),
     ("{vehicles: {quadrotor: {controller: 3}}}", r"vehicles\.quadrotor\.controller: 3 is not a mapping"),
     ("{vehicles: {quadrotor: {observer: {gains_per_s: [1, 2]}}}}",
-     r"vehicles\.quadrotor\.observer: MomentumObserverParams\.gains_per_s"),
+     r"vehicles\.quadrotor\.observer\.gains_per_s.*6 entries"),
     ("[1, 2]", r"must be a YAML mapping"),
     ("{{{", r"not valid YAML"),
 ])

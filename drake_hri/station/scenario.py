@@ -85,7 +85,7 @@ class ScenarioHandles:
 
 
 def BuildScenario(scenario: Scenario, meshcat=None):
-    """``(diagram, ScenarioHandles)`` of ``scenario``: every vehicle loop in one diagram."""
+    """``(diagram, ScenarioHandles)`` of ``scenario``: every vehicle loop in one diagram (None without vehicles)."""
     builder = DiagramBuilder()
     loops = {}
     for name, loop_config in scenario.vehicles.items():
@@ -96,6 +96,8 @@ def BuildScenario(scenario: Scenario, meshcat=None):
                                          random_seed=scenario.random_seed, duration_s=scenario.duration_s)
         except ValueError as e:
             raise ValueError(f"vehicles.{name}.{e}" if not str(e).startswith("vehicles.") else str(e)) from None
+    if not loops:  # a design study (no vehicles): nothing to simulate
+        return None, ScenarioHandles(loops=loops)
     diagram = builder.Build()
     diagram.set_name("scenario")
     return diagram, ScenarioHandles(loops=loops)
