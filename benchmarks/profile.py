@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
 """Where a scenario's wall time goes, per Drake system class.
 
-    python benchmarks/profile.py SCENARIO [--duration S] [--top N]
+    python benchmarks/profile.py SCENARIO [--duration S] [--top N] [--no-warm-up]
 
 Runs a catalogue scenario (``drake_hri.scenarios.run``) under cProfile and prints, per LeafSystem class of
 drake_hri, its callbacks (periodic updates, output calculations, derivatives): calls, microseconds per
 call and share of the whole run, "own" time: what the callback costs less the input-port ``Eval`` calls it
 makes (those run the upstream systems, which have their own rows; the last column gives the share with
-them). A callback is listed only when no other method of the same class called it (a
-``sliding_variables`` called by ``_update`` is inside ``_update``'s time), so the rows add up. cProfile itself slows Python code down
-(roughly x1.5-2 for this arithmetic-heavy code), so read the shares, not the absolute times.
+them). A callback is listed only when no other method of the same class called it (a ``sliding_variables``
+called by ``_update`` is inside ``_update``'s time), so the rows add up. Before profiling, one update of
+every thesis system loads the compiled kernels (a once-per-process cost, printed; ``--no-warm-up``
+profiles it too). cProfile itself slows Python code down (roughly x1.5-2 for this arithmetic-heavy code),
+so read the shares, not the absolute times.
 """
 
 from __future__ import annotations
@@ -64,6 +66,22 @@ def system_classes():
     return owner
 
 
+def warm_up() -> float:
+    """Runs one update of every benchmarked system (bench_systems.py beside this file), so that loading
+    the compiled kernels from numba's disk cache (once per process) is not charged to the first ticks.
+    Returns the time it took [s]."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "bench_systems", os.path.join(os.path.dirname(os.path.abspath(__file__)), "bench_systems.py"))
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    t0 = time.perf_counter()
+    for _, make in bench.cases():
+        system, context = make()
+        system.EvalUniquePeriodicDiscreteUpdate(context)
+    return time.perf_counter() - t0
+
+
 def profile(name: str, duration_s: float = None):
     """(pstats.Stats, wall time [s] of the run under the profiler, simulated duration [s] or None)."""
     from drake_hri import scenarios
@@ -115,8 +133,12 @@ def main(argv=None):
     parser.add_argument("scenario")
     parser.add_argument("--duration", type=float, default=None, help="override duration_s [s]")
     parser.add_argument("--top", type=int, default=12, help="classes to print")
+    parser.add_argument("--no-warm-up", action="store_true",
+                        help="profile the compiled kernels' first load from disk too")
     args = parser.parse_args(argv)
     owner = system_classes()
+    if not args.no_warm_up:
+        print(f"warm-up (first load of the compiled kernels): {warm_up():.2f} s")
     stats, wall = profile(args.scenario, args.duration)
     rows = per_system(stats, owner)
     by_class = collections.defaultdict(list)
