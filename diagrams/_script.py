@@ -25,9 +25,17 @@ def parse_args(doc: str, name: str) -> argparse.Namespace:
     return args
 
 
-def duration_override(args: argparse.Namespace) -> str:
-    """YAML override text of ``--duration`` for ``scenarios.load`` ("" without it)."""
-    return "" if args.duration is None else f"{{duration_s: {args.duration!r}}}"
+def load_scenario(name: str, args: argparse.Namespace):
+    """The catalogue scenario ``name`` with ``--duration`` merged over it, its analysis settings checked
+    against it (as ``scenarios.run_scenario`` does before building); exits with the message if refused."""
+    from drake_hri import scenarios
+    try:
+        scenario = scenarios.load(name, "" if args.duration is None else f"{{duration_s: {args.duration!r}}}")
+        if hasattr(scenario.analysis, "validate"):
+            scenario.analysis.validate(scenario)
+    except ValueError as e:
+        sys.exit(f"{name}: {e}")
+    return scenario
 
 
 def write_diagram(diagram, out) -> None:

@@ -18,8 +18,7 @@ Writes metrics.json, the figures, scenario.yaml, diagram.dot and diagram.svg int
 
 import numpy as np
 
-from _script import duration_override, parse_args, report, write_diagram
-from drake_hri import scenarios
+from _script import load_scenario, parse_args, report, write_diagram
 from drake_hri.station import BuildScenario, Simulate
 
 NAME = "ch4_astc_robustness"
@@ -27,7 +26,7 @@ NAME = "ch4_astc_robustness"
 
 def main():
     args = parse_args(__doc__, "astc")
-    scenario = scenarios.load(NAME, duration_override(args))
+    scenario = load_scenario(NAME, args)
     diagram, handles = BuildScenario(scenario)
     write_diagram(diagram, args.out)
     sim = Simulate(scenario, diagram, handles, progress=False)

@@ -15,8 +15,7 @@ The report prints the allocation's rank (6: fully actuated, sec 5.4.1) and condi
     diagrams/feedback_linearization.py [--out DIR] [--duration S]
 """
 
-from _script import duration_override, parse_args, report, write_diagram
-from drake_hri import scenarios
+from _script import load_scenario, parse_args, report, write_diagram
 from drake_hri.geometry import allocation_properties
 from drake_hri.station import BuildScenario, Simulate
 
@@ -25,7 +24,7 @@ NAME = "ch5_reorient_hover"
 
 def main():
     args = parse_args(__doc__, "feedback_linearization")
-    scenario = scenarios.load(NAME, duration_override(args))
+    scenario = load_scenario(NAME, args)
     diagram, handles = BuildScenario(scenario)
     write_diagram(diagram, args.out)
     for name, loop in handles.loops.items():

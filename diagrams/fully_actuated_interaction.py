@@ -16,8 +16,7 @@ into --out.
     diagrams/fully_actuated_interaction.py [--out DIR] [--duration S]
 """
 
-from _script import duration_override, parse_args, report, write_diagram
-from drake_hri import scenarios
+from _script import load_scenario, parse_args, report, write_diagram
 from drake_hri.station import BuildScenario, Simulate
 
 NAME = "ch6_hri_fully_actuated"
@@ -25,7 +24,7 @@ NAME = "ch6_hri_fully_actuated"
 
 def main():
     args = parse_args(__doc__, "fully_actuated_interaction")
-    scenario = scenarios.load(NAME, duration_override(args))
+    scenario = load_scenario(NAME, args)
     diagram, handles = BuildScenario(scenario)
     write_diagram(diagram, args.out)
     for name, loop in handles.loops.items():

@@ -22,8 +22,7 @@ diagram.dot and diagram.svg into --out.
 
 from pydrake.systems.framework import DiagramBuilder
 
-from _script import duration_override, parse_args, report, write_diagram
-from drake_hri import scenarios
+from _script import load_scenario, parse_args, report, write_diagram
 from drake_hri.station import AddVehicleLoop, ScenarioHandles, Simulate
 
 NAME = "ch2_hover_constant_wind"
@@ -31,7 +30,7 @@ NAME = "ch2_hover_constant_wind"
 
 def main():
     args = parse_args(__doc__, "near_hover_observer")
-    scenario = scenarios.load(NAME, duration_override(args))
+    scenario = load_scenario(NAME, args)
 
     builder = DiagramBuilder()
     loops = {}

@@ -19,9 +19,12 @@ SCRIPTS = sorted(p for p in DIAGRAMS.glob("*.py") if not p.name.startswith("_"))
 
 #: Scripts whose catalogue scenario still has the retired builder format (``scenarios.load`` refuses it);
 #: test_pending_scenarios_are_still_unconverted fails as soon as one is converted, so that it joins RUNNABLE.
-PENDING = {"astc.py": "ch4_astc_robustness", "fully_actuated_interaction.py": "ch6_hri_fully_actuated"}
+PENDING = {"fully_actuated_interaction.py": "ch6_hri_fully_actuated"}
 RUNNABLE = [p for p in SCRIPTS if p.name not in PENDING]
-DURATION_S = 3.5
+#: Simulated time of each short run [s]: past the wind step and the observer's settling (2 + 1 s) for chapter 2,
+#: past the ASTC analysis' 6 s transient for chapter 4.
+DURATION_S = {"astc": 7.0}
+DEFAULT_DURATION_S = 3.5
 
 
 def test_there_is_one_script_per_experiment_family():
@@ -51,7 +54,8 @@ def runs(tmp_path_factory):
         if script not in done:
             cwd = tmp_path_factory.mktemp(script.stem)
             out = cwd / "out"
-            proc = subprocess.run([sys.executable, str(script), "--out", str(out), "--duration", str(DURATION_S)],
+            proc = subprocess.run([sys.executable, str(script), "--out", str(out), "--duration",
+                                   str(DURATION_S.get(script.stem, DEFAULT_DURATION_S))],
                                   cwd=cwd, capture_output=True, text=True, timeout=120,
                                   env={**os.environ, "MPLBACKEND": "Agg"})
             done[script] = (proc, out)
@@ -102,6 +106,14 @@ def test_sensor_ring_push_moves_the_vehicle_along_the_push(runs):
     assert m["push1_displacement_along_m"] > 0.1
     assert m["push1_displacement_across_m"] < 0.01 * m["push1_displacement_along_m"]
     assert m["solver_failures"] == 0
+
+
+def test_astc_tilts_as_the_circular_sinusoid_demands(runs):
+    # p_d = [sin(w t), cos(w t), 1] m with w = 1.9 rad/s: a horizontal acceleration of constant magnitude
+    # w^2 = 3.61 m/s^2 once ramped in (4 s), which a quadrotor holds at the tilt atan(w^2 / g).
+    m = _metrics(runs, "astc.py")
+    assert m["max_tilt_deg"] == pytest.approx(math.degrees(math.atan(1.9 ** 2 / 9.81)), abs=0.5)
+    assert m["rms_position_error_m"] < 0.02
 
 
 def test_feedback_linearization_tracks_exactly_without_disturbance(runs):
