@@ -117,6 +117,16 @@ def observer_metrics(logs, *, steps, gusts, duration_s: float, steady_after_s: f
     return metrics
 
 
+def first_observer_metrics(run: RunData, steady_after_s: float) -> typing.Dict[str, float]:
+    """:func:`observer_metrics` of the scenario's first vehicle (which must have an observer)."""
+    first = next(iter(run.loops.values()))
+    if first.config.observer is None:
+        raise ValueError(f"analysis: the observer metrics need an observer on vehicle '{first.name}'")
+    return observer_metrics(run.vehicle_logs(first.name), steps=first.config.wrench_steps(),
+                            gusts=first.config.gusts(), duration_s=run.scenario.duration_s,
+                            steady_after_s=steady_after_s, gains_per_s=first.config.observer.gains_per_s)
+
+
 def truth_in_H(logs) -> np.ndarray:
     """The applied wrench with the force rotated into H (yaw of the logged state) (N x 6)."""
     truth = logs["disturbance_true"].values
@@ -153,11 +163,7 @@ class NearHoverAnalysis:
             metrics[f"max_position_error_{name}_m"] = float(error[window].max()) if window.any() else math.nan
             metrics[f"settling_time_{name}_s"] = settling_time(t, error, self.disturbance_start_s,
                                                                self.settle_tolerance_m)
-        first = next(iter(run.loops.values()))
-        metrics.update(observer_metrics(run.vehicle_logs(first.name), steps=first.config.wrench_steps(),
-                                        gusts=first.config.gusts(), duration_s=run.scenario.duration_s,
-                                        steady_after_s=self.steady_after_s,
-                                        gains_per_s=first.config.observer.gains_per_s))
+        metrics.update(first_observer_metrics(run, self.steady_after_s))
         return metrics
 
     def figures(self, run: RunData) -> dict:

@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 
-from drake_hri.analysis.near_hover import observer_metrics
+from drake_hri.analysis.near_hover import first_observer_metrics
 from drake_hri.analysis.series import RunData
 from drake_hri.plant import P_W
 from drake_hri.viz import figure, plot_series
@@ -43,13 +43,7 @@ class ObserverAnalysis:
             suffix = f"_{name}" if several else ""
             metrics[f"rms_position_error_m{suffix}"] = float(np.sqrt(np.mean(e ** 2))) if e.size else float("nan")
             metrics[f"max_position_error_m{suffix}"] = float(e.max()) if e.size else float("nan")
-        first = next(iter(run.loops.values()))
-        if first.config.observer is None:
-            raise ValueError(f"analysis: !ObserverAnalysis needs an observer on vehicle '{first.name}'")
-        metrics.update(observer_metrics(run.vehicle_logs(first.name), steps=first.config.wrench_steps(),
-                                        gusts=first.config.gusts(), duration_s=run.scenario.duration_s,
-                                        steady_after_s=self.steady_after_s,
-                                        gains_per_s=first.config.observer.gains_per_s))
+        metrics.update(first_observer_metrics(run, self.steady_after_s))
         return metrics
 
     def figures(self, run: RunData) -> dict:
