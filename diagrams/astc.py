@@ -6,9 +6,9 @@ and Gaussian noise on p, p', p'' and omega_B.
 The catalogue scenario ``ch4_astc_robustness`` (scenarios/ch4.yaml) is loaded and built by ``BuildScenario``
 into one diagram::
 
-    reference ──► AdaptiveSuperTwistingController ──wrench_cmd──► RotorAllocation ──u──► multirotor ◄── force steps
-                    ▲ x_meas              ▲ p''                                             │ x, p''
-                    └── AdditiveNoise ◄───┴── AdditiveNoise (accelerometer) ◄───────────────┘
+    reference ──► AdaptiveSuperTwistingController ──wrench_cmd──► RotorAllocation ──u──► multirotor ◄── steps
+                    ▲ x_meas          ▲ p''                                             │ x, p''
+                    └── AdditiveNoise ◄┴── AdditiveNoise (accelerometer) ◄──────────────┘
 
 then simulated by ``Simulate``; the report prints each vehicle's adapted gains alpha at the end of the run.
 Writes metrics.json, the figures, scenario.yaml, diagram.dot and diagram.svg into --out.

@@ -5,9 +5,9 @@ yaw 15 deg, against a body force during 4-9 s and a body torque during 12-18 s.
 
 The catalogue scenario ``ch5_reorient_hover`` (scenarios/ch5.yaml) is loaded and built by ``BuildScenario``::
 
-    reference ──► FeedbackLinearizationController ──wrench_cmd──► RotorAllocation (Jbar^-1) ──u──► hexarotor
-                    ▲ x (true state)                                                               │ x  ▲ wrench steps
-                    └──────────────────────────────────────────────────────────────────────────────┘
+    reference ──► FeedbackLinearizationController ──wrench_cmd──► RotorAllocation ──u──► hexarotor ◄── steps
+                    ▲ x (true state)                                                  │ x
+                    └─────────────────────────────────────────────────────────────────┘
 
 The report prints the allocation's rank (6: fully actuated, sec 5.4.1) and condition number, then simulates
 (``Simulate``) and writes metrics.json, the figures, scenario.yaml, diagram.dot and diagram.svg into --out.

@@ -6,9 +6,9 @@ its position admittance (6.15) and orientation admittance (6.16) driven by the m
 The catalogue scenario ``ch6_hri_fully_actuated`` (scenarios/ch6.yaml) is loaded and built by
 ``BuildScenario``::
 
-    reference ──► Admittance ──► OrientationAdmittance ──► FullyActuatedAstcController ──► RotorAllocation ──► hexarotor
-                    ▲ F_ext_W          ▲ tau_ext_B                    ▲ x_meas                 │ produced wrench  │ x
-                    └──────────────────┴──── MomentumObserver ◄───────┴────────────────────────┘  ◄─────────────┘
+    reference ──► Admittance ──► OrientationAdmittance ──► FullyActuatedAstc ──► RotorAllocation ──► hexarotor
+                    ▲ F_ext_W          ▲ tau_ext_B            ▲ x_meas                │ produced    │ x
+                    └──────────────────┴─ MomentumObserver ◄──┴───────────────────────┴─────────────┘
 
 then simulated by ``Simulate``. Writes metrics.json, the figures, scenario.yaml, diagram.dot and diagram.svg
 into --out.

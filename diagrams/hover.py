@@ -5,7 +5,7 @@ at 1 m; how far they drift measures the plant, the allocation and the integrator
 
 Built plainly from the plant and Drake primitives, one branch per vehicle::
 
-    ConstantVectorSource(u_hover) ──u──► AddMultirotor (MultibodyPlant + Propellers + state adapter) ──x──► log
+    ConstantVectorSource(u_hover) ──u──► AddMultirotor (plant + Propellers + state adapter) ──x──► log
 
 Writes metrics.json (``max_position_drift_m_<vehicle>``, ``max_attitude_drift_rad_<vehicle>``), hover_drift.png,
 diagram.dot and diagram.svg into --out.

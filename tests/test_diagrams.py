@@ -1,6 +1,8 @@
 """Every script in diagrams/ builds its diagram, writes its Graphviz picture and metrics, and says what physics
 predicts on a short run; every script is an executable with a shebang."""
 
+import dataclasses
+import importlib.util
 import json
 import math
 import os
@@ -114,6 +116,20 @@ def test_astc_tilts_as_the_circular_sinusoid_demands(runs):
     m = _metrics(runs, "astc.py")
     assert m["max_tilt_deg"] == pytest.approx(math.degrees(math.atan(1.9 ** 2 / 9.81)), abs=0.5)
     assert m["rms_position_error_m"] < 0.02
+
+
+def test_sensor_ring_loop_in_python_is_the_catalogue_loop():
+    # The script writes the Fig. 3.3 loop as Python data; apart from its own pushes it is scenarios/ch3.yaml's.
+    sys.path.insert(0, str(DIAGRAMS))
+    try:
+        path = DIAGRAMS / "sensor_ring_interaction.py"
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(DIAGRAMS))
+    catalogue = scenarios.load("ch3_push_hover").vehicles["quadrotor"]
+    assert dataclasses.replace(module.LOOP, disturbances=[]) == dataclasses.replace(catalogue, disturbances=[])
 
 
 def test_feedback_linearization_tracks_exactly_without_disturbance(runs):
