@@ -1,15 +1,16 @@
 #!/usr/bin/env python3
 """Microseconds per discrete update of each thesis system, on a context with fixed inputs.
 
-    python benchmarks/bench_systems.py [--calls N] [--repeats K] [SYSTEM ...]
+    python benchmarks/bench_systems.py [--calls N] [--repeats K] [--clock cpu|wall] [--python] [SYSTEM ...]
 
 Each system gets a default context whose input ports are FixValue'd to a plausible flight sample (near
 hover, small attitude, rate and tracking errors, a 2 N external force), then
 ``system.EvalUniquePeriodicDiscreteUpdate(context)`` (the periodic update the Simulator runs, computed
 into the context's cache) runs ``--calls`` times per repeat, each after ``context.SetTime`` moved the time
-on so that the cached result is stale;
-the printed number is the median over ``--repeats`` repeats of the mean time per call. ``--python`` runs
-the compiled kernels as plain Python (the same scalar code, interpreted). ``framework`` is a
+on so that the cached result is stale. The printed number is the median over ``--repeats`` repeats of the
+mean time per call, timed by this thread's CPU time (robust to other jobs on a shared machine;
+``--clock wall`` for elapsed time). ``--python`` runs the compiled kernels as plain Python (the same scalar
+code, interpreted). ``framework`` is a
 LeafSystem whose update copies one input into its state: Drake's own cost of one update, included in
 every other row. Fixed inputs are cached, so this measures the update itself, not the systems upstream.
 """
@@ -119,17 +120,20 @@ def uncompile():
                     setattr(module, attribute, value.py_func)
 
 
-def measure(system, context, calls: int, repeats: int) -> float:
+CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
+
+
+def measure(system, context, calls: int, repeats: int, clock=time.thread_time) -> float:
     """Median over ``repeats`` of the mean microseconds per update over ``calls`` updates."""
     t = context.get_time()
     samples = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(calls):
             t += 1e-3
             context.SetTime(t)  # a new time invalidates the cached update, so the next Eval recomputes it
             system.EvalUniquePeriodicDiscreteUpdate(context)
-        samples.append((time.perf_counter() - t0) / calls * 1e6)
+        samples.append((clock() - t0) / calls * 1e6)
     return float(np.median(samples))
 
 
@@ -138,6 +142,8 @@ def main(argv=None):
     parser.add_argument("systems", nargs="*", help="names to run (default: all)")
     parser.add_argument("--calls", type=int, default=500)
     parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--clock", choices=sorted(CLOCKS), default="cpu",
+                        help="cpu: this thread's CPU time (default: robust on a shared machine); wall: elapsed")
     parser.add_argument("--python", action="store_true",
                         help="run every compiled kernel as the plain Python it is written in (numba's py_func)")
     args = parser.parse_args(argv)
@@ -148,7 +154,7 @@ def main(argv=None):
         if args.systems and name not in args.systems:
             continue
         system, context = make()
-        us = measure(system, context, args.calls, args.repeats)
+        us = measure(system, context, args.calls, args.repeats, CLOCKS[args.clock])
         print(f"{name:28s} {us:10.1f}" if math.isfinite(us) else f"{name:28s} failed", flush=True)
 
 
