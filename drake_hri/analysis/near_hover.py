@@ -101,7 +101,7 @@ def observer_metrics(logs, *, steps, gusts, duration_s: float, steady_after_s: f
                        estimate_peak_steady_error_N=float(peak_err[:3].max()),
                        estimate_peak_steady_error_Nm=float(peak_err[3:].max()))
     changes = change_times(steps, duration_s)
-    if changes:
+    if changes and np.any(t >= changes[0] + steady_after_s):
         t_step = changes[0]
         jump = truth[t >= t_step + steady_after_s][0] - truth[t < t_step][-1] if np.any(t < t_step) \
             else truth[t >= t_step][0]
