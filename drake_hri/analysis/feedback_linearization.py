@@ -106,12 +106,16 @@ class TrackingAnalysis:
     vehicle: str = "hexarotor"
     final_window_s: float = 1.0
 
-    def _loop(self, run: RunData):
-        if self.vehicle not in run.loops:
+    def validate(self, scenario) -> None:
+        """ValueError naming the setting if ``scenario`` cannot be analysed (checked before it is built)."""
+        if self.vehicle not in scenario.vehicles:
             raise ValueError(f"analysis.vehicle = {self.vehicle!r}: no such vehicle; vehicles: "
-                             f"{sorted(run.loops)}")
+                             f"{sorted(scenario.vehicles)}")
         if not self.final_window_s > 0:
             raise ValueError(f"analysis.final_window_s = {self.final_window_s!r}: must be > 0")
+
+    def _loop(self, run: RunData):
+        self.validate(run.scenario)
         return run.loops[self.vehicle]
 
     def evaluate(self, run: RunData) -> dict:

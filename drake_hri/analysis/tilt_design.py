@@ -65,7 +65,9 @@ class TiltDesignStudy:
     ranking_samples: int = 60
     grid_size: int = 41
 
-    def _check(self) -> None:
+    def validate(self, scenario) -> None:
+        """ValueError naming the setting if one is out of range (checked before the scenario is built; the
+        study reads nothing of ``scenario``)."""
         from drake_hri.station.parts import TILTED_BASES  # here, not at the top: the station imports the analyses
         if self.base not in TILTED_BASES:
             raise ValueError(f"analysis.base = {self.base!r}: must be one of {list(TILTED_BASES)}")
@@ -86,7 +88,7 @@ class TiltDesignStudy:
         cached = getattr(self, "_cache", None)
         if cached is not None and cached[0] is run:
             return cached[1]
-        self._check()
+        self.validate(run.scenario)
         from drake_hri.station.config import TiltedHexarotor
         from drake_hri.station.parts import physical_params
         base = physical_params(TiltedHexarotor(base=self.base))
