@@ -43,7 +43,7 @@ def write_campaign(folder: pathlib.Path, samples: int, duration: float) -> pathl
 
 def _warm():
     """One short run: imports, the scenario catalogue and compiled kernels ready in this process."""
-    scenario_api("ch2_hover_constant_wind", '{"duration_s": 2.5}', run=True)
+    scenario_api("ch2_hover_constant_wind", '{"duration_s": 4.0}', run=True)
 
 
 def timed_campaign(path, out, client):

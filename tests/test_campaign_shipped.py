@@ -28,7 +28,7 @@ def client():
 
 
 def test_ch4_astc_vs_stc_montecarlo(tmp_path, client):
-    short = {"duration_s": 4.0, "transient_s": 1.5}
+    short = {"duration_s": 4.0, "analysis": {"transient_s": 1.5}}
     run = run_campaign("ch4_astc_vs_stc_montecarlo", tmp_path, client=client, samples=3,
                        set_yaml=json.dumps(short), wait_timeout_s=WAIT_S)
     df = run.results
@@ -44,8 +44,9 @@ def test_ch4_astc_vs_stc_montecarlo(tmp_path, client):
     stats = statistics(run.campaign, derived).set_index("metric")
     assert stats.loc["astc_rms_within_25pct_and_3x_less_chattering", "mean"] == pytest.approx(fraction)
     row = df.iloc[1]
-    overrides = dict(short, model_mass_error=row["model_mass_error"],
-                     model_inertia_error=row["model_inertia_error"], noise={"seed": int(row["random_seed"])})
+    errors = {"model_mass_error": row["model_mass_error"], "model_inertia_error": row["model_inertia_error"]}
+    overrides = dict(short, random_seed=int(row["random_seed"]),
+                     vehicles={"astc": {"controller": errors}, "stc": {"controller": errors}})
     direct = scenarios.run("ch4_astc_vs_stc", overrides_yaml=json.dumps(overrides)).metrics
     for k in ("rms_position_error_m_astc", "rms_position_error_m_stc", "chattering_index_astc",
               "chattering_index_stc"):
