@@ -110,6 +110,8 @@ def make_reference(spec: cfg.ReferenceSpec):
         points = np.asarray(spec.points_m, dtype=float)
         if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2:
             raise ValueError(f"reference.points_m = {spec.points_m!r}: needs at least two [x, y, z] waypoints")
+        if spec.euler_order not in ("ZYX", "XYZ"):
+            raise ValueError(f"reference.euler_order = {spec.euler_order!r}: must be 'ZYX' or 'XYZ'")
         rpys = None
         if spec.rpys_rad:
             rpys = cfg.as_array(spec.rpys_rad, points.shape, "reference.rpys_rad")
