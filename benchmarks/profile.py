@@ -1,17 +1,23 @@
 #!/usr/bin/env python3
-"""Where a scenario's wall time goes, per Drake system class.
+"""Where a scenario's time goes, per Drake system class and callback.
 
-    python benchmarks/profile.py SCENARIO [--duration S] [--top N] [--no-warm-up]
+    python benchmarks/profile.py SCENARIO [--duration S] [--top N] [--clock cpu|wall] [--cprofile N]
+                                          [--no-warm-up]
 
-Runs a catalogue scenario (``drake_hri.scenarios.run``) under cProfile and prints, per LeafSystem class of
-drake_hri, its callbacks (periodic updates, output calculations, derivatives): calls, microseconds per
-call and share of the whole run, "own" time: what the callback costs less the input-port ``Eval`` calls it
-makes (those run the upstream systems, which have their own rows; the last column gives the share with
-them). A callback is listed only when no other method of the same class called it (a ``sliding_variables``
-called by ``_update`` is inside ``_update``'s time), so the rows add up. Before profiling, one update of
-every thesis system loads the compiled kernels (a once-per-process cost, printed; ``--no-warm-up``
-profiles it too). cProfile itself slows Python code down (roughly x1.5-2 for this arithmetic-heavy code),
-so read the shares, not the absolute times.
+Runs a catalogue scenario (``drake_hri.scenarios.run``) with every Python callback of every LeafSystem
+timed: periodic and initialization updates, output-port and cache-entry calculations, time derivatives.
+Each callback's time is *exclusive*: a callback that evaluates an input port runs the upstream systems'
+callbacks inside it, and their time is charged to them, not to it. Times are this thread's CPU time
+(robust to other jobs on a shared machine; ``--clock wall`` for elapsed time). The table prints, per
+system class and callback, the calls, the microseconds per call and the share of the run; what no Python
+callback accounts for is Drake's C++ (plant dynamics, integrator, framework) plus the scenario's own
+Python (building the diagram, metrics, figures).
+
+``--cprofile N`` also runs the scenario under cProfile and prints, after the per-system table, the N
+functions of largest internal time (cProfile slows Python code by about x1.5-2, so the table's shares are
+then those of a slower run). Before the run, one update of every thesis system (``bench_systems.py``)
+loads the compiled kernels from numba's disk cache, a once-per-process cost that is printed
+(``--no-warm-up`` leaves it in the run).
 """
 
 from __future__ import annotations
@@ -24,46 +30,91 @@ import sys
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 
 import argparse  # noqa: E402
-import cProfile  # noqa: E402
 import collections  # noqa: E402
-import importlib  # noqa: E402
-import inspect  # noqa: E402
-import pkgutil  # noqa: E402
+import cProfile  # noqa: E402
+import functools  # noqa: E402
 import pstats  # noqa: E402
 import time  # noqa: E402
-import types  # noqa: E402
 
-from pydrake.systems.framework import LeafSystem  # noqa: E402
+from pydrake.systems.framework import LeafSystem, ValueProducer  # noqa: E402
+
+#: (class, callback) -> [calls, exclusive seconds]
+RECORDS = collections.defaultdict(lambda: [0, 0.0])
+_STACK = []  # time spent in nested callbacks, one entry per callback running
+#: The clock of every measurement: this thread's CPU time (robust to other jobs on a shared machine), or
+#: elapsed time with ``--clock wall``.
+CLOCK = [time.thread_time]
 
 
-def _code_objects(code):
-    yield code
-    for const in code.co_consts:
-        if isinstance(const, types.CodeType):
-            yield from _code_objects(const)
+def _timed(cls: str, label: str, function):
+    key = (cls, label)
+
+    @functools.wraps(function)
+    def timed(*args):
+        _STACK.append(0.0)
+        t0 = CLOCK[0]()
+        try:
+            return function(*args)
+        finally:
+            elapsed = CLOCK[0]() - t0
+            inner = _STACK.pop()
+            record = RECORDS[key]
+            record[0] += 1
+            record[1] += elapsed - inner
+            if _STACK:
+                _STACK[-1] += elapsed
+
+    return timed
 
 
-def system_classes():
-    """{(file, first line, function name): class name} for every function (and nested lambda) defined in
-    a LeafSystem subclass of drake_hri."""
-    import drake_hri
-    for module in pkgutil.walk_packages(drake_hri.__path__, "drake_hri."):
-        if module.name.endswith(("cli", "viz")):
-            continue
-        importlib.import_module(module.name)
-    owner = {}
+def instrument():
+    """Wraps the callback handed to every LeafSystem.Declare* that takes one, and every subclass's
+    DoCalcTimeDerivatives, in an exclusive timer."""
+
+    def wrap_declare(method, callback_index, kind):
+        original = getattr(LeafSystem, method)
+
+        def declare(self, *args, **kwargs):
+            args = list(args)
+            label = f"{args[0]} ({kind})" if isinstance(args[0], str) else kind
+            if len(args) > callback_index and callable(args[callback_index]):
+                args[callback_index] = _timed(type(self).__name__, label, args[callback_index])
+            for key in ("calc", "update"):
+                if callable(kwargs.get(key)):
+                    kwargs[key] = _timed(type(self).__name__, label, kwargs[key])
+            return original(self, *args, **kwargs)
+
+        setattr(LeafSystem, method, declare)
+
+    for method, index, kind in (("DeclareVectorOutputPort", 2, "output"), ("DeclareAbstractOutputPort", 2, "output"),
+                                ("DeclarePeriodicDiscreteUpdateEvent", 2, "periodic update"),
+                                ("DeclarePeriodicUnrestrictedUpdateEvent", 2, "periodic update"),
+                                ("DeclarePeriodicPublishEvent", 2, "periodic publish"),
+                                ("DeclareInitializationDiscreteUpdateEvent", 0, "initialization"),
+                                ("DeclareInitializationUnrestrictedUpdateEvent", 0, "initialization"),
+                                ("DeclarePerStepDiscreteUpdateEvent", 0, "per-step update")):
+        wrap_declare(method, index, kind)
+
+    # Cache entries: ValueProducer keeps its calc in C++, so time it where it is built.
+    def timed_producer(*args, **kwargs):
+        calc = kwargs.get("calc")
+        owner = getattr(calc, "__self__", None)
+        if owner is not None:
+            kwargs["calc"] = _timed(type(owner).__name__, f"{calc.__name__} (cache)", calc)
+        return ValueProducer(*args, **kwargs)
+
+    for name, module in list(sys.modules.items()):
+        if name.startswith("drake_hri") and getattr(module, "ValueProducer", None) is ValueProducer:
+            module.ValueProducer = timed_producer
+
+    import drake_hri  # noqa: F401  (the subclasses exist once their modules are imported)
     pending = list(LeafSystem.__subclasses__())
     while pending:
         cls = pending.pop()
         pending.extend(cls.__subclasses__())
-        if not cls.__module__.startswith("drake_hri"):
-            continue
-        for value in vars(cls).values():
-            function = value.fget if isinstance(value, property) else value
-            if inspect.isfunction(function):
-                for code in _code_objects(function.__code__):
-                    owner[(code.co_filename, code.co_firstlineno, code.co_name)] = cls.__name__
-    return owner
+        if "DoCalcTimeDerivatives" in vars(cls):
+            setattr(cls, "DoCalcTimeDerivatives",
+                    _timed(cls.__name__, "time derivatives", vars(cls)["DoCalcTimeDerivatives"]))
 
 
 def warm_up() -> float:
@@ -79,85 +130,63 @@ def warm_up() -> float:
     for _, make in bench.cases():
         system, context = make()
         system.EvalUniquePeriodicDiscreteUpdate(context)
+    RECORDS.clear()
     return time.perf_counter() - t0
-
-
-def profile(name: str, duration_s: float = None):
-    """(pstats.Stats, wall time [s] of the run under the profiler, simulated duration [s] or None)."""
-    from drake_hri import scenarios
-    overrides = f"duration_s: {duration_s}" if duration_s is not None else ""
-    profiler = cProfile.Profile()
-    t0 = time.perf_counter()
-    profiler.enable()
-    scenarios.run(name, overrides_yaml=overrides)
-    profiler.disable()
-    return pstats.Stats(profiler), time.perf_counter() - t0
-
-
-def per_system(stats: pstats.Stats, owner: dict):
-    """Rows (class, callback, calls, own s, cumulative s) of the top-level callbacks of each system class.
-
-    "own" is the cumulative time less the time spent in the input-port ``Eval`` calls the callback made:
-    those compute the upstream systems' outputs, which appear in their own rows."""
-    eval_time = collections.Counter()
-    for key, (_, _, _, _, callers) in stats.stats.items():
-        if key[0] == "~" and key[2].endswith(".Eval>"):
-            for caller, (_, _, _, cumulative) in callers.items():
-                eval_time[caller] += cumulative
-
-    def top_level(key):
-        """The callback of key's class whose time contains key's (key itself when no method of its class
-        called it)."""
-        seen = {key}
-        while True:
-            callers = stats.stats[key][4]
-            inner = [c for c in callers if owner.get(c) == owner[key] and c not in seen]
-            if not inner:
-                return key
-            key = max(inner, key=lambda c: callers[c][3])  # the caller that spent most time in it
-            seen.add(key)
-
-    inputs = collections.Counter()
-    for key in stats.stats:
-        if key in owner:
-            inputs[top_level(key)] += eval_time[key]
-    rows = []
-    for key, (_, calls, _, cumulative, callers) in stats.stats.items():
-        if key in owner and top_level(key) == key:
-            rows.append((owner[key], f"{key[2]} (line {key[1]})", calls, cumulative - inputs[key], cumulative))
-    return rows
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario")
     parser.add_argument("--duration", type=float, default=None, help="override duration_s [s]")
-    parser.add_argument("--top", type=int, default=12, help="classes to print")
+    parser.add_argument("--top", type=int, default=14, help="system classes to print")
+    parser.add_argument("--cprofile", type=int, default=0, metavar="N",
+                        help="run under cProfile and print its N functions of largest internal time")
     parser.add_argument("--no-warm-up", action="store_true",
-                        help="profile the compiled kernels' first load from disk too")
+                        help="leave the compiled kernels' first load from disk in the run")
+    parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                        help="cpu: this thread's CPU time (default); wall: elapsed time")
     args = parser.parse_args(argv)
-    owner = system_classes()
+    CLOCK[0] = time.thread_time if args.clock == "cpu" else time.perf_counter
+    # Import the systems' modules before wrapping: only the Declare* calls of systems built later count.
+    import importlib
+    import pkgutil
+    import drake_hri
+    for module in pkgutil.walk_packages(drake_hri.__path__, "drake_hri."):
+        if not module.name.endswith(("cli", "viz")):
+            importlib.import_module(module.name)
+    instrument()
     if not args.no_warm_up:
         print(f"warm-up (first load of the compiled kernels): {warm_up():.2f} s")
-    stats, wall = profile(args.scenario, args.duration)
-    rows = per_system(stats, owner)
+    from drake_hri import scenarios
+    overrides = f"duration_s: {args.duration}" if args.duration is not None else ""
+    profiler = cProfile.Profile() if args.cprofile else None
+    t0 = CLOCK[0]()
+    if profiler:
+        profiler.enable()
+    scenarios.run(args.scenario, overrides_yaml=overrides)
+    if profiler:
+        profiler.disable()
+    total = CLOCK[0]() - t0
+
     by_class = collections.defaultdict(list)
-    for row in rows:
-        by_class[row[0]].append(row)
-    total = stats.total_tt
-    print(f"{args.scenario} (duration_s {args.duration or 'as configured'}): {wall:.1f} s wall under cProfile, "
-          f"{total:.1f} s profiled")
-    print(f"{'system class / callback':52s} {'calls':>8s} {'us/call':>8s} {'share':>6s} {'with inputs':>11s}")
-    ranked = sorted(by_class.items(), key=lambda item: -sum(r[3] for r in item[1]))
+    for (cls, label), (calls, seconds) in RECORDS.items():
+        by_class[cls].append((label, calls, seconds))
+    print(f"{args.scenario} (duration_s {args.duration or 'as configured'}): {total:.1f} s "
+          + ("CPU" if args.clock == "cpu" else "wall") + (" under cProfile" if profiler else ""))
+    print(f"{'system class / callback':58s} {'calls':>8s} {'us/call':>8s} {'share':>6s}")
+    ranked = sorted(by_class.items(), key=lambda item: -sum(r[2] for r in item[1]))
     for cls, items in ranked[:args.top]:
-        print(f"{cls:52s} {'':8s} {'':8s} {100 * sum(r[3] for r in items) / total:5.1f}%")
-        for _, callback, calls, own, cumulative in sorted(items, key=lambda r: -r[3]):
-            if own / total < 0.002:
-                continue
-            print(f"  {callback:50s} {calls:8d} {1e6 * own / calls:8.1f} {100 * own / total:5.1f}% "
-                  f"{100 * cumulative / total:10.1f}%")
-    covered = sum(r[3] for r in rows)
-    print(f"{'all drake_hri systems (own time)':52s} {'':8s} {'':8s} {100 * covered / total:5.1f}%")
+        print(f"{cls:58s} {'':8s} {'':8s} {100 * sum(r[2] for r in items) / total:5.1f}%")
+        for label, calls, seconds in sorted(items, key=lambda r: -r[2]):
+            if seconds / total >= 0.002:
+                print(f"  {label:56s} {calls:8d} {1e6 * seconds / calls:8.1f} {100 * seconds / total:5.1f}%")
+    covered = sum(seconds for _, seconds in RECORDS.values())
+    print(f"{'all Python system callbacks':58s} {'':8s} {'':8s} {100 * covered / total:5.1f}%")
+    print(f"{'the rest (Drake C++: plant, integrator, framework; scenario)':58s} {'':8s} {'':8s} "
+          f"{100 * (1 - covered / total):5.1f}%")
+    if profiler:
+        print()
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(args.cprofile)
 
 
 if __name__ == "__main__":
