@@ -1,0 +1,180 @@
+"""``drake-hri interact`` headless: presses through the same Meshcat controls a person uses.
+
+The oracles are the loop's own physics: with S = 0 the admittance (3.21) M e'' + D e' = F_a comes to rest
+``(1/D) * integral(F_a)`` away, where F_a is the interaction part of the observer's estimate, a first-order
+response (time constant 1/K_I) to the push while the buttons are pressed: for a push F held T seconds,
+``F (T - (1 - exp(-K_I T)) / K_I)``. With S = 0.5 it is a damped oscillator back to the start.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from drake_hri import interact
+from drake_hri.interact import DIRECTION, FORCE, GUST, POINT, PUSH, RESET, STIFFNESS, TWIST, InteractiveSession, click
+from drake_hri.viz import StartMeshcat
+
+
+@pytest.fixture(scope="module")
+def meshcat():
+    return StartMeshcat()
+
+
+def _session(meshcat, vehicle="quadrotor", **kwargs):
+    meshcat.Delete()
+    meshcat.DeleteAddedControls()
+    return InteractiveSession(vehicle, meshcat=meshcat, realtime_rate=0.0, **kwargs)
+
+
+def _push_at_plus_x(meshcat, force_N=5.0):
+    """A push toward the centre at the ring's +X point (s_1): inward direction 0 deg at 0 deg."""
+    meshcat.SetSliderValue(POINT, 0.0)
+    meshcat.SetSliderValue(FORCE, force_N)
+    meshcat.SetSliderValue(DIRECTION, 0.0)
+
+
+def test_push_moves_along_minus_x_and_stays_with_zero_stiffness(meshcat):
+    s = _session(meshcat, stiffness_Npm=0.0)
+    s.advance(1.0)
+    p0 = s.position()
+    _push_at_plus_x(meshcat)
+    click(meshcat, PUSH)
+    track = []
+    for _ in range(5):
+        s.advance(0.1)
+        track.append(s.position())
+    click(meshcat, PUSH)  # release
+    track = np.array(track)
+    assert np.all(np.diff(track[:, 0]) < 0), "x decreases while the push is held"
+    s.advance(10.0)
+    stopped = s.position()
+    s.advance(5.0)
+    assert np.linalg.norm(s.position() - stopped) < 0.05
+    # Rest displacement of (3.21) with S = 0 (module docstring), K_I = 5/s, D = 1, a 0.5 s push of 5 N.
+    K, D, F, T = 5.0, s.config.admittance.damping_Nspm, 5.0, 0.5
+    expected = F * (T - (1 - math.exp(-K * T)) / K) / D
+    moved = stopped - p0
+    assert moved[0] < 0
+    assert abs(-moved[0] - expected) < 0.15 * expected, (moved, expected)
+    assert abs(moved[1]) < 0.02 * expected
+
+
+def test_push_returns_with_stiffness(meshcat):
+    s = _session(meshcat, stiffness_Npm=0.5)
+    s.advance(1.0)
+    p0 = s.position()
+    _push_at_plus_x(meshcat)
+    click(meshcat, PUSH)
+    s.advance(0.5)
+    click(meshcat, PUSH)
+    assert s.position()[0] < p0[0] - 0.05
+    s.advance(15.0)
+    assert np.linalg.norm(s.position() - p0) < 0.10
+
+
+def _fraction(part, truth):
+    """Mean projection of ``part`` on ``truth`` over the mean of |truth|^2 (1: all of it)."""
+    return float(np.mean(np.sum(part * truth, axis=1)) / np.mean(np.sum(truth * truth, axis=1)))
+
+
+def test_splitter_tells_push_from_gust(meshcat):
+    """A 2 N push (the thesis' sec 3.8.1 size) held 3 s with the gust on: a 5 N push held that long tips the
+    quadrotor over (a horizontal push at a ring point of a pitched vehicle has the moment L sin(theta) F)."""
+    s = _session(meshcat, stiffness_Npm=0.0)
+    s.advance(1.0)
+    _push_at_plus_x(meshcat, force_N=2.0)
+    click(meshcat, PUSH)
+    click(meshcat, GUST)
+    s.advance(3.0)
+    logs = s.logs()
+    window = lambda series: series.values[(series.t >= 2.0) & (series.t <= 4.0)]  # noqa: E731 - after 5 tau
+    push_W = window(logs["human_true"])[:, :3]
+    gust_W = window(logs["gust_true"])[:, :3]
+    yaw = window(logs["x"])[:, 5]
+    int_W = window(logs["wrench_int_W"])[:, :3]
+    dis_H = window(logs["wrench_dis_H"])[:, :3]
+    dis_W = np.column_stack([np.cos(yaw) * dis_H[:, 0] - np.sin(yaw) * dis_H[:, 1],
+                             np.sin(yaw) * dis_H[:, 0] + np.cos(yaw) * dis_H[:, 1], dis_H[:, 2]])
+    assert np.allclose(np.linalg.norm(push_W, axis=1), 2.0, atol=1e-9)
+    assert np.min(np.linalg.norm(gust_W, axis=1)) >= 0.5 - 1e-9
+    assert _fraction(int_W, push_W) >= 0.9
+    assert _fraction(dis_W, gust_W) >= 0.9
+    assert abs(_fraction(int_W, gust_W)) < 0.1 and abs(_fraction(dis_W, push_W)) < 0.1
+
+
+def test_stiffness_slider_rebuilds_with_the_state_kept(meshcat):
+    s = _session(meshcat, stiffness_Npm=0.0)
+    s.advance(1.0)
+    _push_at_plus_x(meshcat)
+    click(meshcat, PUSH)
+    s.advance(0.5)
+    click(meshcat, PUSH)
+    s.advance(8.0)
+    before, t = s.position(), s.context.get_time()
+    meshcat.SetSliderValue(STIFFNESS, 0.5)
+    s.advance(s.chunk_s)
+    assert s.rebuilds == 1 and s.stiffness_Npm == 0.5
+    assert s.context.get_time() == pytest.approx(t + s.chunk_s)
+    assert np.linalg.norm(s.position() - before) < 0.01   # continues from where it was
+    assert float(np.max(s.config.admittance.stiffness)) == 0.5
+    s.advance(15.0)
+    assert np.linalg.norm(s.position()[:2]) < 0.10   # the spring pulls it back to the hover point
+
+
+def test_reset_puts_the_vehicle_back(meshcat):
+    s = _session(meshcat)
+    s.advance(0.5)
+    p0 = s.position()
+    _push_at_plus_x(meshcat, force_N=2.0)
+    click(meshcat, PUSH)
+    s.advance(2.0)
+    assert np.linalg.norm(s.position() - p0) > 0.2
+    click(meshcat, RESET)
+    s.advance(s.chunk_s)
+    assert meshcat.GetButtonClicks(PUSH) == 0   # the hand let go
+    s.advance(1.0)
+    assert np.linalg.norm(s.position() - p0) < 0.01
+
+
+def test_hexarotor_twist_torque(meshcat):
+    s = _session(meshcat, "hexarotor")
+    assert s.fully_actuated
+    _push_at_plus_x(meshcat, force_N=2.0)
+    meshcat.SetSliderValue(TWIST, 1.0)
+    click(meshcat, PUSH)
+    s.advance(0.3)
+    truth = s.logs()["human_true"]
+    held = truth.values[truth.t > 0.1]
+    # [f_W; tau_B]: the force at +x_B along -x_H has no moment about the centre of mass; the twist is tau_z.
+    assert np.allclose(held[:, 5], 1.0, atol=0.02)
+    assert np.allclose(np.linalg.norm(held[:, :3], axis=1), 2.0, atol=1e-9)
+
+
+def test_bad_arguments_name_the_field(meshcat):
+    with pytest.raises(ValueError, match="--vehicle 'tricopter'"):
+        interact.loop_config("tricopter")
+    with pytest.raises(ValueError, match="--stiffness -1"):
+        interact.loop_config("quadrotor", stiffness_Npm=-1.0)
+    with pytest.raises(ValueError, match="needs a ring"):
+        interact.loop_config(scenario="hover")
+    with pytest.raises(ValueError, match="realtime_rate"):
+        InteractiveSession(meshcat=meshcat, realtime_rate=-1.0)
+
+
+@pytest.mark.parametrize("vehicle", ["quadrotor", "hexarotor"])
+def test_pacing_holds_real_time(meshcat, vehicle):
+    """Simulated / wall time within 2 % of 1 over 2 s at real-time pacing (after a warm-up second)."""
+    s = _session(meshcat, vehicle)
+    s.realtime_rate = 1.0
+    s.simulator.set_target_realtime_rate(1.0)
+    s.advance(1.0)
+    t0, w0 = s.context.get_time(), time.perf_counter()
+    s.advance(2.0)
+    rate = (s.context.get_time() - t0) / (time.perf_counter() - w0)
+    assert abs(rate - 1.0) < 0.02, f"{vehicle}: simulated/wall = {rate:.3f}"
+    s.note_pacing(rate)
+    assert not s.behind
