@@ -175,6 +175,15 @@ def test_a_nan_metric_is_an_error_row(monkeypatch):
     assert row["status"] == "error" and "['b']" in row["error"] and row["metrics"]["a"] == 1.0
 
 
+def test_a_run_that_stopped_early_is_an_error_row(monkeypatch):
+    class Partial:  # what scenarios.run returns when a system raised mid-run (the logs up to then kept)
+        metrics, figures, partial, simulated_s = {"a": 1.0}, {}, True, 0.25
+        error = "ValueError: NearHoverController: non-finite state"
+    monkeypatch.setattr(scenarios, "run", lambda *a, **k: Partial())
+    row = run_variant(task({}))
+    assert row["status"] == "error" and "t = 0.25 s" in row["error"] and "non-finite state" in row["error"]
+
+
 def test_a_run_past_its_timeout_is_a_timeout_row():
     t0 = time.perf_counter()
     row = run_variant(task({"duration_s": 1000.0}, timeout_s=1.0))

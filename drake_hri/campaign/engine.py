@@ -37,8 +37,9 @@ STATUS_COLUMNS = ("status", "error", "wall_time_s", "worker")
 STATUSES = ("ok", "error", "timeout")
 
 
-class RunTimeout(Exception):
-    """Raised inside a run that exceeded its campaign's ``timeout_s``."""
+class RunTimeout(BaseException):
+    """Raised inside a run that exceeded its campaign's ``timeout_s`` (a BaseException, like
+    KeyboardInterrupt, so that the library's own ``except Exception`` around a simulation lets it through)."""
 
 
 @contextlib.contextmanager
