@@ -1,7 +1,7 @@
 """drake_hri.wrench_set: the closed-form segment fractions against independent solvers (an LP through
 Drake's MathematicalProgram for the rotor box, dense sampling of the constraints for the thrust-tilt set),
-the hover-tilt bound against Drake's allocation solver, and bad input (the needs against Newton-Euler:
-tests/test_admittance.py)."""
+the hover-tilt bound against Drake's allocation solver, the torque-priority allocation against the same LP,
+and bad input (the needs against Newton-Euler: tests/test_admittance.py)."""
 
 import math
 
