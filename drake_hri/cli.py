@@ -1,11 +1,19 @@
-"""The ``drake-hri`` command: list and run scenarios.
+"""The ``drake-hri`` command: list and run scenarios, run campaigns.
 
     drake-hri list
-    drake-hri run NAME_OR_YAML [--out DIR] [--set YAML] [--no-replay]
+    drake-hri run NAME_OR_YAML [--out DIR] [--set YAML] [--no-replay] [--quiet]
+    drake-hri sweep CAMPAIGN [--out DIR] [--samples N] [--workers W] [--set YAML] ...
 
-``run`` writes DIR/metrics.json, one PNG per figure and DIR/replay.html (a Meshcat recording; the Meshcat
-server it starts listens on localhost). ``--set`` merges YAML text over the scenario's config, e.g.
-``--set "duration_s: 2.0"``.
+``run`` checks everything it was given before it builds anything (the output folder, the YAML, every field
+against the scenario schema), simulates, and writes DIR/metrics.json, scenario.yaml, one PNG per figure and
+DIR/replay.html (a Meshcat recording; the Meshcat server it starts listens on localhost). It prints the
+metrics as JSON on stdout (``null`` for values the run never reached) and its progress on stderr (``--quiet``
+silences it). ``--set`` merges YAML text over the scenario, e.g. ``--set "duration_s: 2.0"``.
+
+Exit codes: 0 done; 1 the run failed (outputs of what was simulated are written, with the error) or a bug
+(a traceback); 2 a mistake in the command line or the scenario, reported as
+``drake-hri: error: <yaml path>: <what is wrong>; <what would be valid>`` before anything is simulated;
+130 interrupted (SIGINT or SIGTERM: the outputs of what was simulated are written, ``"partial": true``).
 """
 
 from __future__ import annotations
@@ -13,44 +21,122 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
+
+#: Exit codes.
+OK, FAILED, USAGE, INTERRUPTED = 0, 1, 2, 130
+
+_REPORT = ("drake-hri: this is a bug in drake-hri, not a mistake in your input. Please report it with the "
+           "command line and the traceback above.")
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="drake-hri", description=__doc__.splitlines()[0])
+class UserError(ValueError):
+    """A mistake in what the user gave; ``main`` prints it on one line and exits 2."""
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="drake-hri", description=__doc__.splitlines()[0],
+                                     epilog=__doc__.split("\n\n", 3)[-1],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios")
     run_p = sub.add_parser("run", help="run a scenario")
     run_p.add_argument("scenario", help="scenario name, file.yaml or file.yaml:name")
     run_p.add_argument("--out", default=None, help="output folder (default: out/<scenario>)")
-    run_p.add_argument("--set", dest="overrides", default="", help="YAML text merged over the config")
+    run_p.add_argument("--set", dest="overrides", default="", help="YAML text merged over the scenario")
     run_p.add_argument("--no-replay", action="store_true", help="do not start Meshcat or write replay.html")
-    args = parser.parse_args(argv)
+    run_p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    from drake_hri.campaign.command import add_sweep_parser
+    add_sweep_parser(sub)
+    return parser
 
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            return _list()
+        if args.command == "sweep":
+            from drake_hri.campaign.command import run_sweep
+            return run_sweep(args)
+        return _run(args)
+    except UserError as e:
+        print(f"drake-hri: error: {e}", file=sys.stderr)
+        return USAGE
+    except KeyboardInterrupt:
+        print("drake-hri: interrupted", file=sys.stderr)
+        return INTERRUPTED
+    except Exception:  # noqa: BLE001 - anything else is a bug: say so
+        traceback.print_exc()
+        print(_REPORT, file=sys.stderr)
+        return FAILED
+
+
+def _list() -> int:
     from drake_hri import scenarios
-    if args.command == "list":
-        for name, entry in sorted(scenarios.catalog().items()):
-            print(f"{name:32s} {entry.description}")
-        return 0
+    try:
+        entries = scenarios.catalog()
+    except ValueError as e:  # a broken file on $DRAKE_HRI_SCENARIO_PATH
+        raise UserError(str(e)) from None
+    for name, entry in sorted(entries.items()):
+        print(f"{name:32s} {entry.description}")
+    return OK
+
+
+def _checked(args):
+    """Everything ``run`` needs, checked before anything is built: (entry, scenario or legacy config, out)."""
+    from drake_hri import scenarios
+    from drake_hri.scenarios.loading import ScenarioError
+    from drake_hri.scenarios.outputs import prepare_out_dir
     try:
         entry = scenarios.find(args.scenario)
-        out = args.out or f"out/{entry.name}"
-        meshcat = None
-        if not args.no_replay:
-            from drake_hri.viz import StartMeshcat
-            meshcat = StartMeshcat()
-        result = scenarios.run(args.scenario, None, meshcat=meshcat, overrides_yaml=args.overrides)
-        path = scenarios.write_outputs(result, out, meshcat=meshcat)
+        if entry.legacy:
+            loaded = scenarios.load_config(entry, args.overrides)
+        else:
+            loaded = scenarios.load(entry, args.overrides)
+        out = prepare_out_dir(args.out or f"out/{entry.name}")
+    except ScenarioError as e:
+        raise UserError(e.cli_message()) from None
     except ValueError as e:
-        print(f"drake-hri: error: {e}", file=sys.stderr)
-        return 2
-    print(json.dumps({k: float(v) for k, v in result.metrics.items()}, indent=2, sort_keys=True))
+        raise UserError(str(e)) from None
+    return entry, loaded, out
+
+
+def _run(args) -> int:
+    from drake_hri import scenarios
+    entry, loaded, out = _checked(args)
+    meshcat = None
+    if not args.no_replay:
+        from drake_hri.viz import StartMeshcat
+        meshcat = StartMeshcat()
+    progress = False if args.quiet else None
+    if entry.legacy:
+        result = scenarios.builders()[entry.raw["builder"]].run(loaded, meshcat)
+        result.name = entry.name
+    else:
+        from drake_hri.station import BuildScenario
+        try:  # the analysis' and the wiring's own checks, before Meshcat draws anything
+            if hasattr(loaded.analysis, "validate"):
+                loaded.analysis.validate(loaded)
+            BuildScenario(loaded)
+        except ValueError as e:
+            raise UserError(f"{e} [scenario '{entry.name}']") from None
+        result = scenarios.run_scenario(loaded, name=entry.name, meshcat=meshcat, progress=progress)
+    path = scenarios.write_outputs(result, out, meshcat=meshcat)
+    from drake_hri.scenarios.outputs import json_metrics, run_status
+    status = run_status(result)
+    print(json.dumps({**json_metrics(result.metrics), **status}, indent=2, sort_keys=True))
     print(f"wrote {path}/metrics.json, {len(result.figures)} figure(s)"
-          + ("" if args.no_replay else ", replay.html"))
-    return 0
+          + ("" if meshcat is None else ", replay.html"), file=sys.stderr)
+    if not status:
+        return OK
+    print(f"drake-hri: {result.name}: {result.error} at t = {result.simulated_s:.3f} s; the outputs hold what "
+          "was simulated", file=sys.stderr)
+    return INTERRUPTED if result.error.startswith("interrupted by ") else FAILED
 
 
 def run_scenario_script(name: str, description: str = "") -> None:
-    """The body of every ``diagrams/<scenario>.py``: ``--out DIR`` (default ``out/<scenario>``), run the
+    """The body of a ``diagrams/<scenario>.py`` script: ``--out DIR`` (default ``out/<scenario>``), run the
     scenario, write metrics.json, figures and replay.html, print the metrics."""
     parser = argparse.ArgumentParser(description=description or f"Runs scenario {name}.",
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -13,6 +13,7 @@ import importlib.resources
 import math
 import os
 import pathlib
+import re
 import typing
 
 import yaml
@@ -20,7 +21,43 @@ from pydrake.common.yaml import yaml_load
 
 from drake_hri.params import load_dataclass
 from drake_hri.station.scenario import Scenario
-from drake_hri.station.schema_check import SchemaError, check, closest
+from drake_hri.station.schema_check import SchemaError, _describe, check, closest
+
+
+class ScenarioError(ValueError):
+    """A scenario that does not fit its schema: ``detail`` is ``"<yaml path>: <what is wrong>; <what would be
+    valid>"``, ``where`` names the scenario (``"scenario 'hover'"``)."""
+
+    def __init__(self, where: str, detail: str):
+        self.where = where
+        self.detail = detail
+        super().__init__(f"{where}: {detail}" if where else detail)
+
+    def cli_message(self) -> str:
+        """The detail first (the YAML path leads), the scenario after it."""
+        return f"{self.detail} [{self.where}]" if self.where else self.detail
+
+
+#: "vehicles.q.observer: MomentumObserverParams.gains_per_s = [1, 2]: ..." (a dataclass' own check, wrapped
+#: with its YAML path by params._from_twin) -> "vehicles.q.observer.gains_per_s = [1, 2]: ...".
+_OWN_CHECK = re.compile(r"^(?P<path>[\w.\[\]'-]+): (?P<cls>[A-Z]\w*)\.(?P<field>[a-z_]\w*)(?P<rest>\W.*)$", re.S)
+
+
+def _field_first(message: str) -> str:
+    match = _OWN_CHECK.match(message)
+    if match is None:
+        return message
+    return f"{match['path']}.{match['field']}{match['rest']}"
+
+
+def yaml_syntax_error(where: str, error: Exception) -> ValueError:
+    """``where:LINE:COLUMN: not valid YAML: <problem>`` from a YAML parser's error (line and column 1-based)."""
+    mark = getattr(error, "problem_mark", None)
+    problem = " ".join(str(p) for p in (getattr(error, "context", None), getattr(error, "problem", None)) if p)
+    if mark is not None:
+        return ValueError(f"{where}:{mark.line + 1}:{mark.column + 1}: not valid YAML: {problem or error}; "
+                          "fix the syntax there")
+    return ValueError(f"{where}: not valid YAML: {error}".replace("\n", " "))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,15 +93,16 @@ def scenario_dirs() -> typing.List[pathlib.Path]:
 
 def _read(path: pathlib.Path):
     if not path.is_file():
-        raise ValueError(f"{path}: no such scenario file")
+        what = "is a folder" if path.is_dir() else "no such scenario file"
+        raise ValueError(f"{path}: {what}; give a .yaml file of scenarios, a scenario name or FILE.yaml:NAME")
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
-        raise ValueError(f"{path}: cannot be read as UTF-8 text ({e})") from None
+        raise ValueError(f"{path}: cannot be read as UTF-8 text ({e}); give a YAML text file") from None
     try:
         data = yaml_load(data=text) if text.strip() else None
-    except Exception as e:  # the YAML parser's own message carries the line and column
-        raise ValueError(f"{path}: not valid YAML: {e}".replace("\n", " ")) from None
+    except Exception as e:  # noqa: BLE001 - every parser error is the file's syntax
+        raise yaml_syntax_error(str(path), e) from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: a scenario file maps scenario names to scenarios; found "
                          f"{type(data).__name__ if data is not None else 'nothing'}")
@@ -160,8 +198,8 @@ def parse_overrides(text: str, *, where: str = "--set"):
         return {}
     try:
         data = yaml_load(data=text)
-    except Exception as e:
-        raise ValueError(f"{where}: not valid YAML: {e}".replace("\n", " ")) from None
+    except Exception as e:  # noqa: BLE001 - every parser error is the text's syntax
+        raise yaml_syntax_error(where, e) from None
     if not isinstance(data, dict):
         raise ValueError(f"{where}: must be a YAML mapping of scenario keys, e.g. \"duration_s: 2.0\"; "
                          f"got {text!r}")
@@ -171,33 +209,63 @@ def parse_overrides(text: str, *, where: str = "--set"):
 def load_raw(raw, *, where: str = "") -> Scenario:
     """A checked :class:`Scenario` from raw YAML data."""
     if not isinstance(raw, dict):
-        raise ValueError(f"{where}: a scenario is a mapping of its keys; got {type(raw).__name__}")
+        raise ScenarioError(where, f"(top level): {type(raw).__name__} found; a scenario is a mapping of its keys "
+                            f"({', '.join(f.name for f in dataclasses.fields(Scenario))})")
     try:
         check(Scenario, raw)
         scenario = load_dataclass(Scenario, data=dump_raw(raw), defaults=Scenario())
     except SchemaError as e:
-        raise ValueError(f"{where}{': ' if where else ''}{e}") from None
+        raise ScenarioError(where, str(e)) from None
     except ValueError as e:
-        raise ValueError(f"{where}{': ' if where else ''}{e}".replace("Scenario from YAML data: ", "")) from None
+        raise ScenarioError(where, _field_first(str(e).replace("Scenario from YAML data: ", ""))) from None
     validate(scenario, where)
     return scenario
 
 
 def validate(scenario: Scenario, where: str = "") -> None:
-    """Scenario-level checks: finite positive durations and periods, vehicles named."""
-    prefix = f"{where}: " if where else ""
-    if not (math.isfinite(scenario.duration_s) and scenario.duration_s > 0):
-        raise ValueError(f"{prefix}duration_s: {scenario.duration_s!r}; must be a finite number of seconds > 0")
-    if not (math.isfinite(scenario.log_period_s) and scenario.log_period_s > 0):
-        raise ValueError(f"{prefix}log_period_s: {scenario.log_period_s!r}; must be a finite period > 0 s")
-    for name, period in scenario.log_periods_s.items():
+    """Scenario-level checks: finite positive durations and periods the simulator's clock can resolve, log
+    sizes that fit in memory, vehicles named."""
+    def fail(detail):
+        raise ScenarioError(where, detail)
+
+    duration, config = scenario.duration_s, scenario.simulator_config
+    if not (math.isfinite(duration) and duration > 0):
+        fail(f"duration_s: {duration!r}; must be a finite number of seconds > 0")
+    from pydrake.systems.analysis import GetIntegrationSchemes
+    schemes = GetIntegrationSchemes()
+    if config.integration_scheme not in schemes:
+        fail(f"simulator_config.integration_scheme: unknown {config.integration_scheme!r}"
+             f"{closest(config.integration_scheme, schemes)}; valid: {', '.join(schemes)}")
+    for field, strict in (("max_step_size", True), ("accuracy", True), ("target_realtime_rate", False)):
+        value = getattr(config, field)
+        if not (math.isfinite(value) and (value > 0 if strict else value >= 0)):
+            fail(f"simulator_config.{field}: {value!r}; must be a finite number {'>' if strict else '>='} 0")
+    if not (math.isfinite(config.start_time) and 0 <= config.start_time < duration):
+        fail(f"simulator_config.start_time: {config.start_time!r}; must be a finite time in [0, duration_s = "
+             f"{duration!r}) s")
+    # Past t = max_step / eps, t + max_step == t in double precision: the simulator's clock would stop.
+    step = config.max_step_size
+    if duration * _EPS >= step:
+        fail(f"duration_s: {duration!r}; must be < max_step_size / 2.2e-16 = {step / _EPS:.3g} s (beyond it the "
+             "simulator's clock cannot advance by one step)")
+    periods = {"log_period_s": scenario.log_period_s,
+               **{f"log_periods_s.{name}": p for name, p in scenario.log_periods_s.items()}}
+    for field, period in periods.items():
         if not (math.isfinite(period) and period > 0):
-            raise ValueError(f"{prefix}log_periods_s.{name}: {period!r}; must be a finite period > 0 s")
+            fail(f"{field}: {period!r}; must be a finite period > 0 s")
+        if duration / period > MAX_LOG_SAMPLES:
+            fail(f"{field}: {period!r} over duration_s {duration!r} logs {duration / period:.3g} samples per "
+                 f"signal; must be >= duration_s / {MAX_LOG_SAMPLES:.0e} = {duration / MAX_LOG_SAMPLES:.3g} s")
     for name in scenario.vehicles:
         if not name or "/" in name:
-            raise ValueError(f"{prefix}vehicles.{name!r}: a vehicle name must be non-empty without '/'")
+            fail(f"vehicles.{name!r}: a vehicle name must be non-empty without '/'")
     if not scenario.vehicles and scenario.analysis is None:
-        raise ValueError(f"{prefix}vehicles: empty and no analysis; a scenario needs one or the other")
+        fail("vehicles: empty and no analysis; a scenario needs one or the other")
+
+
+#: Most samples a log may hold (a 12-column state log of that many samples takes about 1 GB).
+MAX_LOG_SAMPLES = 10_000_000
+_EPS = 2.220446049250313e-16
 
 
 def load(name_or_path, overrides_yaml: str = "", **overrides) -> Scenario:
@@ -206,6 +274,13 @@ def load(name_or_path, overrides_yaml: str = "", **overrides) -> Scenario:
     entry = find(name_or_path) if not isinstance(name_or_path, ScenarioEntry) else name_or_path
     if entry.legacy:
         raise ValueError(f"scenario '{entry.name}' ({entry.path}) uses the retired builder format")
-    raw = merge(entry.raw, parse_overrides(overrides_yaml))
+    try:
+        override = parse_overrides(overrides_yaml)
+    except ValueError as e:
+        raise ScenarioError(f"scenario '{entry.name}'", str(e)) from None
+    if not isinstance(entry.raw, dict):
+        raise ScenarioError(f"scenario '{entry.name}'", f"(top level): {_describe(entry.raw)} found in {entry.path}; "
+                            "a scenario is a mapping of its keys (description, duration_s, vehicles, analysis, ...)")
+    raw = merge(entry.raw, override)
     raw = merge(raw, dict(overrides))
     return load_raw(raw, where=f"scenario '{entry.name}'")

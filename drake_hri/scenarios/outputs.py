@@ -40,11 +40,7 @@ def write_outputs(result, out_dir, *, meshcat=None) -> pathlib.Path:
     scenario.yaml, <figure>.png and (with a meshcat) replay.html into ``out_dir``."""
     import matplotlib.pyplot as plt
     out = prepare_out_dir(out_dir)
-    metrics = json_metrics(result.metrics)
-    if getattr(result, "partial", False):
-        metrics.update(partial=True, simulated_s=result.simulated_s)
-        if result.error:
-            metrics["error"] = result.error
+    metrics = {**json_metrics(result.metrics), **run_status(result)}
     _write_text(out / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     scenario = getattr(result, "scenario", None)
     if scenario is not None:
@@ -55,8 +51,23 @@ def write_outputs(result, out_dir, *, meshcat=None) -> pathlib.Path:
         fig.savefig(out / f"{name}.png", dpi=110, bbox_inches="tight")
         plt.close(fig)
     if meshcat is not None:
-        _write_text(out / "replay.html", meshcat.StaticHtml())
+        if scenario is not None and scenario.vehicles:
+            from drake_hri.replay import replay_html
+            page = replay_html(meshcat, result.logs, list(scenario.vehicles))
+        else:
+            page = meshcat.StaticHtml()
+        _write_text(out / "replay.html", page)
     return out
+
+
+def run_status(result) -> dict:
+    """``{"partial": true, "simulated_s": t, "error": ...}`` for a run that stopped early, else ``{}``."""
+    if not getattr(result, "partial", False):
+        return {}
+    status = {"partial": True, "simulated_s": float(result.simulated_s)}
+    if result.error:
+        status["error"] = result.error
+    return status
 
 
 def _write_text(path: pathlib.Path, text: str) -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import re
 import typing
 
 
@@ -36,11 +37,30 @@ def _join(path: str, key) -> str:
 
 
 def _type_name(tp) -> str:
+    if typing.get_origin(tp) is typing.Union:
+        options = [a for a in typing.get_args(tp) if a is not type(None)]
+        return " or ".join(f"!{a.__name__}" for a in options) + " entries"
     return getattr(tp, "__name__", str(tp))
 
 
+def _not_a_number(data, expected: str) -> str:
+    """The message for a non-number; YAML 1.1 reads ``1e5`` (no '.' in the mantissa) as text: say so."""
+    if isinstance(data, str) and _TEXT_EXPONENT.match(data.strip()):
+        written = _TEXT_EXPONENT.sub(r"\1.0\2", data.strip())
+        return (f"{_describe(data)} is text, not a number (YAML reads an exponent without a '.' in the mantissa "
+                f"as text); write {written}")
+    return f"{_describe(data)} is not {expected}; expected {expected}"
+
+
+_TEXT_EXPONENT = re.compile(r"^([+-]?\d+)([eE][+-]?\d+)$")
+
+
 def _describe(value) -> str:
-    text = repr(value)
+    if isinstance(value, dict) and "_tag" in value:
+        body = {k: v for k, v in value.items() if k != "_tag"}
+        text = f"{value['_tag']} {body}"
+    else:
+        text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -85,7 +105,7 @@ def check(schema, data, path: str = "") -> None:
         return _check_dataclass(schema, data, path)
     if schema is float or schema is typing.Any:
         if isinstance(data, bool) or not isinstance(data, (int, float)):
-            raise SchemaError(path, f"{_describe(data)} is not a number; expected a number")
+            raise SchemaError(path, _not_a_number(data, "a number"))
         if math.isnan(data):
             raise SchemaError(path, "is NaN; expected a number")
         if math.isinf(data) and not path.endswith("t_end_s"):
@@ -93,7 +113,11 @@ def check(schema, data, path: str = "") -> None:
         return
     if schema is int:
         if isinstance(data, bool) or not isinstance(data, int):
-            raise SchemaError(path, f"{_describe(data)} is not an integer; expected an integer")
+            raise SchemaError(path, _not_a_number(data, "an integer") if isinstance(data, str) else
+                              f"{_describe(data)} is not an integer; expected an integer")
+        if not _INT64[0] <= data <= _INT64[1]:
+            raise SchemaError(path, f"{data} does not fit in 64 bits; expected an integer in "
+                              f"[{_INT64[0]}, {_INT64[1]}]")
         return
     if schema is bool:
         if not isinstance(data, bool):
@@ -109,10 +133,16 @@ def check(schema, data, path: str = "") -> None:
         if not isinstance(data, dict):
             raise SchemaError(path, f"{_describe(data)} is not a mapping; expected {_type_name(schema)} fields")
         names = [f.name for f in fields]
-        for key in data:
+        types = {f.name: getattr(f, "type", typing.Any) for f in fields}
+        for key, value in data.items():
             if key not in names:
                 raise SchemaError(_join(path, key), f"unknown key{closest(key, names)}; valid keys: "
                                   f"{', '.join(names)}")
+            check(types[key], value, _join(path, key))
+
+
+#: The range of the integers Drake's YAML reader and the seeds accept.
+_INT64 = (-2 ** 63, 2 ** 63 - 1)
 
 
 def _expected_union(options) -> str:
