@@ -330,6 +330,20 @@ def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones
     assert (out / "summary.html").exists()
 
 
+def test_drake_hri_sweep_runs_and_refuses(tmp_path, external_pair, capsys):
+    from drake_hri.cli import main
+    good = write_campaign(tmp_path, "samples: 2\n")
+    assert main(["sweep", str(good), "--out", str(tmp_path / "out"), "--scheduler", external_pair.address,
+                 "--no-progress", "--set", "{duration_s: 1.6}"]) == 0
+    df = pd.read_parquet(tmp_path / "out" / "results.parquet")
+    assert len(df) == 2 and set(df["status"]) == {"ok"} and (tmp_path / "out" / "summary.html").exists()
+    assert json.loads(df["random_seed"].to_json(orient="values")) == [v.random_seed for v in variants(
+        load_campaign(good), scenarios.load("ch2_hover_constant_wind"))]
+    bad = write_campaign(tmp_path, f"grid: {{{C}observer.gainz: [1]}}\n", name="bad")
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "bad"), "--workers", "1"]) == 2
+    assert "gainz" in capsys.readouterr().err and not (tmp_path / "bad").exists()
+
+
 def test_a_killed_worker_loses_only_its_run_in_flight(tmp_path):
     cluster = ExternalCluster(2, tmp_path)
     try:
