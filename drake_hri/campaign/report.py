@@ -85,7 +85,7 @@ def write_summary(campaign: Campaign, results: pd.DataFrame, out_dir) -> pathlib
             continue
         fig = Figure(figsize=(4.5 * (1 + len(numeric)), 3.6))
         axes = fig.subplots(1, 1 + len(numeric), squeeze=False)
-        groups = sorted(set(labels))
+        groups = [g for g in sorted(set(labels)) if np.isfinite(values[labels == g]).any()]
         data = [values[(labels == g) & np.isfinite(values)] for g in groups]
         axes[0, 0].boxplot(data, showmeans=True)
         axes[0, 0].set_xticks(range(1, len(groups) + 1), [_short(g) for g in groups], rotation=20,
@@ -127,4 +127,5 @@ def write_summary(campaign: Campaign, results: pd.DataFrame, out_dir) -> pathlib
 
 
 def _short(label: str, width: int = 40) -> str:
-    return label if len(label) <= width else label[:width - 3] + "..."
+    """The label's end (where the values are) when it is too long for a tick."""
+    return label if len(label) <= width else "..." + label[-(width - 3):]
