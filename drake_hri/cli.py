@@ -34,7 +34,7 @@ class UserError(ValueError):
     """A mistake in what the user gave; ``main`` prints it on one line and exits 2."""
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(argv) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="drake-hri", description=__doc__.splitlines()[0],
                                      epilog=__doc__.split("\n\n", 3)[-1],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -46,13 +46,18 @@ def _parser() -> argparse.ArgumentParser:
     run_p.add_argument("--set", dest="overrides", default="", help="YAML text merged over the scenario")
     run_p.add_argument("--no-replay", action="store_true", help="do not start Meshcat or write replay.html")
     run_p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    from drake_hri.campaign.command import add_sweep_parser
-    add_sweep_parser(sub)
+    if argv[:1] == ["sweep"]:  # the campaign package imports Dask and pandas (seconds): only when needed
+        from drake_hri.campaign.command import add_sweep_parser
+        add_sweep_parser(sub)
+    else:
+        sub.add_parser("sweep", help="run a campaign (many scenario runs) on Dask; `drake-hri sweep -h` for "
+                       "its options")
     return parser
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = _parser(argv).parse_args(argv)
     try:
         if args.command == "list":
             return _list()

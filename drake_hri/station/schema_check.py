@@ -44,15 +44,18 @@ def _type_name(tp) -> str:
 
 
 def _not_a_number(data, expected: str) -> str:
-    """The message for a non-number; YAML 1.1 reads ``1e5`` (no '.' in the mantissa) as text: say so."""
-    if isinstance(data, str) and _TEXT_EXPONENT.match(data.strip()):
-        written = _TEXT_EXPONENT.sub(r"\1.0\2", data.strip())
-        return (f"{_describe(data)} is text, not a number (YAML reads an exponent without a '.' in the mantissa "
-                f"as text); write {written}")
+    """The message for a non-number. YAML 1.1 reads ``1e5`` and ``1.0e5`` as text (a float needs a '.' in the
+    mantissa and a signed exponent, ``1.0e+5``): say so."""
+    match = _TEXT_EXPONENT.match(data.strip()) if isinstance(data, str) else None
+    if match is not None:
+        mantissa, sign, digits = match.groups()
+        written = f"{mantissa if '.' in mantissa else mantissa + '.0'}e{sign or '+'}{digits}"
+        return (f"{_describe(data)} is text, not a number (YAML 1.1 reads a float only with a '.' in the mantissa "
+                f"and a signed exponent); write {written}")
     return f"{_describe(data)} is not {expected}; expected {expected}"
 
 
-_TEXT_EXPONENT = re.compile(r"^([+-]?\d+)([eE][+-]?\d+)$")
+_TEXT_EXPONENT = re.compile(r"^([+-]?\d+(?:\.\d*)?)[eE]([+-]?)(\d+)$")
 
 
 def _describe(value) -> str:
