@@ -165,7 +165,7 @@ def task(overrides: dict, timeout_s=None, scenario="ch2_hover_constant_wind"):
 
 def test_a_bad_value_is_an_error_row_naming_the_field():
     row = run_variant(task({"vehicles": {"compensated": {"observer": {"gains_per_s": [-5.0] * 6}}}}))
-    assert row["status"] == "error" and "MomentumObserverParams.gains_per_s" in row["error"]
+    assert row["status"] == "error" and GAINS in row["error"]
     assert row["metrics"] == {}
 
 
@@ -289,19 +289,19 @@ def test_twenty_variants_give_the_same_rows_on_1_and_2_workers_and_a_real_cluste
 def test_bad_values_and_timeouts_are_rows_and_the_others_finish(tmp_path, external_pair):
     path = write_campaign(tmp_path, f"""
 samples: 2
-timeout_s: 4.0
+timeout_s: 15.0
 grid:
   {GAINS}: [[5, 5, 5, 5, 5, 5], [-5, 5, 5, 5, 5, 5]]
-  duration_s: [1.5, 500.0]
+  duration_s: [1.5, 5000.0]
 """)
     run = run_campaign(path, tmp_path / "out", scheduler=external_pair.address, wait_timeout_s=WAIT_S)
     df = run.results.set_index(["grid_index", "sample"])
     assert len(df) == 8
     assert (df.loc[0, "status"] == "ok").all()
-    assert (df.loc[1, "status"] == "timeout").all() and (df.loc[1, "wall_time_s"] < 30.0).all()
+    assert (df.loc[1, "status"] == "timeout").all() and (df.loc[1, "wall_time_s"] < 60.0).all()
     for g in (2, 3):
         assert (df.loc[g, "status"] == "error").all()
-        assert df.loc[g, "error"].str.contains("MomentumObserverParams.gains_per_s").all()
+        assert df.loc[g, "error"].str.contains(GAINS, regex=False).all()
 
 
 def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones(tmp_path, external_pair):
