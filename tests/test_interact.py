@@ -178,3 +178,14 @@ def test_pacing_holds_real_time(meshcat, vehicle):
     assert abs(rate - 1.0) < 0.02, f"{vehicle}: simulated/wall = {rate:.3f}"
     s.note_pacing(rate)
     assert not s.behind
+
+
+def test_command_prints_the_url_and_stops_after_its_duration(capsys):
+    import argparse
+    sub = argparse.ArgumentParser(prog="drake-hri").add_subparsers(dest="command")
+    interact.add_interact_parser(sub)
+    args = sub._name_parser_map["interact"].parse_args(["--vehicle", "quadrotor", "--stiffness", "0.5",
+                                                        "--duration", "0.3"])
+    assert interact.run_interact(args) == 0
+    err = capsys.readouterr().err
+    assert "open http://localhost:" in err and "Ctrl-C" in err
