@@ -62,7 +62,7 @@ def test_euler_regular_form_matches_finite_differences():
 
     def T(rpy):
         phi, th = rpy[0], rpy[1]
-        # Euler kinematics written out (the printed f(5,1) of (6.19) has r cos(phi): DESIGN.md).
+        # Euler kinematics written out (the printed f(5,1) of (6.19) has r cos(phi), a misprint: docs/deviations.md).
         return np.array([[1, math.sin(phi) * math.tan(th), math.cos(phi) * math.tan(th)],
                          [0, math.cos(phi), -math.sin(phi)],
                          [0, math.sin(phi) / math.cos(th), math.cos(phi) / math.cos(th)]])

@@ -118,7 +118,7 @@ class FullyActuatedRegularForm:
     The thesis writes b(z) = J = diag(R / m, I^-1) [F; H] on the rotor commands u (6.7), (6.23); here the
     constant allocation [F; H] = Jbar is left to :class:`RotorAllocation`, so b(z) acts on the wrench
     (the same law: u = Jbar^-1 Lambda). Theta' uses the correct second row of T, ``q cos(phi) - r sin(phi)``
-    (the printed f(5,1) of (6.19) has ``r cos(phi)``, DESIGN.md). b is singular only where T is, at
+    (the printed f(5,1) of (6.19) has ``r cos(phi)``, a misprint: docs/deviations.md). b is singular only where T is, at
     |theta| = pi/2 (Assumption 6.2); :meth:`evaluate` refuses pitches within
     ``so3.PITCH_SINGULARITY_MARGIN`` of it with a ValueError.
 
