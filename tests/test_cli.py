@@ -4,6 +4,7 @@ same metrics however the run is watched, and a replay that shows every vehicle."
 
 import base64
 import contextlib
+import fcntl
 import io
 import json
 import os
@@ -11,8 +12,10 @@ import pathlib
 import pty
 import re
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import threading
 import time
 
@@ -261,6 +264,7 @@ def test_terminal_and_pipe_give_identical_metrics(tmp_path):
                            timeout=300)
     assert piped.returncode == 0, piped.stderr
     master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # tqdm draws nothing in 0 columns
     chunks = []
     reader = threading.Thread(target=_drain, args=(master, chunks), daemon=True)
     reader.start()
@@ -285,7 +289,7 @@ def _drain(fd, chunks):
         chunks.append(data)
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_keeps_what_was_simulated(signum, tmp_path):
     """SIGINT (or SIGTERM) 5 s into ``ch5_6dof_square`` (once it simulates): exit 130, metrics over the
     partial logs with ``partial: true`` and ``simulated_s`` > 0, the figures written."""
