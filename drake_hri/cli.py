@@ -35,7 +35,7 @@ class UserError(ValueError):
 
 
 def _parser(argv) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="drake-hri", description=__doc__.splitlines()[0],
+    parser = argparse.ArgumentParser(prog="drake-hri", description="List and run scenarios, run campaigns.",
                                      epilog=__doc__.split("\n\n", 3)[-1],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
