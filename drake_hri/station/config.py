@@ -268,8 +268,68 @@ class FullyActuatedAstc:
     params: FullyActuatedAstcParams = dataclasses.field(default_factory=FullyActuatedAstcParams)
 
 
+@dataclasses.dataclass
+class FullyActuatedStc(FullyActuatedAstc):
+    """The fully actuated standard super-twisting controller: the fully actuated ASTC's surfaces with adaptation
+    off and the fixed gains ``alpha`` (k = 0..5: x, y, z, then the body axes), as :class:`Stc` for chapter 4."""
+
+    alpha: typing.List[float] = _vec(6, 20.0, 20.0, 20.0, 2.0, 2.0, 2.0)
+
+
 ControllerSpec = typing.Union[HoverCommand, NearHover, Geometric, Astc, Stc, FeedbackLinearization,
-                              FullyActuatedAstc]
+                              FullyActuatedAstc, FullyActuatedStc]
+
+#: The rotor allocations a loop may fly (``VehicleLoopConfig.allocation``).
+ALLOCATIONS = ("clip", "torque_priority")
+
+
+# --------------------------------------------------------------------------------------------------
+# Limits of the admittances (beyond the thesis: drake_hri.wrench_set)
+# --------------------------------------------------------------------------------------------------
+@dataclasses.dataclass
+class RotorBoxLimit:
+    """Limit the position admittance so that the reference never needs a wrench outside the flown rotor box
+    (:class:`~drake_hri.wrench_set.RotorWrenchSet`, fully actuated vehicles); it reads the attitude reference
+    the controller follows and the observer's tau_ext_B.
+
+    Args:
+        margin: fraction of each rotor's range kept free for the feedback, in [0, 0.5).
+    """
+
+    margin: float = 0.1
+
+
+@dataclasses.dataclass
+class ThrustTiltLimit:
+    """Limit the position admittance to the thrust range and a tilt bound of an underactuated vehicle
+    (:class:`~drake_hri.wrench_set.ThrustTiltSet`).
+
+    Args:
+        margin: fraction of the rotors' range kept free for the feedback, in [0, 0.5).
+        max_tilt_rad: the tilt bound [rad].
+    """
+
+    margin: float = 0.1
+    max_tilt_rad: float = 0.5
+
+
+AdmittanceLimitSpec = typing.Union[RotorBoxLimit, ThrustTiltLimit]
+
+
+@dataclasses.dataclass
+class HoverTiltLimit:
+    """Bound the orientation admittance's reference roll and pitch (:class:`~drake_hri.admittance.TiltLimit`)
+    at the largest box where hover stays inside the flown rotor box with margin ``hover_margin``
+    (:meth:`~drake_hri.wrench_set.RotorWrenchSet.max_hover_tilt_rad`).
+
+    Args:
+        hover_margin: the margin of that hover set, in [0, 0.5) (larger than the position limit's, so the
+            position keeps room at the tilt bound).
+        brake_accel_radps2: the deceleration with which the reference attitude stops at the bound [rad/s^2].
+    """
+
+    hover_margin: float = 0.1
+    brake_accel_radps2: float = 1.0
 
 
 # --------------------------------------------------------------------------------------------------
@@ -339,8 +399,14 @@ class VehicleLoopConfig:
             (3.20) of chapter 3 (the splitter needs the ring and the observer).
         admittance: the position admittance (3.21), (6.15), driven by the filtered interaction force of the
             splitter, or by the observer's whole F_ext_W without a splitter (chapter 6).
+        admittance_limit: limit the position admittance to what the rotors can produce
+            (:class:`RotorBoxLimit`, :class:`ThrustTiltLimit`), or none (the thesis' admittance).
         orientation_admittance: the orientation admittance (6.16), driven by the observer's tau_ext_B.
+        orientation_tilt_limit: bound its reference roll and pitch (:class:`HoverTiltLimit`), or none.
         controller: the control law.
+        allocation: ``clip`` (:class:`~drake_hri.control.allocation.RotorAllocation`, each rotor clipped to its
+            bounds) or ``torque_priority`` (:class:`~drake_hri.wrench_set.TorquePriorityAllocation`, fully
+            actuated vehicles: a request outside the rotor box gives up force before torque).
         disturbances: wind steps and gusts, human pushes and button presses.
         disturbance_frame_sample_s: the H- and B-frame loads read the attitude from a noise-free sample held
             for this period [s] (keeps the state conversion out of every integrator stage); 0 reads the
@@ -357,8 +423,11 @@ class VehicleLoopConfig:
     splitter: typing.Optional[WrenchSplitterParams] = None
     interaction_filter: typing.Optional[InteractionLowPassParams] = None
     admittance: typing.Optional[AdmittanceParams] = None
+    admittance_limit: typing.Optional[AdmittanceLimitSpec] = None
     orientation_admittance: typing.Optional[OrientationAdmittanceParams] = None
+    orientation_tilt_limit: typing.Optional[HoverTiltLimit] = None
     controller: ControllerSpec = dataclasses.field(default_factory=HoverCommand)
+    allocation: str = "clip"
     disturbances: typing.List[DisturbanceSpec] = dataclasses.field(default_factory=list)
     disturbance_frame_sample_s: float = 0.0
 

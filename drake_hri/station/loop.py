@@ -9,7 +9,11 @@
                                                                            disturbances (steps, gusts, human) ─┘
 
 Every system is named ``<name>/<role>`` and every logged signal ``<name>/<signal>``, so several loops share one
-diagram. The observer is fed the wrench the rotors really produce (after saturation), never the request.
+diagram. The observer is fed the wrench the rotors really produce (after saturation), never the request. The
+allocation clips each rotor (``RotorAllocation``) or, with ``allocation: torque_priority``, gives up force before
+torque (``TorquePriorityAllocation``); ``admittance_limit`` and ``orientation_tilt_limit`` keep the admittances'
+references inside the rotors' wrench set (``drake_hri.wrench_set``): a ``RotorWrenchSet`` limit also reads the
+attitude reference the controller follows and the observer's tau_ext_B.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, MatrixGain
 
-from drake_hri.admittance import Admittance, InteractionLowPass, OrientationAdmittance
+from drake_hri.admittance import Admittance, InteractionLowPass, OrientationAdmittance, TiltLimit
 from drake_hri.control.allocation import RotorAllocation
 from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuatedAstcController
 from drake_hri.control.feedback_linearization import FeedbackLinearizationController
@@ -38,6 +42,7 @@ from drake_hri.station import config as cfg
 from drake_hri.station.parts import make_reference, physical_params, vehicle_params
 from drake_hri.station.model_acceleration import ModelAcceleration
 from drake_hri.trajectories import ReferenceSource
+from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, TorquePriorityAllocation
 
 STATE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw", "xdot", "ydot", "zdot", "p", "q", "r")
 WRENCH_LABELS = ("f_x", "f_y", "f_z", "tau_x", "tau_y", "tau_z")
@@ -149,8 +154,11 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
 
     x_meas, x_est = _add_measurement(w, config, x, vehicle, random_seed)
     allocation = None
+    if config.allocation not in cfg.ALLOCATIONS:
+        raise ValueError(f"allocation = {config.allocation!r}: must be one of {list(cfg.ALLOCATIONS)}")
     if not isinstance(config.controller, cfg.HoverCommand):
-        allocation = w.add("allocation", RotorAllocation(params))
+        allocation = w.add("allocation", TorquePriorityAllocation(params) if config.allocation == "torque_priority"
+                           else RotorAllocation(params))
         w.signals.update(rotor_command=allocation.rotor_command_output,
                          saturation=allocation.saturation_output,
                          produced_wrench_B=allocation.produced_wrench_output)
@@ -158,7 +166,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     observer = _add_observer(w, config, params, x_est, allocation)
     human = _add_disturbances(w, config, vehicle, steps, gusts, pushes, presses, random_seed)
     splitter, F_a = _add_ring_and_splitter(w, config, params, x, x_est, observer, human)
-    position_reference, attitude_reference = _add_admittances(w, config, source, observer, F_a)
+    position_reference, attitude_reference = _add_admittances(w, config, params, source, observer, F_a)
     _add_controller(w, config, params, vehicle, x_meas, observer, splitter, allocation,
                     position_reference, attitude_reference, random_seed)
 
@@ -298,30 +306,60 @@ def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human
     return splitter, (lowpass.F_a_output, lowpass.F_a_derivatives_output)
 
 
-def _add_admittances(w: _Wiring, config, source, observer, F_a):
-    """(position reference port, attitude reference port) the controller follows."""
+def _admittance_limit(spec, params):
+    """The wrench set of ``admittance_limit`` for the flown ``params`` (None without a limit)."""
+    if spec is None:
+        return None
+    if isinstance(spec, cfg.RotorBoxLimit):
+        return RotorWrenchSet(params, spec.margin)
+    return ThrustTiltSet(params, spec.margin, spec.max_tilt_rad)
+
+
+def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
+    """(position reference port, attitude reference port) the controller follows.
+
+    ``force_input`` / ``torque_input`` are what drives each admittance: its limited force or torque when it
+    is limited, else its input (the observer's estimate, or the filtered interaction force)."""
     position = source.GetOutputPort("position_reference")
     attitude = source.GetOutputPort("attitude_reference")
+    admittance = None
+    if config.admittance_limit is not None and config.admittance is None:
+        raise ValueError("admittance_limit: needs an admittance (it limits the position admittance)")
+    if config.orientation_tilt_limit is not None and config.orientation_admittance is None:
+        raise ValueError("orientation_tilt_limit: needs an orientation_admittance (it bounds its roll and pitch)")
     if config.admittance is not None:
         if F_a is None:
             if observer is None:
                 raise ValueError("admittance: needs an observer or a splitter (its input is the interaction force)")
             F_a = (observer.F_ext_W_output, None)   # (6.14): F_a = R_WB F_int_B, the whole estimate
-        admittance = w.add("admittance", Admittance(config.admittance))
+        limit = _admittance_limit(config.admittance_limit, params)
+        if limit is not None and limit.needs_attitude and observer is None:
+            raise ValueError("admittance_limit: !RotorBoxLimit needs an observer (it reads tau_ext_B)")
+        admittance = w.add("admittance", Admittance(config.admittance, limit=limit))
         w.connect(position, admittance.position_reference_input)
         w.connect(F_a[0], admittance.F_a_input)
         if F_a[1] is not None:
             w.connect(F_a[1], admittance.F_a_derivatives_input)
         w.signals["position_deviation"] = admittance.deviation_output
+        w.signals["force_input"] = admittance.F_a_limited_output if limit is not None else F_a[0]
         position = admittance.admittance_reference_output
     if config.orientation_admittance is not None:
         if observer is None:
             raise ValueError("orientation_admittance: needs an observer (its input is tau_ext_B)")
-        orientation = w.add("orientation_admittance", OrientationAdmittance(config.orientation_admittance))
+        tilt = None
+        if config.orientation_tilt_limit is not None:
+            spec = config.orientation_tilt_limit
+            tilt = TiltLimit(RotorWrenchSet(params, spec.hover_margin).max_hover_tilt_rad(), spec.brake_accel_radps2)
+        orientation = w.add("orientation_admittance", OrientationAdmittance(config.orientation_admittance,
+                                                                            tilt_limit=tilt))
         w.connect(attitude, orientation.attitude_reference_input)
         w.connect(observer.tau_ext_B_output, orientation.tau_a_input)
         w.signals["attitude_deviation"] = orientation.deviation_output
+        w.signals["torque_input"] = orientation.tau_a_limited_output if tilt is not None else observer.tau_ext_B_output
         attitude = orientation.admittance_attitude_reference_output
+    if admittance is not None and admittance.limit is not None and admittance.limit.needs_attitude:
+        w.connect(attitude, admittance.attitude_reference_input)   # the attitude the controller follows
+        w.connect(observer.tau_ext_B_output, admittance.tau_a_input)
     w.signals["position_reference"] = position
     w.signals["attitude_reference"] = attitude
     return position, attitude
@@ -360,7 +398,14 @@ def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, split
         controller = w.add("controller", FeedbackLinearizationController(params, c.gains, period_s=c.period_s))
         w.connect(x_meas, controller.x_input)
     else:
-        controller = w.add("controller", FullyActuatedAstcController(params, c.params))
+        astc_params = c.params
+        if isinstance(c, cfg.FullyActuatedStc):
+            if len(c.alpha) != 6:
+                raise ValueError(f"controller.alpha = {c.alpha!r}: needs 6 gains (x, y, z, then the body axes)")
+            st = dataclasses.replace(c.params.super_twisting, adaptive=False,
+                                     alpha_initial=tuple(float(a) for a in c.alpha))
+            astc_params = dataclasses.replace(c.params, super_twisting=st)
+        controller = w.add("controller", FullyActuatedAstcController(params, astc_params))
         w.connect(x_meas, controller.x_measured_input)
         w.signals.update(sigma=controller.sigma_output, alpha=controller.alpha_output)
     w.connect(position_reference, controller.position_reference_input)
@@ -423,7 +468,7 @@ _UNITS = {"x": "SI", "desired_position": "m, s", "desired_attitude": "rad, s", "
           "F_ext_W": "N (W)", "disturbance_true": "N (W), N m (B)", "human_true": "N (W), N m (B)",
           "buttons": "-", "wrench_dis_B": "N, N m (B)", "wrench_dis_H": "N (H), N m (B)",
           "wrench_int_H": "N (H), N m (B)", "wrench_int_W": "N (W), N m (W)", "solver_failures": "-",
-          "F_int_W": "N (W)", "F_a": "N (W)", "position_deviation": "m, m/s",
+          "F_int_W": "N (W)", "F_a": "N (W)", "force_input": "N (W)", "torque_input": "N m (B)", "position_deviation": "m, m/s",
           "attitude_deviation": "rad, rad/s", "wrench_cmd": "N, N m (B)", "rpy_d": "rad",
           "attitude_desired": "rad", "sigma": "-", "alpha": "-", "u_ff": "-"}
 
