@@ -189,3 +189,15 @@ def test_command_prints_the_url_and_stops_after_its_duration(capsys):
     assert interact.run_interact(args) == 0
     err = capsys.readouterr().err
     assert "open http://localhost:" in err and "Ctrl-C" in err
+
+
+def test_falling_behind_is_said_on_screen_and_in_the_terminal(meshcat):
+    import io
+    s = _session(meshcat)
+    s.realtime_rate = 1.0
+    out = io.StringIO()
+    s.note_pacing(0.5, out)
+    assert s.behind and "behind real time (0.50x)" in out.getvalue()
+    assert "behind real time (0.50x)" in meshcat.GetButtonNames()
+    s.note_pacing(0.995, out)
+    assert not s.behind and "behind real time (0.50x)" not in meshcat.GetButtonNames()
