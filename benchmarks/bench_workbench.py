@@ -64,15 +64,18 @@ def first_frame_s(vehicle: str) -> dict:
     session = InteractiveSession(vehicle, meshcat=meshcat, realtime_rate=1.0)
     built = time.perf_counter() - t0
     out = {}
+    url = meshcat.web_url()  # Meshcat belongs to this (the main) thread
 
     def look():
         with sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(tempfile.mkdtemp(), executable_path=CHROMIUM,
                                                            args=FLAGS, headless=True)
+            out["chromium_launched_s"] = time.perf_counter() - t0
             page = browser.new_page()
-            page.goto(meshcat.web_url())
+            page.goto(url)
             canvas = page.locator("canvas").first
             canvas.wait_for(state="visible", timeout=60_000)
+            out["canvas_visible_s"] = time.perf_counter() - t0
             while True:
                 pixels = np.asarray(Image.open(io.BytesIO(canvas.screenshot())).convert("RGB"), dtype=int)
                 if np.mean(np.any(np.abs(pixels - pixels[0, 0]) > 8, axis=2)) > MIN_DRAWN_FRACTION:

@@ -180,11 +180,10 @@ class _Arrow:
         meshcat.SetObject(f"{path}/shaft", Cylinder(radius_m, 1.0), rgba)
         meshcat.SetTransform(f"{path}/shaft", RigidTransform([0.0, 0.0, 0.5]))
 
-    def draw(self, origin, force, t=None) -> None:
+    def draw(self, origin, force) -> None:
         length = self._scale * float(np.linalg.norm(force))
         R = RotationMatrix.MakeFromOneVector(force, 2) if length > 1e-6 else RotationMatrix()
-        self._meshcat.SetTransform(self._path, RigidTransform(R, origin), t) if t is not None else \
-            self._meshcat.SetTransform(self._path, RigidTransform(R, origin))
+        self._meshcat.SetTransform(self._path, RigidTransform(R, origin))
         self._meshcat.SetProperty(self._path, "scale", [1.0, 1.0, max(length, 1e-6)])
 
 
