@@ -201,3 +201,12 @@ def test_falling_behind_is_said_on_screen_and_in_the_terminal(meshcat):
     assert "behind real time (0.50x)" in meshcat.GetButtonNames()
     s.note_pacing(0.995, out)
     assert not s.behind and "behind real time (0.50x)" not in meshcat.GetButtonNames()
+
+
+def test_scenario_option_flies_its_first_vehicle_without_its_script():
+    from drake_hri import scenarios
+    config, _ = interact.loop_config(scenario="ch3_circle_stiffness", stiffness_Npm=0.1)
+    scripted = scenarios.load("ch3_circle_stiffness").vehicles["S0"]
+    assert scripted.disturbances and config.disturbances == []
+    assert config.reference == scripted.reference
+    assert float(np.max(config.admittance.stiffness)) == 0.1
