@@ -547,8 +547,14 @@ def add_interact_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run_interact(args) -> int:
-    """Runs ``drake-hri interact`` (arguments of :func:`add_interact_parser`); exit code."""
+    """Runs ``drake-hri interact`` (arguments of :func:`add_interact_parser`); exit code (2: a bad argument,
+    reported on one line before any server starts)."""
     from drake_hri.viz import StartMeshcat
+    try:
+        loop_config(args.vehicle, scenario=args.scenario, stiffness_Npm=args.stiffness)  # before any server
+    except ValueError as e:
+        print(f"drake-hri: error: {e}", file=sys.stderr)
+        return 2
     meshcat = StartMeshcat(host=args.host, port=args.port)
     session = InteractiveSession(args.vehicle, scenario=args.scenario, stiffness_Npm=args.stiffness,
                                  meshcat=meshcat)

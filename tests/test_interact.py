@@ -210,3 +210,13 @@ def test_scenario_option_flies_its_first_vehicle_without_its_script():
     assert scripted.disturbances and config.disturbances == []
     assert config.reference == scripted.reference
     assert float(np.max(config.admittance.stiffness)) == 0.1
+
+
+def test_command_refuses_a_bad_stiffness_before_starting_a_server(capsys):
+    import argparse
+    sub = argparse.ArgumentParser(prog="drake-hri").add_subparsers(dest="command")
+    interact.add_interact_parser(sub)
+    args = sub._name_parser_map["interact"].parse_args(["--stiffness", "-2"])
+    assert interact.run_interact(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("drake-hri: error: --stiffness -2.0") and "http" not in err
