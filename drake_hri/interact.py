@@ -434,6 +434,14 @@ class InteractiveSession:
         else:
             context.SetTimeStateAndParametersFrom(context_from)
 
+    def set_realtime_rate(self, rate: float) -> None:
+        """Paces the session at ``rate`` (0: as fast as possible) from now on."""
+        if not (math.isfinite(rate) and rate >= 0):
+            raise ValueError(f"realtime_rate = {rate!r}: must be >= 0 (0: as fast as possible)")
+        self.realtime_rate = float(rate)
+        self.simulator.set_target_realtime_rate(self.realtime_rate)
+        self.simulator.ResetStatistics()  # pace from now, not from the Initialize() of a faster past
+
     def position(self) -> np.ndarray:
         """The vehicle's centre of mass p [m, W] now."""
         port = self.loop.multirotor.state_output

@@ -169,9 +169,9 @@ def test_bad_arguments_name_the_field(meshcat):
 def test_pacing_holds_real_time(meshcat, vehicle):
     """Simulated / wall time within 2 % of 1 over 2 s at real-time pacing (after a warm-up second)."""
     s = _session(meshcat, vehicle)
-    s.realtime_rate = 1.0
-    s.simulator.set_target_realtime_rate(1.0)
-    s.advance(1.0)
+    s.advance(1.0)   # as fast as possible
+    s.set_realtime_rate(1.0)
+    s.advance(0.5)
     t0, w0 = s.context.get_time(), time.perf_counter()
     s.advance(2.0)
     rate = (s.context.get_time() - t0) / (time.perf_counter() - w0)
@@ -194,7 +194,7 @@ def test_command_prints_the_url_and_stops_after_its_duration(capsys):
 def test_falling_behind_is_said_on_screen_and_in_the_terminal(meshcat):
     import io
     s = _session(meshcat)
-    s.realtime_rate = 1.0
+    s.set_realtime_rate(1.0)
     out = io.StringIO()
     s.note_pacing(0.5, out)
     assert s.behind and "behind real time (0.50x)" in out.getvalue()
