@@ -131,3 +131,16 @@ def test_meshcat_overlay_draws_buttons_and_force():
     overlay.ForcedPublish(context)
     assert all(meshcat.HasPath(f"/drake/ch3_overlay/body/s{i}") for i in range(1, 9))
     assert meshcat.HasPath("/drake/ch3_overlay/force/shaft")
+
+
+def test_hil_separation_errors_against_the_applied_forces(hil):
+    """The presses carry no force of their own (HIL): the true interaction is 0 and the true disturbance is
+    the wind, so with a button held the split's interaction error is the force it assigns to the human, and
+    (the two parts summing to the observed wind) its disturbance error is the same amount."""
+    m = hil.metrics
+    assert m["hil_none_F_int_error_N"] == 0.0
+    assert m["hil_none_F_dis_error_N"] < 0.01  # the observer has converged to the 2.83 N wind
+    for window in HIL_EXPECTED_INT:
+        F_int = np.linalg.norm(window_mean(m, window, "F_int"))
+        assert m[f"hil_{window}_F_int_error_N"] == pytest.approx(F_int, abs=1e-9)
+        assert m[f"hil_{window}_F_dis_error_N"] == pytest.approx(F_int, abs=0.05)

@@ -12,9 +12,12 @@ The scenarios (``scenarios/ch3.yaml``) fly the table-3.1 quadrotor in the loop o
 Analyses:
 
 * :class:`HilAnalysis` (sec 3.7, Fig. 3.6): a constant force in H from the first wrench step's start; buttons
-  pressed by a timeline independent of the force (``!Press``). Metrics ``hil_<window>_F_int_<axis>_N`` and
-  ``hil_<window>_F_dis_<axis>_N``: mean estimated interaction and disturbance force in H over the last half
-  of each button window (window ``none`` is the time before the first press, after the force starts);
+  pressed by a timeline independent of the force (``!Press``) or by pushes (``!Push``). Metrics
+  ``hil_<window>_F_int_<axis>_N`` and ``hil_<window>_F_dis_<axis>_N``: mean estimated interaction and
+  disturbance force in H over the last half of each window (``none``: after the force starts, before the
+  first press or push; a held press is named by its sensors, ``s4s5``; a push group ``push<k>``);
+  ``hil_<window>_F_int_error_N`` / ``_F_dis_error_N``: the norm of that mean minus the mean applied human
+  force / wind in H (the split's separation errors);
   ``hil_<window>_F_int_B_<axis>_N`` the interaction force in B, ``hil_<window>_max_tilt_rad`` the largest
   tilt of z_B in that half window.
 * :class:`PushAnalysis` (sec 3.8.1, Fig. 3.8): real pushes (continuous, impacts, two points); buttons from
@@ -83,14 +86,27 @@ def _interaction_figure(logs, title: str):
 # --------------------------------------------------------------------------------------------------
 # ch3_hil
 # --------------------------------------------------------------------------------------------------
-def hil_windows(presses: typing.Sequence[ButtonPress], force_start_s: float):
-    """{name: (t0, t1)} of the HIL metric windows: "none" (force on, no button) and one per held press,
-    named by its sensors (s4s5); the short impacts (< 1 s) get none."""
-    held = [p for p in presses if p.t_end_s - p.t_start_s >= 1.0]
-    windows = {"none": (force_start_s, min(p.t_start_s for p in presses) if presses else math.inf)}
-    for p in held:
-        windows["".join(f"s{s}" for s in sorted(p.sensors))] = (p.t_start_s, p.t_end_s)
+def hil_windows(presses: typing.Sequence[ButtonPress], force_start_s: float, pushes=()):
+    """{name: (t0, t1)} of the HIL metric windows: "none" (force on, no button yet) and one per held press,
+    named by its sensors (s4s5), and one per push group, ``push<k>`` in time order; the short impacts
+    (< 1 s) get none."""
+    starts = [p.t_start_s for p in presses] + [p.t_start_s for p in pushes]
+    windows = {"none": (force_start_s, min(starts) if starts else math.inf)}
+    for p in presses:
+        if p.t_end_s - p.t_start_s >= 1.0:
+            windows["".join(f"s{s}" for s in sorted(p.sensors))] = (p.t_start_s, p.t_end_s)
+    for k, ((t0, t1), _) in enumerate(push_groups(pushes)):
+        if t1 - t0 >= 1.0:
+            windows[f"push{k + 1}"] = (t0, t1)
     return windows
+
+
+def _in_H(log, x) -> np.ndarray:
+    """The force rows [:3] of a [f_W; ...] log rotated into H (yaw of the state log at the same samples)."""
+    out = np.empty((len(log.t), 3))
+    for k, (f, yaw) in enumerate(zip(log.values[:, :3], x.values[:, 5])):
+        out[k] = RollPitchYaw(0.0, 0.0, yaw).ToRotationMatrix().inverse().multiply(f)
+    return out
 
 
 def _only_vehicle(run: RunData) -> str:
@@ -111,15 +127,19 @@ class HilAnalysis:
         force_start = min((s_.t_start_s for s_ in steps), default=0.0)
         x = logs["x"]
         log_period = run.scenario.log_period_s
-        for window, (t0, t1) in hil_windows(config.presses(), force_start).items():
+        truth = {"F_int": _in_H(logs["human_true"], x), "F_dis": _in_H(logs["disturbance_true"], x)}
+        for window, (t0, t1) in hil_windows(config.presses(), force_start, config.pushes()).items():
             t1 = min(t1, run.scenario.duration_s)
             if t1 - t0 < 2 * log_period:
                 continue  # window outside the run
             half = 0.5 * (t0 + t1)
+            inside = (x.t >= half) & (x.t <= t1)
             for key, log in (("F_int", logs["wrench_int_H"]), ("F_dis", logs["wrench_dis_H"])):
                 mean = log.window(half, t1).values[:, :3].mean(axis=0)
                 for axis, value in zip(XYZ, mean):
                     metrics[f"hil_{window}_{key}_{axis}_N"] = float(value)
+                metrics[f"hil_{window}_{key}_error_N"] = float(np.linalg.norm(
+                    mean - truth[key][inside].mean(axis=0)))
             # The same interaction force in B (the frame of the sensors), and the tilt that separates B from H.
             states = x.window(half, t1).values
             F_W = logs["wrench_int_W"].window(half, t1).values[:, :3]
