@@ -99,12 +99,24 @@ def _checked(args):
             loaded = scenarios.load_config(entry, args.overrides)
         else:
             loaded = scenarios.load(entry, args.overrides)
+            _check_wiring(loaded, entry.name)
         out = prepare_out_dir(args.out or f"out/{entry.name}")
     except ScenarioError as e:
         raise UserError(e.cli_message()) from None
     except ValueError as e:
         raise UserError(str(e)) from None
     return entry, loaded, out
+
+
+def _check_wiring(scenario, name: str) -> None:
+    """The analysis' and the wiring's own checks (a diagram built and dropped, before Meshcat draws)."""
+    from drake_hri.station import BuildScenario
+    try:
+        if hasattr(scenario.analysis, "validate"):
+            scenario.analysis.validate(scenario)
+        BuildScenario(scenario)
+    except ValueError as e:
+        raise UserError(f"{e} [scenario '{name}']") from None
 
 
 def _run(args) -> int:
@@ -119,13 +131,6 @@ def _run(args) -> int:
         result = scenarios.builders()[entry.raw["builder"]].run(loaded, meshcat)
         result.name = entry.name
     else:
-        from drake_hri.station import BuildScenario
-        try:  # the analysis' and the wiring's own checks, before Meshcat draws anything
-            if hasattr(loaded.analysis, "validate"):
-                loaded.analysis.validate(loaded)
-            BuildScenario(loaded)
-        except ValueError as e:
-            raise UserError(f"{e} [scenario '{entry.name}']") from None
         result = scenarios.run_scenario(loaded, name=entry.name, meshcat=meshcat, progress=progress)
     path = scenarios.write_outputs(result, out, meshcat=meshcat)
     from drake_hri.scenarios.outputs import json_metrics, run_status
@@ -138,17 +143,6 @@ def _run(args) -> int:
     print(f"drake-hri: {result.name}: {result.error} at t = {result.simulated_s:.3f} s; the outputs hold what "
           "was simulated", file=sys.stderr)
     return INTERRUPTED if result.error.startswith("interrupted by ") else FAILED
-
-
-def run_scenario_script(name: str, description: str = "") -> None:
-    """The body of a ``diagrams/<scenario>.py`` script: ``--out DIR`` (default ``out/<scenario>``), run the
-    scenario, write metrics.json, figures and replay.html, print the metrics."""
-    parser = argparse.ArgumentParser(description=description or f"Runs scenario {name}.",
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", default=f"out/{name}", help="output folder (default: %(default)s)")
-    parser.add_argument("--set", dest="overrides", default="", help="YAML text merged over the config")
-    args = parser.parse_args()
-    sys.exit(main(["run", name, "--out", args.out, "--set", args.overrides]))
 
 
 if __name__ == "__main__":

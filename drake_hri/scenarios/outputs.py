@@ -37,7 +37,8 @@ def json_metrics(metrics) -> dict:
 
 def write_outputs(result, out_dir, *, meshcat=None) -> pathlib.Path:
     """Writes metrics.json (with ``partial`` and ``simulated_s`` when the run stopped early, and the error),
-    scenario.yaml, <figure>.png and (with a meshcat) replay.html into ``out_dir``."""
+    scenario.yaml, <figure>.png and (with a meshcat) replay.html into ``out_dir``; the replay labels every
+    vehicle (:func:`drake_hri.replay.replay_html`)."""
     import matplotlib.pyplot as plt
     out = prepare_out_dir(out_dir)
     metrics = {**json_metrics(result.metrics), **run_status(result)}
