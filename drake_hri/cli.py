@@ -1,8 +1,10 @@
-"""The ``drake-hri`` command: list and run scenarios, run campaigns.
+"""The ``drake-hri`` command: list, show and run scenarios, run campaigns, fly one live.
 
     drake-hri list
     drake-hri run NAME_OR_YAML [--out DIR] [--set YAML] [--no-replay] [--quiet]
     drake-hri sweep CAMPAIGN [--out DIR] [--samples N] [--workers W] [--set YAML] ...
+    drake-hri show NAME [--set YAML]
+    drake-hri interact [--vehicle quadrotor|hexarotor] [--stiffness S] [--scenario NAME]
 
 ``run`` checks everything it was given before it builds anything (the output folder, the YAML, every field
 against the scenario schema), simulates, and writes DIR/metrics.json, scenario.yaml, one PNG per figure and
@@ -19,6 +21,7 @@ Exit codes: 0 done; 1 the run failed (outputs of what was simulated are written,
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 import traceback
@@ -46,13 +49,20 @@ def _parser(argv) -> argparse.ArgumentParser:
     run_p.add_argument("--set", dest="overrides", default="", help="YAML text merged over the scenario")
     run_p.add_argument("--no-replay", action="store_true", help="do not start Meshcat or write replay.html")
     run_p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    if argv[:1] == ["sweep"]:  # the campaign package imports Dask and pandas (seconds): only when needed
-        from drake_hri.campaign.command import add_sweep_parser
-        add_sweep_parser(sub)
-    else:
-        sub.add_parser("sweep", help="run a campaign (many scenario runs) on Dask; `drake-hri sweep -h` for "
-                       "its options")
+    for name, (module, _, help_text) in _COMMANDS.items():
+        if argv[:1] == [name]:  # their modules import Dask, pandas, a browser driver (seconds): only when used
+            getattr(importlib.import_module(module), f"add_{name}_parser")(sub)
+        else:
+            sub.add_parser(name, help=f"{help_text}; `drake-hri {name} -h` for its options")
     return parser
+
+
+#: Commands other modules define as ``add_<name>_parser(subparsers)`` and a runner ``(args) -> exit code``.
+_COMMANDS = {
+    "sweep": ("drake_hri.campaign.command", "run_sweep", "run a campaign (many scenario runs) on Dask"),
+    "show": ("drake_hri.report", "run_show", "print a scenario's resolved YAML (every key --set accepts)"),
+    "interact": ("drake_hri.interact", "run_interact", "push the vehicle yourself, live in Meshcat"),
+}
 
 
 def main(argv=None) -> int:
@@ -61,9 +71,9 @@ def main(argv=None) -> int:
     try:
         if args.command == "list":
             return _list()
-        if args.command == "sweep":
-            from drake_hri.campaign.command import run_sweep
-            return run_sweep(args)
+        if args.command in _COMMANDS:
+            module, runner, _ = _COMMANDS[args.command]
+            return getattr(importlib.import_module(module), runner)(args)
         return _run(args)
     except UserError as e:
         print(f"drake-hri: error: {e}", file=sys.stderr)

@@ -357,3 +357,13 @@ def test_replay_shows_every_vehicle_labelled_and_apart(tmp_path):
     for name in ("compensated", "uncompensated"):
         assert f"/drake/{name}/label" in animated
         assert any(p.startswith(f"/drake/{name}/") and p != f"/drake/{name}/label" for p in animated)
+
+
+def test_the_other_commands_are_reachable(tmp_path):
+    """``show`` and ``interact`` (defined by drake_hri.report and drake_hri.interact) through ``main``."""
+    code, out, err, _ = _main(["show", "hover", "--set", "duration_s: 2.5"])
+    assert code == 0 and "duration_s: 2.5" in out, err
+    code, out, err, _ = _main(["show", "hovr"])
+    assert code == 2 and err.startswith("drake-hri: error: unknown scenario 'hovr'")
+    code, out, err, _ = _main(["interact", "--stiffness", "-2"])
+    assert code == 2 and err.startswith("drake-hri: error: --stiffness")
