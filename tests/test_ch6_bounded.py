@@ -20,6 +20,7 @@ import pytest
 from pydrake.math import RollPitchYaw
 
 from drake_hri import scenarios
+from drake_hri.params import MultirotorParams
 from drake_hri.wrench_set import RotorWrenchSet
 
 K = 5.0  # observer gain K_h (1/s)
@@ -37,29 +38,32 @@ def runs():
         return dict(zip(NAMES, pool.map(_metrics, NAMES)))
 
 
-def _config(name):
-    return scenarios.load_config(scenarios.find(name))
+def _loop(name, vehicle="hexarotor"):
+    return scenarios.load(name).vehicles[vehicle]
 
 
 def test_the_bounded_scenarios_are_the_thesis_timelines_with_the_bounds():
     for bounded, thesis in (("ch6_hri_fully_actuated_bounded", "ch6_hri_fully_actuated"),
                             ("ch6_fully_vs_underactuated_bounded", "ch6_fully_vs_underactuated"),
                             ("ch6_hri_fully_actuated_bounded_unlimited", "ch6_hri_fully_actuated")):
-        a, b = _config(bounded), _config(thesis)
-        assert not a.lift_rotor_bounds and b.lift_rotor_bounds
-        for field in ("duration_s", "reference", "interactions", "observer_gain_per_s", "estimator_period_s",
-                      "admittance_mass_kg", "admittance_damping_Nspm", "admittance_inertia_kgm2"):
-            assert getattr(a, field) == getattr(b, field), (bounded, field)
-    assert _config(NAMES[0]).wrench_limit and not _config(NAMES[2]).wrench_limit
+        a, b = scenarios.load(bounded), scenarios.load(thesis)
+        assert a.duration_s == b.duration_s and list(a.vehicles) == list(b.vehicles)
+        for vehicle in b.vehicles:
+            la, lb = a.vehicles[vehicle], b.vehicles[vehicle]
+            assert not la.vehicle.lift_rotor_bounds and lb.vehicle.lift_rotor_bounds
+            for field in ("reference", "disturbances", "observer", "admittance", "orientation_admittance",
+                          "controller", "measurement"):
+                assert getattr(la, field) == getattr(lb, field), (bounded, vehicle, field)
+    assert _loop(NAMES[0]).admittance_limit is not None and _loop(NAMES[2]).admittance_limit is None
 
 
 def test_the_push_onset_exceeds_what_the_rotors_can_resist():
     """Why requests leave the box at each force onset: resisting the whole unestimated push at the hover
     attitude of sec 6.4.1 needs a rotor command below u_min = 0."""
-    cfg = _config(NAMES[0])
-    hexa = cfg.hexarotor()
-    step = cfg.interactions[0]
-    R = RollPitchYaw(cfg.reference.goal_rpy_rad).ToRotationMatrix().matrix()
+    loop = _loop(NAMES[0])
+    hexa = MultirotorParams.preset(loop.vehicle.name)   # its own rotor bounds, as flown here
+    step = loop.wrench_steps()[0]
+    R = RollPitchYaw(loop.reference.rpys_rad[-1]).ToRotationMatrix().matrix()
     need_W = np.array([0.0, 0.0, hexa.weight_N]) - R @ np.asarray(step.force_N)   # f_W = m g e3 - F
     box = RotorWrenchSet(hexa, margin=0.0)
     assert not box.contains(np.concatenate([R.T @ need_W, np.zeros(3)]))

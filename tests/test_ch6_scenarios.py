@@ -1,46 +1,44 @@
 """Chapter-6 scenario regression tests: the claims of sec 6.4.1 and 6.4.2 on the scenarios of ch6.yaml.
 
-``ch6_astc_vs_stc`` flies the ``ch6_hri_fully_actuated`` configuration with the ASTC and then with the
-STC; the tests run it once and read the sec 6.4.1 checks from its ASTC half, after checking that the two
-scenarios load the same configuration (so that half *is* the sec 6.4.1 run). It and
-``ch6_fully_vs_underactuated`` run as ch6.yaml defines them (the full thesis timelines), in two processes
-(the machine has 2 cores). Oracles are computed here from the configuration (the admittance driven by a
-first-order estimate of the applied step, (6.11) with (6.15)/(6.16)), never pasted from a run.
+``ch6_hri_fully_actuated`` and ``ch6_fully_vs_underactuated`` run as ch6.yaml defines them (the full thesis
+timelines), once per session (``catalogue_run``, shared with the golden comparison). ``ch6_astc_vs_stc``
+flies the ``ch6_hri_fully_actuated`` loop with the ASTC and then with the STC; its ASTC half must be that run
+exactly (same loop, same metrics). Oracles are computed here from the configuration (the admittance driven
+by a first-order estimate of the applied step, (6.11) with (6.15)/(6.16)), never pasted from a run.
 """
 
-import concurrent.futures
+import dataclasses
 import math
+import pathlib
 
 import numpy as np
 import pytest
 
 from drake_hri import scenarios
-from drake_hri.scenarios import ch6
+from drake_hri.analysis import interaction
+from drake_hri.geometry import allocation_matrix
+from drake_hri.params import MultirotorParams, save_dataclass
+from drake_hri.station import BuildScenario
+from drake_hri.station import config as cfg
 
 K = 5.0  # observer gain K_h of table 6.1 (1/s)
-
-
-KEPT_LOGS = ("x", "position_deviation", "attitude_reference", "desired_attitude", "position_reference")
-
-
-def _run(name):
-    r = scenarios.run(name)
-    if name == "ch6_astc_vs_stc":  # the ASTC half, unsuffixed (the sec 6.4.1 run), and the comparison
-        astc = {k[:-5]: v for k, v in r.metrics.items() if k.endswith("_astc")}
-        logs = {k[:-5]: v for k, v in r.logs.items() if k.endswith("_astc") and k.split("/")[1][:-5] in KEPT_LOGS}
-        return astc, logs, r.metrics
-    return r.metrics, {k: r.logs[k] for k in r.logs if k.split("/")[1] in KEPT_LOGS}, r.metrics
+CH6_YAML = pathlib.Path(scenarios.find("ch6_hri_fully_actuated").path)
 
 
 @pytest.fixture(scope="module")
-def runs():
-    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
-        vs, cmp = pool.map(_run, ["ch6_astc_vs_stc", "ch6_fully_vs_underactuated"])
-    return {"hri": vs[:2], "cmp": cmp[:2], "astc_vs_stc": vs[2]}
+def hri(catalogue_run):
+    r = catalogue_run("ch6_hri_fully_actuated")
+    return r.metrics, r.logs
 
 
-def _config(name):
-    return scenarios.load_config(scenarios.find(name))
+@pytest.fixture(scope="module")
+def cmp(catalogue_run):
+    r = catalogue_run("ch6_fully_vs_underactuated")
+    return r.metrics, r.logs
+
+
+def _loop(name, vehicle="hexarotor"):
+    return scenarios.load(name).vehicles[vehicle]
 
 
 def admittance_oracle(magnitude, M, D, t_push, t_total, dt=1e-4):
@@ -67,15 +65,15 @@ def _change(values, t, t0, t1):
     return values[np.argmax(t >= t1)] - values[np.argmax(t >= t0)]
 
 
-def test_force_window_moves_position_reference_only(runs):
-    metrics, logs = runs["hri"]
-    cfg = _config("ch6_hri_fully_actuated")
-    step = cfg.interactions[0]
+def test_force_window_moves_position_reference_only(hri):
+    metrics, logs = hri
+    loop = _loop("ch6_hri_fully_actuated")
+    step = loop.wrench_steps()[0]
     t = logs["hexarotor/x"].t
     dev_p = logs["hexarotor/position_deviation"].values[:, :3]
     dev_theta = logs["hexarotor/attitude_reference"].values[:, :3] - logs["hexarotor/desired_attitude"].values[:, :3]
     F = float(np.linalg.norm(step.force_N))
-    e_push, _, _ = admittance_oracle(F, cfg.admittance_mass_kg, cfg.admittance_damping_Nspm,
+    e_push, _, _ = admittance_oracle(F, loop.admittance.mass_kg, loop.admittance.damping_Nspm,
                                      step.t_end_s - step.t_start_s, step.t_end_s - step.t_start_s)
     dp = np.linalg.norm(_change(dev_p, t, step.t_start_s, step.t_end_s))
     # The attitude is constant during this window, so F_W = R F_B is constant and every component of the
@@ -88,46 +86,47 @@ def test_force_window_moves_position_reference_only(runs):
     assert dtheta < 1e-3
 
 
-def test_torque_window_moves_orientation_reference_only(runs):
-    metrics, logs = runs["hri"]
-    cfg = _config("ch6_hri_fully_actuated")
-    force, torque = cfg.interactions[0], cfg.interactions[1]
+def test_torque_window_moves_orientation_reference_only(hri):
+    metrics, logs = hri
+    loop = _loop("ch6_hri_fully_actuated")
+    force, torque = loop.wrench_steps()[0], loop.wrench_steps()[1]
     t = logs["hexarotor/x"].t
     dev_p = logs["hexarotor/position_deviation"].values[:, :3]
     dev_theta = logs["hexarotor/attitude_reference"].values[:, :3] - logs["hexarotor/desired_attitude"].values[:, :3]
     T_push = torque.t_end_s - torque.t_start_s
     dtheta = _change(dev_theta, t, torque.t_start_s, torque.t_end_s)
+    orientation = loop.orientation_admittance
     for k, tau in enumerate(torque.torque_Nm):
-        expected, _, _ = admittance_oracle(tau, cfg.admittance_inertia_kgm2, cfg.admittance_damping_Nmsprad,
-                                           T_push, T_push)
+        expected, _, _ = admittance_oracle(tau, orientation.inertia_kgm2, orientation.damping_Nmsprad, T_push, T_push)
         assert dtheta[k] == pytest.approx(expected, rel=0.02)
     # "the reference position remains unchanged": it only coasts on the velocity the force window left,
     # decaying as exp(-D t / M) -- the oracle's drift from t_off(force) + gap to + T_push, +10 % and 2 mm.
     F = float(np.linalg.norm(force.force_N))
+    M, D = loop.admittance.mass_kg, loop.admittance.damping_Nspm
     gap = torque.t_start_s - force.t_end_s
-    _, _, drift_to_start = admittance_oracle(F, cfg.admittance_mass_kg, cfg.admittance_damping_Nspm,
-                                             force.t_end_s - force.t_start_s, force.t_end_s - force.t_start_s + gap)
-    _, _, drift_to_end = admittance_oracle(F, cfg.admittance_mass_kg, cfg.admittance_damping_Nspm,
-                                           force.t_end_s - force.t_start_s,
+    _, _, drift_to_start = admittance_oracle(F, M, D, force.t_end_s - force.t_start_s,
+                                             force.t_end_s - force.t_start_s + gap)
+    _, _, drift_to_end = admittance_oracle(F, M, D, force.t_end_s - force.t_start_s,
                                            force.t_end_s - force.t_start_s + gap + T_push)
     dp = np.linalg.norm(_change(dev_p, t, torque.t_start_s, torque.t_end_s))
     assert dp < 1.1 * (drift_to_end - drift_to_start) + 2e-3
     assert dp < 0.01 * metrics["force_delta_p_ref_m"]
 
 
-def test_both_window_moves_both_references(runs):
-    metrics, _ = runs["hri"]
+def test_both_window_moves_both_references(hri):
+    metrics, _ = hri
     assert metrics["both_delta_p_ref_m"] > 0.25 * metrics["force_delta_p_ref_m"]
     assert metrics["both_delta_theta_ref_rad"] > 0.5 * metrics["torque_delta_theta_ref_rad"]
 
 
 def test_the_comparison_flies_the_sec_6_4_1_configuration():
-    from drake_hri.params import save_dataclass
-    assert save_dataclass(_config("ch6_astc_vs_stc")) == save_dataclass(_config("ch6_hri_fully_actuated"))
+    a, b = scenarios.load("ch6_astc_vs_stc"), scenarios.load("ch6_hri_fully_actuated")
+    assert save_dataclass(a.vehicles["hexarotor"]) == save_dataclass(b.vehicles["hexarotor"])
+    assert a.duration_s == b.duration_s and a.fast_logs == b.fast_logs and a.log_period_s == b.log_period_s
 
 
-def test_estimate_reaches_95_percent_and_converges_within_1s(runs):
-    metrics, logs = runs["hri"]
+def test_estimate_reaches_95_percent_and_converges_within_1s(hri):
+    metrics, logs = hri
     t = logs["hexarotor/x"].t
     rates = logs["hexarotor/attitude_reference"].values[:, 3:6]
     # (6.11) is a first-order lag of gain K: 95 % at ln(20) / K = 0.60 s after each step, within 0.05 s (the
@@ -137,8 +136,7 @@ def test_estimate_reaches_95_percent_and_converges_within_1s(runs):
         assert metrics[f"{w}_estimate_rel_error_after_1s"] <= 0.01, w
     # In the "both" window the body-fixed force turns with the vehicle (|w| up to w_max), which the estimate
     # follows with a lag of about |w| |F| / K (a few % of each component): 95 % within the thesis' 1 s.
-    cfg = _config("ch6_hri_fully_actuated")
-    both = cfg.interactions[2]
+    both = _loop("ch6_hri_fully_actuated").wrench_steps()[2]
     inside = (t >= both.t_start_s) & (t < both.t_end_s)
     w_max = np.linalg.norm(rates[inside], axis=1).max()
     assert metrics["both_estimate_t95_s"] < 1.0
@@ -148,18 +146,18 @@ def test_estimate_reaches_95_percent_and_converges_within_1s(runs):
     assert metrics["both_estimate_rel_error_after_1s"] < math.exp(-K) + w_max / K + 0.005
 
 
-def test_force_and_torque_channels_are_decoupled(runs):
+def test_force_and_torque_channels_are_decoupled(hri):
     """During the force-only window the reference orientation does not move and the torque fed to the
     orientation admittance stays below 1e-4 N m; during the torque-only window the force fed to the
     position admittance stays below 1e-3 N (both after the observer's 1 s convergence)."""
-    metrics, _ = runs["hri"]
+    metrics, _ = hri
     assert metrics["force_delta_theta_ref_rad"] < 1e-9
     assert metrics["force_window_max_torque_input_Nm"] < 1e-4
     assert metrics["torque_window_max_force_input_N"] < 1e-3
 
 
-def test_tracking_errors_remain_limited(runs):
-    metrics, _ = runs["hri"]
+def test_tracking_errors_remain_limited(hri):
+    metrics, _ = hri
     assert metrics["max_position_error_m"] < 0.01
     assert metrics["max_orientation_error_rad"] < 0.02
     # "the errors remain very limited" (no number printed): below 1 % of the 27 m the force window moves the
@@ -168,10 +166,10 @@ def test_tracking_errors_remain_limited(runs):
     assert metrics["max_orientation_error_rad"] < 0.1 * metrics["torque_delta_theta_ref_rad"]
 
 
-def test_fully_actuated_attitude_stays_still_while_the_quadrotor_tilts(runs):
-    metrics, logs = runs["cmp"]
-    cfg = _config("ch6_fully_vs_underactuated")
-    step = cfg.interactions[0]
+def test_fully_actuated_attitude_stays_still_while_the_quadrotor_tilts(cmp):
+    metrics, logs = cmp
+    loop = _loop("ch6_fully_vs_underactuated", "quadrotor")
+    step = loop.wrench_steps()[0]
     # Both references move the same way under the same force (same admittance, same observer).
     assert metrics["quadrotor_force_delta_p_ref_m"] == pytest.approx(metrics["hexarotor_force_delta_p_ref_m"],
                                                                      rel=0.02)
@@ -188,7 +186,8 @@ def test_fully_actuated_attitude_stays_still_while_the_quadrotor_tilts(runs):
     t = logs["quadrotor/x"].t
     v_a = logs["quadrotor/position_reference"].values[:, 3:6]
     win = (t >= step.t_start_s) & (t <= step.t_end_s + 5.0)
-    m, g, D = 1.0, 9.81, cfg.admittance_damping_Nspm
+    m, g, D = 1.0, 9.81, loop.admittance.damping_Nspm
+    assert MultirotorParams.thesis_table_6_1().mass_kg == m
     expected_roll = math.atan(D * np.abs(v_a[win, 1]).max() / (m * g))
     expected_pitch = math.atan(D * np.abs(v_a[win, 0]).max() / (m * g))
     assert metrics["quadrotor_max_roll_change_rad"] > 0.5 * expected_roll
@@ -196,20 +195,24 @@ def test_fully_actuated_attitude_stays_still_while_the_quadrotor_tilts(runs):
     assert metrics["quadrotor_max_tilt_change_rad"] > 100 * metrics["hexarotor_max_tilt_change_rad"]
 
 
-def test_astc_chatters_at_most_a_third_of_the_stc(runs):
+def test_astc_chatters_at_most_a_third_of_the_stc(catalogue_run, hri):
     """Sec 6.4.1's controller against itself with adaptation off and its gains fixed at the ASTC's peak
-    alpha of the same run (per channel): the STC chatters at least 3x more."""
-    m = runs["astc_vs_stc"]
+    alpha of the same run (per channel): the STC chatters at least 3x more. The ASTC half is the sec 6.4.1
+    run itself: every one of its metrics equals that run's."""
+    m = catalogue_run("ch6_astc_vs_stc").metrics
+    astc = {k[:-len("_astc")]: v for k, v in m.items() if k.endswith("_astc") and not k.startswith("real_time")}
+    assert astc == {k: v for k, v in hri[0].items() if k != "real_time_factor"}
     assert m["chattering_index_astc"] <= m["chattering_index_stc"] / 3.0
     assert all(m[f"stc_alpha_{k}"] >= 0.1 for k in range(6))  # alpha_m of table 6.1
+    assert m["stc_alpha_0"] == pytest.approx(max(catalogue_run("ch6_astc_vs_stc").logs["hexarotor/alpha_fast"]
+                                                 .values[:, 0]), rel=0)
 
 
 def test_chattering_index_of_a_known_signal():
     """TV per second of a force ramp and a torque square wave, normalised by the ranges over the box."""
-    hexa = ch6.Ch6Config(lift_rotor_bounds=False).hexarotor()
-    ranges = ch6.wrench_ranges(hexa, slice(0, 6))
+    hexa = MultirotorParams.thesis_table_6_1()
+    ranges = interaction.wrench_ranges(hexa, slice(0, 6))
     # Each component's range is the sum over rotors of |Jbar_ci| (u_max - u_min) (u_min = 0 here).
-    from drake_hri.geometry import allocation_matrix
     J = allocation_matrix(hexa)
     for c in range(6):
         corners = [J[c] @ np.where(J[c] > 0, hexa.u_max, hexa.u_min), J[c] @ np.where(J[c] > 0, hexa.u_min, hexa.u_max)]
@@ -219,38 +222,79 @@ def test_chattering_index_of_a_known_signal():
     w[:, 2] = 9.81 + 0.5 * ranges[2] * t                         # TV = 0.5 range per s
     w[:, 4] = 0.01 * np.sign(np.sin(2 * np.pi * 5 * t + 0.1))    # 10 switches of 0.02 N m per s
     expected = 0.5 + 10 * 0.02 / ranges[4]
-    assert ch6.chattering_index(t, w, ranges, 0.0, 2.0) == pytest.approx(expected, rel=0.02)
+    assert interaction.chattering_index(t, w, ranges, 0.0, 2.0) == pytest.approx(expected, rel=0.02)
 
 
-def test_window_names_and_config_validation():
-    steps = _config("ch6_hri_fully_actuated").interactions
-    assert ch6.window_names(steps) == ["force", "torque", "both"]
-    cfg = ch6.Ch6Config(observer_gain_per_s=-1.0)
-    with pytest.raises(ValueError, match="observer_gain_per_s"):
-        cfg.validate()
+def test_window_names():
+    steps = _loop("ch6_hri_fully_actuated").wrench_steps()
+    assert interaction.window_names(steps) == ["force", "torque", "both"]
+    assert interaction.window_names(steps[:1] * 2) == ["force", "force_2"]
 
 
-@pytest.mark.parametrize("field, value", [("admittance_mass_kg", 0.0), ("admittance_mass_kg", -1.0),
-                                          ("admittance_inertia_kgm2", 0.0), ("admittance_damping_Nspm", -0.1),
-                                          ("admittance_damping_Nmsprad", -1.0), ("admittance_stiffness_Npm", -1.0),
-                                          ("admittance_stiffness_Nmprad", math.nan)])
-def test_bad_admittance_parameters_name_the_field(field, value):
-    with pytest.raises(ValueError, match=field):
-        ch6.Ch6Config(**{field: value}).validate()
+def _load_edited(tmp_path, old: str, new: str, name="ch6_hri_fully_actuated"):
+    text = CH6_YAML.read_text()
+    assert old in text
+    path = tmp_path / "ch6_edited.yaml"
+    path.write_text(text.replace(old, new, 1))
+    return scenarios.load(f"{path}:{name}")
 
 
-def test_observer_gain_outside_the_observer_range_names_the_field():
+@pytest.mark.parametrize("old, new, field", [
+    ("admittance: {mass_kg: 1.0,", "admittance: {mass_kg: 0.0,", "admittance.mass_kg"),
+    ("admittance: {mass_kg: 1.0,", "admittance: {mass_kg: -1.0,", "admittance.mass_kg"),
+    ("{inertia_kgm2: 1.0,", "{inertia_kgm2: 0.0,", "orientation_admittance.inertia_kgm2"),
+    ("damping_Nspm: 1.0,", "damping_Nspm: -0.1,", "admittance.damping_Nspm"),
+    ("damping_Nmsprad: 1.0,", "damping_Nmsprad: -1.0,", "orientation_admittance.damping_Nmsprad"),
+    ("stiffness_Npm: 0.0,", "stiffness_Npm: -1.0,", "admittance.stiffness_Npm"),
+    ("stiffness_Nmprad: 0.0,", "stiffness_Nmprad: .nan,", "orientation_admittance.stiffness_Nmprad"),
+])
+def test_bad_admittance_parameters_name_the_field(tmp_path, old, new, field):
+    with pytest.raises(ValueError, match=f"vehicles.hexarotor.{field}"):
+        _load_edited(tmp_path, old, new)
+
+
+def test_observer_gain_outside_the_observer_range_names_the_field(tmp_path):
     # K_h T = 5 >= pi: above the Nyquist frequency of the 1 ms estimator.
-    with pytest.raises(ValueError, match=r"observer_gain_per_s = 5000.0 .*K_h T = 5"):
-        ch6.Ch6Config(observer_gain_per_s=5000.0, estimator_period_s=1e-3).validate()
-    with pytest.raises(ValueError, match="allocation"):
-        ch6.Ch6Config(allocation="least_squares").validate()
+    with pytest.raises(ValueError, match=r"vehicles.hexarotor.observer.*gains_per_s"):
+        _load_edited(tmp_path, "gains_per_s: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]", "gains_per_s: [5000.0] ")
+
+
+def test_unknown_allocation_and_misplaced_limits_name_the_field():
+    scenario = scenarios.load("ch6_hri_fully_actuated")
+    loop = scenario.vehicles["hexarotor"]
+    for change, match in (({"allocation": "least_squares"}, r"vehicles.hexarotor.allocation = 'least_squares'.*clip"),
+                          ({"admittance": None, "admittance_limit": cfg.RotorBoxLimit()},
+                           "vehicles.hexarotor.admittance_limit: needs an admittance"),
+                          ({"orientation_admittance": None, "orientation_tilt_limit": cfg.HoverTiltLimit()},
+                           "vehicles.hexarotor.orientation_tilt_limit: needs an orientation_admittance"),
+                          ({"controller": cfg.FullyActuatedStc(alpha=[1.0, 2.0])},
+                           r"vehicles.hexarotor.controller.alpha = \[1.0, 2.0\]: needs 6 gains")):
+        bad = dataclasses.replace(scenario, vehicles={"hexarotor": dataclasses.replace(loop, **change)})
+        with pytest.raises(ValueError, match=match):
+            BuildScenario(bad)
 
 
 def test_fully_actuated_loop_refuses_a_rank_deficient_vehicle():
     """rank(Jbar) < 6 given to the fully actuated controller: the quadrotor (rank 4) in the hexarotor's loop."""
-    from pydrake.systems.framework import DiagramBuilder
-    cfg = ch6.Ch6Config()
+    scenario = scenarios.load("ch6_hri_fully_actuated")
+    quad = dataclasses.replace(scenario.vehicles["hexarotor"], vehicle=cfg.SameDynamicsQuadrotor(),
+                               orientation_admittance=None)
     with pytest.raises(ValueError, match="rank 4"):
-        ch6.add_interaction_loop(DiagramBuilder(), cfg, cfg.quadrotor(), cfg.reference.build(), name="quadrotor",
-                                 fully_actuated=True, steps=[])
+        BuildScenario(dataclasses.replace(scenario, vehicles={"quadrotor": quad}))
+
+
+def test_analyses_refuse_scenarios_they_cannot_read():
+    hri = scenarios.load("ch6_hri_fully_actuated")
+    with pytest.raises(ValueError, match="ComparisonAnalysis needs two or more vehicles; the scenario has 1"):
+        interaction.ComparisonAnalysis().validate(hri)
+    with pytest.raises(ValueError, match="fast_logs = \\['wrench_cmd'\\]: !AstcVsStcAnalysis needs alpha"):
+        interaction.AstcVsStcAnalysis().validate(dataclasses.replace(hri, fast_logs=["wrench_cmd"]))
+    with pytest.raises(ValueError, match="fast_logs = \\[\\]: !InteractionAnalysis needs wrench_cmd"):
+        interaction.InteractionAnalysis().validate(dataclasses.replace(hri, fast_logs=[]))
+    no_steps = dataclasses.replace(hri.vehicles["hexarotor"], disturbances=[])
+    with pytest.raises(ValueError, match="vehicles.hexarotor.disturbances: !InteractionAnalysis needs"):
+        interaction.InteractionAnalysis().validate(dataclasses.replace(hri, vehicles={"hexarotor": no_steps}))
+    stc = dataclasses.replace(hri.vehicles["hexarotor"], controller=cfg.FullyActuatedStc())
+    with pytest.raises(ValueError, match="controller: !AstcVsStcAnalysis needs !FullyActuatedAstc, not "
+                                         "!FullyActuatedStc"):
+        interaction.AstcVsStcAnalysis().validate(dataclasses.replace(hri, vehicles={"hexarotor": stc}))

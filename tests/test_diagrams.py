@@ -21,7 +21,7 @@ SCRIPTS = sorted(p for p in DIAGRAMS.glob("*.py") if not p.name.startswith("_"))
 
 #: Scripts whose catalogue scenario still has the retired builder format (``scenarios.load`` refuses it);
 #: test_pending_scenarios_are_still_unconverted fails as soon as one is converted, so that it joins RUNNABLE.
-PENDING = {"fully_actuated_interaction.py": "ch6_hri_fully_actuated"}
+PENDING = {}
 RUNNABLE = [p for p in SCRIPTS if p.name not in PENDING]
 #: Simulated time of each short run [s]: past the wind step and the observer's settling (2 + 1 s) for chapter 2,
 #: past the ASTC analysis' 6 s transient for chapter 4.

@@ -11,6 +11,7 @@ import typing
 from drake_hri.analysis.astc import AstcAnalysis
 from drake_hri.analysis.feedback_linearization import TrackingAnalysis
 from drake_hri.analysis.hover import HoverDrift
+from drake_hri.analysis.interaction import AstcVsStcAnalysis, ComparisonAnalysis, InteractionAnalysis
 from drake_hri.analysis.near_hover import NearHoverAnalysis
 from drake_hri.analysis.observer import ObserverAnalysis
 from drake_hri.analysis.sensor_ring import CircleStiffnessAnalysis, HilAnalysis, PushAnalysis
@@ -26,4 +27,5 @@ AnalysisSpec = typing.Union[
     AstcAnalysis,
     TrackingAnalysis,
     TiltDesignStudy,
+    InteractionAnalysis, ComparisonAnalysis, AstcVsStcAnalysis,
 ]

@@ -31,7 +31,7 @@ from drake_hri.scenarios.loading import ScenarioEntry, catalog, find, load, scen
 from drake_hri.scenarios.outputs import write_outputs
 
 #: Chapter modules that define ``BUILDERS``.
-_BUILDER_MODULES = ("ch6",)
+_BUILDER_MODULES = ()
 
 
 # --------------------------------------------------------------------------------------------------
