@@ -152,7 +152,7 @@ def _run(args) -> int:
         return OK
     print(f"drake-hri: {result.name}: {result.error} at t = {result.simulated_s:.3f} s; the outputs hold what "
           "was simulated", file=sys.stderr)
-    return INTERRUPTED if result.error.startswith("interrupted by ") else FAILED
+    return INTERRUPTED if result.interrupted else FAILED
 
 
 if __name__ == "__main__":

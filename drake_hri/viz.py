@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import typing
 
-import matplotlib.pyplot as plt
 import numpy as np
 from pydrake.geometry import Cylinder, Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
@@ -53,6 +52,7 @@ def plot_series(ax, t, values, *, labels, ylabel: str, styles=None, colors=AXIS_
 def figure(nrows: int = 1, ncols: int = 1, *, title: str = "", height_per_row: float = 2.4,
            width: float = 9.0, sharex: bool = True):
     """A figure with ``nrows x ncols`` axes, time on the shared x axis labelled on the bottom row."""
+    import matplotlib.pyplot as plt  # here, not at import: the CLI's error paths need no plotting
     fig, axes = plt.subplots(nrows, ncols, figsize=(width, height_per_row * nrows + 0.6),
                              sharex=sharex, squeeze=False)
     if title:

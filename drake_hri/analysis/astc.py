@@ -111,6 +111,11 @@ def evaluate_metrics(logs, *, transient_s: float, duration_s: float, force_steps
     """The metrics of the module docstring from one vehicle's logs (``f_ext``: the applied wrench)."""
     t = logs["x"].t
     mask = (t >= transient_s) & (t <= duration_s)
+    if np.count_nonzero(mask) < 2:  # the run ended before the window (an interrupted run)
+        keys = ["rms_position_error_m", "max_position_error_m", "yaw_rms_error_rad", "chattering_index",
+                "max_tilt_deg", "position_error_hf_rms_m"]
+        keys += [f"alpha_{kind}_{c}" for c in CHANNELS for kind in ("peak", "baseline")]
+        return dict.fromkeys(keys, float("nan"))
     e_p = np.linalg.norm(position_error(logs), axis=1)[mask]
     e_psi = yaw_error(logs)[mask]
     tilt = np.abs(logs["x"].values[mask][:, RPY][:, :2])

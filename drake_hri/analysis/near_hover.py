@@ -88,10 +88,12 @@ def observer_metrics(logs, *, steps, gusts, duration_s: float, steady_after_s: f
     truth = logs["disturbance_true"].values
     metrics = {}
     segments = steady_segments(steps, duration_s, steady_after_s)
-    if not gusts and segments:
+    if not gusts and any(np.any((t >= a) & (t < b)) for a, b in segments):
         mean_err, peak_err = [], []
         for a, b in segments:
             k = (t >= a) & (t < b)
+            if not k.any():
+                continue
             err = estimate[k] - truth[k]
             mean_err.append(np.abs(err.mean(axis=0)))
             peak_err.append(np.abs(err).max(axis=0))

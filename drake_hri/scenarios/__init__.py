@@ -48,6 +48,7 @@ class ScenarioResult:
     meshcat: typing.Any = None
     scenario: typing.Any = None
     partial: bool = False
+    interrupted: bool = False
     simulated_s: float = float("nan")
     error: str = ""
 
@@ -154,16 +155,26 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
     if handles.loops:
         sim = Simulate(scenario, diagram, handles, progress=progress, label=name)
         logs, rtf = sim.logs, sim.real_time_factor
-    data = RunData(scenario=scenario, loops=handles.loops, logs=logs, real_time_factor=rtf)
+    analysed = scenario
+    if sim is not None and sim.partial:  # the analysis sees the run that was simulated, as a shorter scenario
+        analysed = dataclasses.replace(scenario, duration_s=sim.simulated_s)
+    data = RunData(scenario=analysed, loops=handles.loops, logs=logs, real_time_factor=rtf)
     metrics, figures = {}, {}
+    error = sim.error if sim else ""
     if scenario.analysis is not None:
-        metrics = scenario.analysis.evaluate(data)
-        figures = scenario.analysis.figures(data)
+        try:
+            metrics = scenario.analysis.evaluate(data)
+            figures = scenario.analysis.figures(data)
+        except Exception as e:  # a partial run keeps its logs even where the analysis cannot read them
+            if sim is None or not sim.partial:
+                raise
+            error += f"; the analysis failed on the partial logs: {type(e).__name__}: {e}"
     if sim is not None:
         metrics["real_time_factor"] = rtf
     return ScenarioResult(name=name, metrics=metrics, logs=logs, figures=figures, meshcat=meshcat,
                           scenario=scenario, partial=bool(sim and sim.partial),
-                          simulated_s=sim.simulated_s if sim else math.nan, error=sim.error if sim else "")
+                          interrupted=bool(sim and sim.interrupted),
+                          simulated_s=sim.simulated_s if sim else math.nan, error=error)
 
 
 # --------------------------------------------------------------------------------------------------

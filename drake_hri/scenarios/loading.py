@@ -250,6 +250,8 @@ def validate(scenario: Scenario, where: str = "") -> None:
              "simulator's clock cannot advance by one step)")
     periods = {"log_period_s": scenario.log_period_s,
                **{f"log_periods_s.{name}": p for name, p in scenario.log_periods_s.items()}}
+    if scenario.fast_logs:
+        periods["fast_log_period_s"] = scenario.fast_log_period_s
     for field, period in periods.items():
         if not (math.isfinite(period) and period > 0):
             fail(f"{field}: {period!r}; must be a finite period > 0 s")

@@ -111,6 +111,7 @@ class SimulationResult:
         logs: ``<vehicle>/<signal>`` -> :class:`~drake_hri.analysis.TimeSeries`.
         simulated_s: simulated time reached [s]; ``wall_time_s``: how long it took [s].
         partial: True if the run stopped before ``duration_s`` (interrupted or failed).
+        interrupted: True if SIGINT or SIGTERM stopped it.
         error: the failure's message, or "".
     """
 
@@ -119,6 +120,7 @@ class SimulationResult:
     wall_time_s: float
     partial: bool = False
     error: str = ""
+    interrupted: bool = False
 
     @property
     def real_time_factor(self) -> float:
@@ -183,7 +185,8 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
     if stop["signal"] is not None and not error:
         error = f"interrupted by {signal.Signals(stop['signal']).name}"
     return SimulationResult(logs=logs, simulated_s=simulated, wall_time_s=wall,
-                            partial=bool(error or simulated < duration), error=error)
+                            partial=bool(error or simulated < duration), error=error,
+                            interrupted=stop["signal"] is not None)
 
 
 def _install_signal_handlers(stop):
