@@ -14,7 +14,9 @@ The controls (Meshcat's control panel; keys in brackets):
 * ``push force [N]``, ``push direction [deg]``: the force's magnitude and its direction in the horizontal
   plane, measured from the inward normal (0 = towards the vehicle's axis) towards the tangent;
   ``push vertical [N]`` an upward component.
-* ``twist torque [N m]`` (hexarotor only): a torque about z_B applied with the push.
+* ``twist torque [N m]`` (hexarotor only): a torque about z_B applied with the push; ``push height [m]``
+  (hexarotor only) moves the point along z_B off the ring plane, to any point of the body's cylinder of
+  the ring's radius (off the ring, no button closes: the splitter sees a disturbance).
 * ``stiffness S [N/m]``: the admittance stiffness (3.21); a change rebuilds the loop with the state kept.
 * ``Push (hold)`` [Space]: Meshcat buttons report clicks, not holds, so the push is held from one click to
   the next. ``Gust`` [G]: the same for a wind gust at the centre of mass. ``Reset`` [R]: back to the start.
@@ -48,9 +50,9 @@ from drake_hri.plant import P_W, RPY, STATE_SIZE
 VEHICLES = {"quadrotor": ("ch3_push_hover", "quadrotor"), "hexarotor": ("ring_on_hexarotor", "hexarotor")}
 
 # Control names (the labels in Meshcat's control panel).
-POINT, FORCE, DIRECTION, VERTICAL, TWIST, STIFFNESS = ("push point [deg]", "push force [N]",
-                                                      "push direction [deg]", "push vertical [N]",
-                                                      "twist torque [N m]", "stiffness S [N/m]")
+POINT, FORCE, DIRECTION, VERTICAL, TWIST, HEIGHT, STIFFNESS = (
+    "push point [deg]", "push force [N]", "push direction [deg]", "push vertical [N]", "twist torque [N m]",
+    "push height [m]", "stiffness S [N/m]")
 PUSH, GUST, RESET = "Push (hold)", "Gust", "Reset"
 _KEYS = {PUSH: "Space", GUST: "KeyG", RESET: "KeyR"}
 #: Below this simulated/wall ratio over the last second the session says it is behind real time.
@@ -77,10 +79,10 @@ class MeshcatHand(HumanContact):
         - buttons_override
 
     Every ``period_s`` a discrete update reads the controls into the state ``[held, point a [deg],
-    magnitude F [N], direction d [deg], vertical f_z [N], twist tau_z [N m]]``; the outputs follow from the
+    magnitude F [N], direction d [deg], vertical f_z [N], twist tau_z [N m], height h [m]]``; the outputs follow from the
     state only, so a run is a function of the control values at the update times. While held, the force
     ``F (-cos d e_r(a) + sin d e_t(a)) + f_z e_z`` (in H, as :class:`~drake_hri.disturbances.RingPush`) acts
-    at the ring point ``L [cos a, sin a, 0]_B``, with the torque ``tau_z z_B``. Ports as ``HumanContact``
+    at the body point ``[L cos a, L sin a, h]_B`` (on the ring for h = 0), with the torque ``tau_z z_B``. Ports as ``HumanContact``
     (``buttons_override`` is zero: the buttons follow from the ring model).
 
     Args:
@@ -89,7 +91,7 @@ class MeshcatHand(HumanContact):
         ring_radius_m: L [m].
         num_sensors: the ring's buttons.
         period_s: how often the controls are read [s].
-        twist: read the twist-torque slider (the fully actuated vehicle).
+        twist: read the twist-torque and push-height sliders (the fully actuated vehicle).
     """
 
     def __init__(self, body_index, *, meshcat, ring_radius_m: float, num_sensors: int = 8,
@@ -100,7 +102,7 @@ class MeshcatHand(HumanContact):
         self._meshcat = meshcat
         self._radius = float(ring_radius_m)
         self._twist = twist
-        self._command = self.DeclareDiscreteState(6)
+        self._command = self.DeclareDiscreteState(7)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._read_controls)
         self.DeclareInitializationDiscreteUpdateEvent(self._read_controls)
 
@@ -108,17 +110,18 @@ class MeshcatHand(HumanContact):
         m = self._meshcat
         command = [float(_held(m, PUSH)), m.GetSliderValue(POINT), m.GetSliderValue(FORCE),
                    m.GetSliderValue(DIRECTION), m.GetSliderValue(VERTICAL),
-                   m.GetSliderValue(TWIST) if self._twist else 0.0]
+                   m.GetSliderValue(TWIST) if self._twist else 0.0,
+                   m.GetSliderValue(HEIGHT) if self._twist else 0.0]
         discrete_state.get_mutable_vector(self._command).SetFromVector(command)
 
     def push_H(self, command) -> typing.Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(point p_B [m], force f_H [N], torque tau_B [N m]) of a command (the state's layout)."""
-        _, a, F, d, f_z, tau_z = command
+        _, a, F, d, f_z, tau_z, h = command
         a, d = np.deg2rad(a), np.deg2rad(d)
         e_r = np.array([np.cos(a), np.sin(a), 0.0])
         e_t = np.array([-np.sin(a), np.cos(a), 0.0])
         f = F * (-np.cos(d) * e_r + np.sin(d) * e_t) + np.array([0.0, 0.0, f_z])
-        return self._radius * e_r, f, np.array([0.0, 0.0, tau_z])
+        return self._radius * e_r + np.array([0.0, 0.0, h]), f, np.array([0.0, 0.0, tau_z])
 
     def _world_components(self, context):
         command = context.get_discrete_state(self._command).value()
@@ -264,6 +267,7 @@ def add_controls(meshcat, *, stiffness_Npm: float, twist: bool) -> None:
     meshcat.AddSlider(VERTICAL, -5.0, 5.0, 0.5, 0.0)
     if twist:
         meshcat.AddSlider(TWIST, -2.0, 2.0, 0.1, 0.0)
+        meshcat.AddSlider(HEIGHT, -0.2, 0.2, 0.01, 0.0)
     meshcat.AddSlider(STIFFNESS, 0.0, 2.0, 0.05, stiffness_Npm)
     for button, key in _KEYS.items():
         meshcat.AddButton(button, key)

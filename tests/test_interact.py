@@ -220,3 +220,26 @@ def test_command_refuses_a_bad_stiffness_before_starting_a_server(capsys):
     assert interact.run_interact(args) == 2
     err = capsys.readouterr().err
     assert err.startswith("drake-hri: error: --stiffness -2.0") and "http" not in err
+
+
+def test_hexarotor_push_off_the_ring(meshcat):
+    """At p_B = [L, 0, h] the hand's force has the moment p_B x f_B about the centre of mass (what it reports,
+    in B; ~[0, -h F, 0] for the level vehicle), and no button closes (the point is off the ring)."""
+    from pydrake.math import RollPitchYaw
+    from drake_hri.interact import HEIGHT
+    s = _session(meshcat, "hexarotor")
+    _push_at_plus_x(meshcat, force_N=2.0)
+    meshcat.SetSliderValue(HEIGHT, 0.1)
+    click(meshcat, PUSH)
+    s.advance(0.2)
+    logs = s.logs()
+    assert np.array_equal(logs["human_true"].t, logs["x"].t)
+    held = logs["human_true"].values[logs["human_true"].t > 0.05]
+    rpy = logs["x"].values[logs["x"].t > 0.05][:, 3:6]
+    p_B = np.array([s.loop.params.ring_radius_m, 0.0, 0.1])
+    for wrench, angles in zip(held, rpy):
+        R_WB = RollPitchYaw(angles).ToRotationMatrix().matrix()
+        # (the hand reads the attitude from the loop's 1 ms sample, the log the plant's state: 1e-3 apart)
+        np.testing.assert_allclose(wrench[3:], np.cross(p_B, R_WB.T @ wrench[:3]), atol=1e-3)
+    np.testing.assert_allclose(held[:, 4], -0.1 * 2.0, atol=0.02)   # ~ -h F: the vehicle stays nearly level
+    assert np.all(logs["buttons"].values == 0.0)
