@@ -298,3 +298,28 @@ def test_analyses_refuse_scenarios_they_cannot_read():
     with pytest.raises(ValueError, match="controller: !AstcVsStcAnalysis needs !FullyActuatedAstc, not "
                                          "!FullyActuatedStc"):
         interaction.AstcVsStcAnalysis().validate(dataclasses.replace(hri, vehicles={"hexarotor": stc}))
+
+
+def test_limited_admittances_are_wired_as_the_wrench_set_needs():
+    """The signals ``force_input`` / ``torque_input`` are what drives each admittance (the estimate, or the
+    limited force / torque), and the rotor-box limit reads the attitude reference the controller follows and
+    the observer's tau_ext_B."""
+    def port(p):
+        return p.get_system().get_name(), p.get_name()
+
+    for name, limited in (("ch6_hri_fully_actuated", False), ("ch6_hri_fully_actuated_bounded", True)):
+        diagram, handles = BuildScenario(scenarios.load(name))
+        loop = handles.loops["hexarotor"]
+        adm, ori = loop.systems["admittance"], loop.systems["orientation_admittance"]
+        obs, allocation = loop.systems["observer"], loop.systems["allocation"]
+        assert type(allocation).__name__ == ("TorquePriorityAllocation" if limited else "RotorAllocation")
+        assert port(loop.signals["force_input"]) == port(adm.F_a_limited_output if limited else obs.F_ext_W_output)
+        assert port(loop.signals["torque_input"]) == port(ori.tau_a_limited_output if limited
+                                                          else obs.tau_ext_B_output)
+        assert (adm.limit is not None) == limited
+        if limited:
+            sources = {(s.get_name(), s.get_input_port(i).get_name()): (o.get_name(), o.get_output_port(j).get_name())
+                       for (s, i), (o, j) in diagram.connection_map().items()}
+            assert sources[(adm.get_name(), "attitude_reference")] == port(ori.admittance_attitude_reference_output)
+            assert sources[(adm.get_name(), "tau_a")] == port(obs.tau_ext_B_output)
+            assert adm.limit.margin == loop.config.admittance_limit.margin
