@@ -99,17 +99,14 @@ def _list() -> int:
 
 
 def _checked(args):
-    """Everything ``run`` needs, checked before anything is built: (entry, scenario or legacy config, out)."""
+    """Everything ``run`` needs, checked before anything is built: (entry, scenario, out)."""
     from drake_hri import scenarios
     from drake_hri.scenarios.loading import ScenarioError
     from drake_hri.scenarios.outputs import prepare_out_dir
     try:
         entry = scenarios.find(args.scenario)
-        if entry.legacy:
-            loaded = scenarios.load_config(entry, args.overrides)
-        else:
-            loaded = scenarios.load(entry, args.overrides)
-            _check_wiring(loaded, entry.name)
+        loaded = scenarios.load(entry, args.overrides)
+        _check_wiring(loaded, entry.name)
         out = prepare_out_dir(args.out or f"out/{entry.name}")
     except ScenarioError as e:
         raise UserError(e.cli_message()) from None
@@ -137,11 +134,7 @@ def _run(args) -> int:
         from drake_hri.viz import StartMeshcat
         meshcat = StartMeshcat()
     progress = False if args.quiet else None
-    if entry.legacy:
-        result = scenarios.builders()[entry.raw["builder"]].run(loaded, meshcat)
-        result.name = entry.name
-    else:
-        result = scenarios.run_scenario(loaded, name=entry.name, meshcat=meshcat, progress=progress)
+    result = scenarios.run_scenario(loaded, name=entry.name, meshcat=meshcat, progress=progress)
     path = scenarios.write_outputs(result, out, meshcat=meshcat)
     from drake_hri.scenarios.outputs import json_metrics, run_status
     status = run_status(result)

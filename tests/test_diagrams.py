@@ -19,10 +19,6 @@ from drake_hri import scenarios
 DIAGRAMS = pathlib.Path(__file__).resolve().parents[1] / "diagrams"
 SCRIPTS = sorted(p for p in DIAGRAMS.glob("*.py") if not p.name.startswith("_"))
 
-#: Scripts whose catalogue scenario still has the retired builder format (``scenarios.load`` refuses it);
-#: test_pending_scenarios_are_still_unconverted fails as soon as one is converted, so that it joins RUNNABLE.
-PENDING = {}
-RUNNABLE = [p for p in SCRIPTS if p.name not in PENDING]
 #: Simulated time of each short run [s]: past the wind step and the observer's settling (2 + 1 s) for chapter 2,
 #: past the ASTC analysis' 6 s transient for chapter 4.
 DURATION_S = {"astc": 7.0}
@@ -39,12 +35,6 @@ def test_script_is_an_executable_with_a_shebang(script):
     assert script.read_text(encoding="utf-8").splitlines()[0] == "#!/usr/bin/env python3"
     mode = stat.S_IMODE(script.stat().st_mode)
     assert mode == 0o755, f"{script.name}: mode {mode:o}, expected 755"
-
-
-def test_pending_scenarios_are_still_unconverted():
-    for script, name in PENDING.items():
-        assert scenarios.find(name).legacy, (f"{name} is converted: delete '{script}' from PENDING in "
-                                             f"{pathlib.Path(__file__).name} so that the script is run")
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +55,7 @@ def runs(tmp_path_factory):
     return get
 
 
-@pytest.mark.parametrize("script", RUNNABLE, ids=[p.stem for p in RUNNABLE])
+@pytest.mark.parametrize("script", SCRIPTS, ids=[p.stem for p in SCRIPTS])
 def test_script_runs_and_writes_its_picture_and_metrics(script, runs):
     proc, out = runs(script)
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -43,9 +43,7 @@ def test_outputs_are_written(hover_run):
 def test_every_catalogue_scenario_loads_and_builds():
     entries = scenarios.catalog()
     assert "hover" in entries
-    for name, entry in entries.items():
-        if entry.legacy:
-            continue
+    for name in entries:
         scenario = scenarios.load(name)
         assert isinstance(scenario, Scenario) and scenario.description, name
         diagram, handles = BuildScenario(scenario)

@@ -69,10 +69,6 @@ class ScenarioEntry:
     raw: typing.Any
 
     @property
-    def legacy(self) -> bool:
-        return isinstance(self.raw, dict) and "builder" in self.raw
-
-    @property
     def description(self) -> str:
         return str(self.raw.get("description", "")) if isinstance(self.raw, dict) else ""
 
@@ -274,8 +270,6 @@ def load(name_or_path, overrides_yaml: str = "", **overrides) -> Scenario:
     """The typed, checked :class:`Scenario` of a catalogue entry with YAML overrides merged over it
     (``overrides_yaml="{duration_s: 2.0, random_seed: 7}"``; keyword arguments are top-level keys)."""
     entry = find(name_or_path) if not isinstance(name_or_path, ScenarioEntry) else name_or_path
-    if entry.legacy:
-        raise ValueError(f"scenario '{entry.name}' ({entry.path}) uses the retired builder format")
     try:
         override = parse_overrides(overrides_yaml)
     except ValueError as e:
