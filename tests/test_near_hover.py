@@ -14,7 +14,7 @@ from drake_hri.control.near_hover import NearHoverController, NearHoverGains
 from drake_hri.disturbances import ExternalWrenchSchedule, WrenchStep
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor
-from drake_hri.scenarios import default_simulator_config
+from drake_hri.station.scenario import default_simulator_config
 from drake_hri.sensors import StateMeasurement
 from drake_hri.trajectories import HoverReference, ReferenceSource
 

@@ -20,7 +20,7 @@ from drake_hri.geometry import allocation_matrix
 from drake_hri.observers import MomentumObserver, MomentumObserverParams
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor
-from drake_hri.scenarios import default_simulator_config
+from drake_hri.station.scenario import default_simulator_config
 from drake_hri.sensors import StateMeasurement
 
 QUAD = MultirotorParams.thesis_table_2_1()

@@ -36,9 +36,9 @@ from drake_hri.station.config import VehicleLoopConfig
 from drake_hri.station.loop import AddVehicleLoop, VehicleLoop
 
 
-def default_simulator_config() -> SimulatorConfig:
-    """RK3 with error control, steps of at most 1 ms, as fast as the hardware allows."""
-    return SimulatorConfig(integration_scheme="runge_kutta3", max_step_size=1e-3, accuracy=1e-8,
+def default_simulator_config(max_step_s: float = 1e-3, accuracy: float = 1e-8) -> SimulatorConfig:
+    """RK3 with error control, steps of at most ``max_step_s``, as fast as the hardware allows."""
+    return SimulatorConfig(integration_scheme="runge_kutta3", max_step_size=max_step_s, accuracy=accuracy,
                            use_error_control=True, target_realtime_rate=0.0, publish_every_time_step=False)
 
 
