@@ -143,14 +143,13 @@ BAD_INPUTS = [
 
 @pytest.fixture
 def no_simulation(monkeypatch):
-    """Any Simulator made is a failed test (the command ends with a traceback, exit 1)."""
-    import drake_hri.scenarios as scenarios
+    """Any Simulator made is a failed test (the command ends with a traceback, exit 1); the station's
+    Simulate is the only place the library makes one."""
     import drake_hri.station.scenario as station
 
     def refuse(*args, **kwargs):
         raise AssertionError("a Simulator was made for a bad input")
     monkeypatch.setattr(station, "Simulator", refuse)
-    monkeypatch.setattr(scenarios, "Simulator", refuse)
 
 
 def _main(argv):
