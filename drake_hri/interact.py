@@ -488,6 +488,7 @@ class InteractiveSession:
         """Advances until ``duration_s`` (or Ctrl-C), saying on ``out`` (and in the control panel) when the
         simulation falls behind real time by more than 2 % over ``report_every_s``."""
         start = self.context.get_time()
+        self.simulator.ResetStatistics()  # pace from now (building took wall time the clock must not count)
         try:
             while self.context.get_time() - start < duration_s:
                 t0, w0 = self.context.get_time(), time.perf_counter()
