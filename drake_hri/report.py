@@ -120,12 +120,8 @@ iframe {{ width: 100%; height: 600px; border: 1px solid #ccc; }}
 
 
 def about(result) -> typing.Tuple[str, str]:
-    """(description, thesis section) of a run: its scenario's, or its catalogue entry's (a builder's run)."""
-    if result.scenario is not None:
-        return result.scenario.description, result.scenario.thesis
-    from drake_hri import scenarios
-    entry = scenarios.catalog().get(result.name)
-    return (entry.description, entry.thesis) if entry is not None else ("", "")
+    """(description, thesis section) of a run's scenario."""
+    return result.scenario.description, result.scenario.thesis
 
 
 def _format(value) -> str:
@@ -162,8 +158,6 @@ def write_report(result, out_dir, *, diagram=None) -> pathlib.Path:
         diagram, _ = BuildScenario(scenario)
     if diagram is not None:
         svg, note = diagram_svg(diagram)
-    elif scenario is None:
-        svg, note = "", "This scenario's builder does not hand out its diagram: it is not drawn."
     else:
         svg, note = "", "This scenario has no vehicles: no diagram."
     page = report_html(result, scenario_yaml=scenario_yaml, metrics=metrics, figures_png=figures, svg=svg,
