@@ -6,16 +6,19 @@
     drake-hri show NAME [--set YAML]
     drake-hri interact [--vehicle quadrotor|hexarotor] [--stiffness S] [--scenario NAME]
 
-``run`` checks everything it was given before it builds anything (the output folder, the YAML, every field
-against the scenario schema), simulates, and writes DIR/metrics.json, scenario.yaml, one PNG per figure and
-DIR/replay.html (a Meshcat recording; the Meshcat server it starts listens on localhost). It prints the
-metrics as JSON on stdout (``null`` for values the run never reached) and its progress on stderr (``--quiet``
-silences it). ``--set`` merges YAML text over the scenario, e.g. ``--set "duration_s: 2.0"``.
+run checks everything it was given before it builds anything (the output folder, the YAML, every field
+against the scenario schema), simulates, and writes DIR/metrics.json, scenario.yaml, one PNG per figure,
+DIR/replay.html (a Meshcat recording) and DIR/report.html. It prints the metrics as JSON on stdout (null for
+values the run never reached) and its progress on stderr (--quiet silences it). --set merges YAML text over
+the scenario.
+
+example:
+  drake-hri run ch3_push_hover --out out/push --set "{duration_s: 20.0}"
 
 Exit codes: 0 done; 1 the run failed (outputs of what was simulated are written, with the error) or a bug
 (a traceback); 2 a mistake in the command line or the scenario, reported as
-``drake-hri: error: <yaml path>: <what is wrong>; <what would be valid>`` before anything is simulated;
-130 interrupted (SIGINT or SIGTERM: the outputs of what was simulated are written, ``"partial": true``).
+"drake-hri: error: <yaml path>: <what is wrong>; <what would be valid>" before anything is simulated;
+130 interrupted (SIGINT or SIGTERM: the outputs of what was simulated are written, "partial": true).
 """
 
 from __future__ import annotations
@@ -42,8 +45,11 @@ def _parser(argv) -> argparse.ArgumentParser:
                                      epilog=__doc__.split("\n\n", 3)[-1],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("list", help="list the scenarios")
-    run_p = sub.add_parser("run", help="run a scenario")
+    list_p = sub.add_parser("list", help="list the scenarios", epilog="example:\n  drake-hri list --long",
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
+    list_p.add_argument("--long", action="store_true", help="each scenario's whole description")
+    run_p = sub.add_parser("run", help="run a scenario", formatter_class=argparse.RawDescriptionHelpFormatter,
+                           epilog='example:\n  drake-hri run ch2_hover_constant_wind --set "{duration_s: 5.0}"')
     run_p.add_argument("scenario", help="scenario name, file.yaml or file.yaml:name")
     run_p.add_argument("--out", default=None, help="output folder (default: out/<scenario>)")
     run_p.add_argument("--set", dest="overrides", default="", help="YAML text merged over the scenario")
@@ -70,7 +76,7 @@ def main(argv=None) -> int:
     args = _parser(argv).parse_args(argv)
     try:
         if args.command == "list":
-            return _list()
+            return _list(args.long)
         if args.command in _COMMANDS:
             module, runner, _ = _COMMANDS[args.command]
             return getattr(importlib.import_module(module), runner)(args)
@@ -81,20 +87,40 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("drake-hri: interrupted", file=sys.stderr)
         return INTERRUPTED
+    except BrokenPipeError:  # the reader went away (e.g. `drake-hri list | head`): nothing left to say
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit's flush
+        return OK
     except Exception:  # noqa: BLE001 - anything else is a bug: say so
         traceback.print_exc()
         print(_REPORT, file=sys.stderr)
         return FAILED
 
 
-def _list() -> int:
+def _list(long: bool = False) -> int:
+    """Name, thesis section and the description's first sentence, cut to the terminal (``long``: all of it)."""
+    import shutil
+    import textwrap
     from drake_hri import scenarios
     try:
         entries = scenarios.catalog()
     except ValueError as e:  # a broken file on $DRAKE_HRI_SCENARIO_PATH
         raise UserError(str(e)) from None
+    width = shutil.get_terminal_size((100, 24)).columns
+    names = max((len(n) for n in entries), default=10)
     for name, entry in sorted(entries.items()):
-        print(f"{name:32s} {entry.description}")
+        section = entry.thesis or "-"
+        head = f"{name:{names}s}  {section:9s} "
+        text = " ".join(entry.description.split())
+        if long:
+            lines = textwrap.wrap(text, width=max(width - len(head) - 1, 30)) or [""]
+            print(head + lines[0])
+            for line in lines[1:]:
+                print(" " * len(head) + line)
+            continue
+        first = text.split(". ")[0].rstrip(".")
+        room = max(width - len(head) - 1, 10)
+        print(head + (first if len(first) <= room else first[:room - 3] + "..."))
     return OK
 
 
@@ -131,7 +157,10 @@ def _run(args) -> int:
     entry, loaded, out = _checked(args)
     meshcat = None
     if not args.no_replay:
+        import logging
         from drake_hri.viz import StartMeshcat
+        # The server only records the replay and is gone when the run ends: do not print its URL.
+        logging.getLogger("drake").setLevel(logging.WARNING)
         meshcat = StartMeshcat()
     progress = False if args.quiet else None
     result = scenarios.run_scenario(loaded, name=entry.name, meshcat=meshcat, progress=progress)
@@ -139,8 +168,10 @@ def _run(args) -> int:
     from drake_hri.scenarios.outputs import json_metrics, run_status
     status = run_status(result)
     print(json.dumps({**json_metrics(result.metrics), **status}, indent=2, sort_keys=True))
-    print(f"wrote {path}/metrics.json, {len(result.figures)} figure(s)"
+    print(f"wrote {path}/metrics.json, {len(result.figures)} figure(s), report.html"
           + ("" if meshcat is None else ", replay.html"), file=sys.stderr)
+    print(f"open {path}/report.html" + ("" if meshcat is None else f" and {path}/replay.html") + " in a browser",
+          file=sys.stderr)
     if not status:
         return OK
     print(f"drake-hri: {result.name}: {result.error} at t = {result.simulated_s:.3f} s; the outputs hold what "

@@ -107,6 +107,10 @@ class InteractionOverlay(LeafSystem):
             button = f"{path}/body/s{i + 1}"
             meshcat.SetObject(button, Sphere(0.025), _BUTTON_OFF)
             meshcat.SetTransform(button, RigidTransform(p))
+            # A lit button is a green sphere over the grey one, shown by "visible": a recording can animate
+            # visibility, not colour (three.js finds no ".color" track on an object: a console error).
+            meshcat.SetObject(f"{button}/on", Sphere(0.027), _BUTTON_ON)
+            meshcat.SetProperty(f"{button}/on", "visible", False)
         meshcat.SetObject(f"{path}/force/shaft", Cylinder(0.012, 1.0), Rgba(0.9, 0.1, 0.1, 1.0))
         meshcat.SetTransform(f"{path}/force/shaft", RigidTransform([0.0, 0.0, 0.5]))
         self.DeclarePeriodicPublishEvent(period_s, 0.0, self._publish)
@@ -118,8 +122,7 @@ class InteractionOverlay(LeafSystem):
         X_WB = RigidTransform(RollPitchYaw(x[3:6]), x[P_W])
         self._meshcat.SetTransform(f"{self._path}/body", X_WB, t)
         for i, on in enumerate(self.buttons_input.Eval(context) > 0.5):
-            self._meshcat.SetProperty(f"{self._path}/body/s{i + 1}", "color",
-                                      list((_BUTTON_ON if on else _BUTTON_OFF).rgba), t)
+            self._meshcat.SetProperty(f"{self._path}/body/s{i + 1}/on", "visible", bool(on), t)
         F = self.F_int_input.Eval(context)
         length = self._scale * float(np.linalg.norm(F))
         R = RotationMatrix.MakeFromOneVector(F, 2) if length > 1e-6 else RotationMatrix()

@@ -30,6 +30,7 @@ class ScenarioResult:
     figures: typing.Dict[str, typing.Any] = dataclasses.field(default_factory=dict)
     meshcat: typing.Any = None
     scenario: typing.Any = None
+    diagram: typing.Any = None
     partial: bool = False
     interrupted: bool = False
     simulated_s: float = float("nan")
@@ -92,6 +93,6 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
     if sim is not None:
         metrics["real_time_factor"] = rtf
     return ScenarioResult(name=name, metrics=metrics, logs=logs, figures=figures, meshcat=meshcat,
-                          scenario=scenario, partial=bool(sim and sim.partial),
+                          scenario=scenario, diagram=diagram, partial=bool(sim and sim.partial),
                           interrupted=bool(sim and sim.interrupted),
                           simulated_s=sim.simulated_s if sim else math.nan, error=error)

@@ -37,8 +37,9 @@ def json_metrics(metrics) -> dict:
 
 def write_outputs(result, out_dir, *, meshcat=None) -> pathlib.Path:
     """Writes metrics.json (with ``partial`` and ``simulated_s`` when the run stopped early, and the error),
-    scenario.yaml, <figure>.png and (with a meshcat) replay.html into ``out_dir``; the replay labels every
-    vehicle (:func:`drake_hri.replay.replay_html`)."""
+    scenario.yaml, <figure>.png, (with a meshcat) replay.html, report.html and logs.npz into ``out_dir``; the
+    replay labels every vehicle (:func:`drake_hri.replay.replay_html`), the report explains the run
+    (:func:`drake_hri.report.write_report`)."""
     import matplotlib.pyplot as plt
     out = prepare_out_dir(out_dir)
     metrics = {**json_metrics(result.metrics), **run_status(result)}
@@ -58,6 +59,8 @@ def write_outputs(result, out_dir, *, meshcat=None) -> pathlib.Path:
         else:
             page = meshcat.StaticHtml()
         _write_text(out / "replay.html", page)
+    from drake_hri.report import write_report
+    write_report(result, out, diagram=getattr(result, "diagram", None))
     return out
 
 
