@@ -205,6 +205,10 @@ class PushAnalysis:
         x = logs["x"]
         groups = push_groups(config.pushes())
         for k, ((t0, t1), group) in enumerate(groups):
+            if t0 >= duration:  # a push the run never reached
+                for key in ("displacement_along_m", "displacement_across_m", "drift_after_m"):
+                    metrics[f"push{k + 1}_{key}"] = math.nan
+                continue
             total = sum(p.force(0.5 * (t0 + t1)) for p in group)  # in H; H = W at the reference's zero yaw
             direction = np.array([total[0], total[1], 0.0]) / np.linalg.norm(total[:2])
             t_next = groups[k + 1][0][0] if k + 1 < len(groups) else duration
