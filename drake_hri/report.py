@@ -120,8 +120,12 @@ iframe {{ width: 100%; height: 600px; border: 1px solid #ccc; }}
 
 
 def about(result) -> typing.Tuple[str, str]:
-    """(description, thesis section) of a run's scenario."""
-    return result.scenario.description, result.scenario.thesis
+    """(description, thesis section) of a run's scenario ("" for a result built without one, as
+    diagrams/hover.py does)."""
+    scenario = getattr(result, "scenario", None)
+    if scenario is None:
+        return "", ""
+    return scenario.description, scenario.thesis
 
 
 def _format(value) -> str:
