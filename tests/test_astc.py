@@ -378,3 +378,17 @@ def test_controller_refuses_zero_thrust_during_simulation():
 def test_wrap_angle():
     np.testing.assert_allclose(wrap_angle([0.1, math.pi + 0.1, -math.pi - 0.1, 4 * math.pi]),
                                [0.1, -math.pi + 0.1, math.pi - 0.1, 0.0], atol=1e-12)
+
+
+def test_params_refuse_a_law_with_the_wrong_number_of_channels():
+    """The quadrotor's ASTC needs 4 channels (x, y, z, psi), the fully actuated one 6; anything else is refused
+    naming the field (one check, shared by both params classes)."""
+    from drake_hri.control.astc import AstcParams, FullyActuatedAstcParams, SuperTwistingParams
+    six = FullyActuatedAstcParams().super_twisting
+    with pytest.raises(ValueError, match=r"AstcParams.super_twisting has 6 channels: .* needs 4 \(x, y, z, psi\)"):
+        AstcParams(super_twisting=six)
+    with pytest.raises(ValueError, match=r"FullyActuatedAstcParams.super_twisting has 4 channels: .* needs 6 "
+                                         r"\(x, y, z, roll, pitch, yaw\)"):
+        FullyActuatedAstcParams(super_twisting=SuperTwistingParams())
+    with pytest.raises(ValueError, match=r"AstcParams.super_twisting = 3: must be SuperTwistingParams"):
+        AstcParams(super_twisting=3)

@@ -30,7 +30,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_hri.control.astc_fully_actuated import (FullyActuatedAstcController,  # noqa: F401 (re-export)
                                                    FullyActuatedAstcParams, FullyActuatedRegularForm)
-from drake_hri.control.super_twisting import (SuperTwistingLaw, SuperTwistingParams,  # noqa: F401
+from drake_hri.control.super_twisting import (SuperTwistingLaw, SuperTwistingParams, check_super_twisting,  # noqa: F401
                                               super_twisting_step)
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
@@ -290,12 +290,7 @@ class AstcParams:
         if not (math.isfinite(self.lambda_yaw) and self.lambda_yaw > 0):
             raise ValueError(f"AstcParams.lambda_yaw = {self.lambda_yaw!r}: must be > 0 (Hurwitz "
                              "s + lambda_yaw)")
-        if not isinstance(self.super_twisting, SuperTwistingParams):
-            raise ValueError(f"AstcParams.super_twisting = {self.super_twisting!r}: must be "
-                             "SuperTwistingParams")
-        if self.super_twisting.num_channels != 4:
-            raise ValueError(f"AstcParams.super_twisting has {self.super_twisting.num_channels} channels: "
-                             "the quadrotor needs 4 (x, y, z, psi)")
+        check_super_twisting("AstcParams", self.super_twisting, "x, y, z, psi")
 
     @property
     def sampling_time_s(self) -> float:

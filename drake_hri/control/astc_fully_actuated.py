@@ -16,7 +16,8 @@ import typing
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from drake_hri.control.super_twisting import SuperTwistingLaw, SuperTwistingParams, super_twisting_step
+from drake_hri.control.super_twisting import (SuperTwistingLaw, SuperTwistingParams, check_super_twisting,
+                                              super_twisting_step)
 from drake_hri.geometry import allocation_properties
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
@@ -210,12 +211,7 @@ class FullyActuatedAstcParams:
             values = finite_tuple(f"FullyActuatedAstcParams.{name}", getattr(self, name), 3)
             all_positive(f"FullyActuatedAstcParams.{name}", values)
             object.__setattr__(self, name, values)
-        if not isinstance(self.super_twisting, SuperTwistingParams):
-            raise ValueError(f"FullyActuatedAstcParams.super_twisting = {self.super_twisting!r}: must be "
-                             "SuperTwistingParams")
-        if self.super_twisting.num_channels != 6:
-            raise ValueError(f"FullyActuatedAstcParams.super_twisting has {self.super_twisting.num_channels} "
-                             "channels: the fully actuated vehicle needs 6 (x, y, z, roll, pitch, yaw)")
+        check_super_twisting("FullyActuatedAstcParams", self.super_twisting, "x, y, z, roll, pitch, yaw")
 
     @property
     def sampling_time_s(self) -> float:

@@ -74,6 +74,17 @@ class SuperTwistingParams:
         return cls(alpha_initial=tuple(alpha), adaptive=False, **kwargs)
 
 
+def check_super_twisting(owner: str, params, channels: str) -> None:
+    """ValueError unless ``params`` is a :class:`SuperTwistingParams` with one channel per name of
+    ``channels`` (e.g. "x, y, z, psi"); ``owner`` names the params class holding it."""
+    if not isinstance(params, SuperTwistingParams):
+        raise ValueError(f"{owner}.super_twisting = {params!r}: must be SuperTwistingParams")
+    needed = len(channels.split(","))
+    if params.num_channels != needed:
+        raise ValueError(f"{owner}.super_twisting has {params.num_channels} channels: the vehicle needs "
+                         f"{needed} ({channels})")
+
+
 @kernel
 def _sign(value):
     """numpy.sign of a finite float."""
