@@ -302,7 +302,6 @@ class AstcParams:
         return cls(super_twisting=SuperTwistingParams.standard_stc(alpha), **kwargs)
 
 
-
 class AdaptiveSuperTwistingController(LeafSystem):
     """Adaptive super-twisting tracking controller of a quadrotor (4.23)-(4.28), at T_e.
 
