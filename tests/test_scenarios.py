@@ -98,6 +98,21 @@ def test_scenario_files_by_path_and_errors(tmp_path):
         scenarios.find(str(tmp_path / "empty.yaml"))
 
 
+def test_an_edited_scenario_file_is_read_again(tmp_path):
+    """Parsed files are kept between calls; a file changed on disk (size or mtime) is parsed anew, and what a
+    caller does to the mapping it gets never reaches the next caller."""
+    import os
+    path = tmp_path / "mine.yaml"
+    path.write_text("a: {description: one, duration_s: 0.5}\n")
+    first = scenarios.find(str(path))
+    first.raw["description"] = "changed by the caller"
+    assert scenarios.find(str(path)).raw["description"] == "one"
+    path.write_text("a: {description: two, duration_s: 0.5}\n")
+    stat = path.stat()
+    os.utime(path, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10**9))  # same size: only the mtime tells
+    assert scenarios.find(str(path)).raw["description"] == "two"
+
+
 def test_same_seed_same_run_other_seed_other_noise():
     short = "{duration_s: 0.5}"
     a = scenarios.run("ch2_force_experiment", overrides_yaml=short, progress=False)

@@ -8,6 +8,7 @@ share a file and its YAML anchors. The files shipped with the package are found 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import importlib.resources
 import math
@@ -87,10 +88,26 @@ def scenario_dirs() -> typing.List[pathlib.Path]:
     return dirs + [package_catalog_dir()]
 
 
+#: Parsed scenario files by path, with the (mtime, size) they were parsed at: every call of ``run`` finds its
+#: scenario in the whole catalogue, and parsing every file again took longer than simulating ``hover``.
+_PARSED: typing.Dict[pathlib.Path, typing.Tuple[typing.Tuple[int, int], dict]] = {}
+
+
 def _read(path: pathlib.Path):
+    """The mapping of one scenario file (a fresh copy: callers may change it)."""
     if not path.is_file():
         what = "is a folder" if path.is_dir() else "no such scenario file"
         raise ValueError(f"{path}: {what}; give a .yaml file of scenarios, a scenario name or FILE.yaml:NAME")
+    stat = path.stat()
+    stamp = (stat.st_mtime_ns, stat.st_size)
+    key = path.resolve()
+    cached = _PARSED.get(key)
+    if cached is None or cached[0] != stamp:
+        cached = _PARSED[key] = (stamp, _parse(path))
+    return copy.deepcopy(cached[1])
+
+
+def _parse(path: pathlib.Path) -> dict:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
