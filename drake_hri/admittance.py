@@ -28,6 +28,7 @@ import typing
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, body_rates_zyx_into
 from drake_hri.systems_util import kernel
 from drake_hri.trajectories import POSITION_REFERENCE_SIZE
 from drake_hri.validation import positive
@@ -262,6 +263,7 @@ class Admittance(LeafSystem):
                                                                     POSITION_REFERENCE_SIZE)
         self.F_a_input = self.DeclareVectorInputPort("F_a", 3)
         self.F_a_derivatives_input = self.DeclareVectorInputPort("F_a_derivatives", 6)
+        self._no_rates = np.zeros(6)
         self._force = self.F_a_input.Eval
         reference_prerequisites = {self.all_sources_ticket()}
         if limit is not None:
@@ -320,21 +322,30 @@ class Admittance(LeafSystem):
         return self._limit.limited_force(x[:3], x[3:], self.F_a_input.Eval(context), pddot_d, p.mass, p.damping,
                                          p.stiffness)
 
-    def deviation_derivatives(self, e, edot, F_a, F_a_dot, F_a_ddot) -> np.ndarray:
-        """(5, 3): e and its derivatives 1..4 from M eddot + D edot + S e = F_a and the force's derivatives."""
-        p = self._params
-        eddot = (F_a - p.damping * edot - p.stiffness * e) / p.mass
-        e3 = (F_a_dot - p.damping * eddot - p.stiffness * edot) / p.mass
-        e4 = (F_a_ddot - p.damping * e3 - p.stiffness * eddot) / p.mass
-        return np.array([e, edot, eddot, e3, e4])
-
     def _calc_reference(self, context, output):
-        x = context.get_discrete_state(self._state).value()
-        F_a = self._force(context)
         rates = (self.F_a_derivatives_input.Eval(context)
-                 if self._limit is None and self.F_a_derivatives_input.HasValue(context) else np.zeros(6))
-        e = self.deviation_derivatives(x[:3], x[3:], F_a, rates[:3], rates[3:])
-        output.SetFromVector(self.position_reference_input.Eval(context) + e.reshape(-1))
+                 if self._limit is None and self.F_a_derivatives_input.HasValue(context) else self._no_rates)
+        out = output.get_mutable_value()
+        out[:] = self.position_reference_input.Eval(context)
+        p = self._params
+        _add_deviation(context.get_discrete_state(self._state).value(), self._force(context), rates, p.mass,
+                       p.damping, p.stiffness, out)
+
+
+@kernel
+def _add_deviation(x, F_a, rates, M, D, S, out):
+    """Adds e and its derivatives 1..4 to ``out`` (15, the position reference layout) per axis, from the
+    state x = [e, e'] and M e'' + D e' + S e = F_a differentiated twice with ``rates`` = [F_a', F_a'']."""
+    for i in range(3):
+        e, edot = x[i], x[3 + i]
+        eddot = (F_a[i] - D[i] * edot - S[i] * e) / M[i]
+        e3 = (rates[i] - D[i] * eddot - S[i] * edot) / M[i]
+        e4 = (rates[3 + i] - D[i] * e3 - S[i] * eddot) / M[i]
+        out[i] += e
+        out[3 + i] += edot
+        out[6 + i] += eddot
+        out[9 + i] += e3
+        out[12 + i] += e4
 
 
 # --------------------------------------------------------------------------------------------------
@@ -515,15 +526,39 @@ class OrientationAdmittance(LeafSystem):
 
     def reference_from_deviation(self, attitude_reference, e, edot, tau_a) -> np.ndarray:
         """The (15,) admittance attitude reference for deviation (e, e') and torque tau_a (see class doc)."""
-        from drake_hri.so3 import body_rates_from_euler
         p = self._params
-        ref = np.asarray(attitude_reference, dtype=float).reshape(5, 3)
-        eddot = (np.asarray(tau_a, dtype=float) - p.damping * edot - p.stiffness * e) / p.inertia
-        rpy, rpy_dot, rpy_ddot = ref[0] + e, ref[1] + edot, ref[2] + eddot
-        w, w_dot = body_rates_from_euler(rpy, rpy_dot, rpy_ddot)
-        return np.concatenate([rpy, rpy_dot, rpy_ddot, w, w_dot])
+        out = np.empty(15)
+        if not _attitude_reference(np.asarray(attitude_reference, dtype=float).reshape(-1),
+                                   np.concatenate([e, edot]).astype(float), np.asarray(tau_a, dtype=float),
+                                   p.inertia, p.damping, p.stiffness, _MIN_COS_PITCH, out):
+            raise ValueError(_singular(out))
+        return out
 
     def _calc_reference(self, context, output):
-        x = context.get_discrete_state(self._state).value()
-        output.SetFromVector(self.reference_from_deviation(
-            self.attitude_reference_input.Eval(context), x[:3], x[3:], self._torque(context)))
+        p = self._params
+        out = output.get_mutable_value()
+        if not _attitude_reference(self.attitude_reference_input.Eval(context),
+                                   context.get_discrete_state(self._state).value(), self._torque(context),
+                                   p.inertia, p.damping, p.stiffness, _MIN_COS_PITCH, out):
+            raise ValueError(f"{_singular(out)} at t = {context.get_time()} s")
+
+
+_MIN_COS_PITCH = math.sin(PITCH_SINGULARITY_MARGIN)
+
+
+def _singular(reference) -> str:
+    return (f"OrientationAdmittance: the reference pitch {reference[1]!r} rad is within "
+            f"PITCH_SINGULARITY_MARGIN = {PITCH_SINGULARITY_MARGIN} rad of +-pi/2 (its Euler rates are singular)")
+
+
+@kernel
+def _attitude_reference(ref, x, tau, M, D, S, min_cos_pitch, out):
+    """``out`` (15) = [Theta_d + e, Theta_d' + e', Theta_d'' + e'', w_a, w_a'] with M e'' + D e' + S e = tau
+    and (w_a, w_a') the body rates of Theta_a (ZYX, :func:`drake_hri.so3.body_rates_zyx_into`); False if
+    |cos(pitch_a)| < ``min_cos_pitch`` (the Euler singularity)."""
+    for i in range(3):
+        out[i] = ref[i] + x[i]
+        out[3 + i] = ref[3 + i] + x[3 + i]
+        out[6 + i] = ref[6 + i] + (tau[i] - D[i] * x[3 + i] - S[i] * x[i]) / M[i]
+    body_rates_zyx_into(out[0:3], out[3:6], out[6:9], out[9:12], out[12:15])
+    return abs(math.cos(out[1])) >= min_cos_pitch

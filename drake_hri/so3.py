@@ -114,6 +114,29 @@ def rotation_zyx_into(rpy, R):
     R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
 
 
+@kernel
+def body_rates_zyx_into(rpy, rpy_dot, rpy_ddot, w, w_dot):
+    """Writes w_B = E rpy_dot and dw_B/dt = E rpy_ddot + dE/dt rpy_dot (:func:`body_rates_from_euler`, ZYX)
+    into ``w`` and ``w_dot``, compiled for the kHz admittance and reference ticks."""
+    sp, cp = math.sin(rpy[0]), math.cos(rpy[0])
+    st, ct = math.sin(rpy[1]), math.cos(rpy[1])
+    # columns c_k of E (k = roll, pitch, yaw) and dc_k/dt = c_k x w_tail (see _rate_matrix_dot)
+    c0x, c0y, c0z = 1.0, 0.0, 0.0
+    c1x, c1y, c1z = 0.0, cp, -sp
+    c2x, c2y, c2z = -st, sp * ct, cp * ct
+    # roll first: w_tail = 0, so dc_0/dt = 0; then pitch with w_tail = c_0 roll_dot; yaw with c_0 and c_1
+    t0x, t0y, t0z = c0x * rpy_dot[0], c0y * rpy_dot[0], c0z * rpy_dot[0]
+    d1x, d1y, d1z = c1y * t0z - c1z * t0y, c1z * t0x - c1x * t0z, c1x * t0y - c1y * t0x
+    t1x, t1y, t1z = t0x + c1x * rpy_dot[1], t0y + c1y * rpy_dot[1], t0z + c1z * rpy_dot[1]
+    d2x, d2y, d2z = c2y * t1z - c2z * t1y, c2z * t1x - c2x * t1z, c2x * t1y - c2y * t1x
+    w[0] = c0x * rpy_dot[0] + c1x * rpy_dot[1] + c2x * rpy_dot[2]
+    w[1] = c0y * rpy_dot[0] + c1y * rpy_dot[1] + c2y * rpy_dot[2]
+    w[2] = c0z * rpy_dot[0] + c1z * rpy_dot[1] + c2z * rpy_dot[2]
+    w_dot[0] = (c0x * rpy_ddot[0] + c1x * rpy_ddot[1] + c2x * rpy_ddot[2]) + (d1x * rpy_dot[1] + d2x * rpy_dot[2])
+    w_dot[1] = (c0y * rpy_ddot[0] + c1y * rpy_ddot[1] + c2y * rpy_ddot[2]) + (d1y * rpy_dot[1] + d2y * rpy_dot[2])
+    w_dot[2] = (c0z * rpy_ddot[0] + c1z * rpy_ddot[1] + c2z * rpy_ddot[2]) + (d1z * rpy_dot[1] + d2z * rpy_dot[2])
+
+
 def rpy_from_matrix(R):
     """ZYX roll-pitch-yaw [rad] of a 3x3 rotation matrix, R = Rz(psi) Ry(theta) Rx(phi) (2.2).
 

@@ -167,3 +167,15 @@ def test_tilt_limit_rejects_bad_values():
         TiltLimit(max_tilt_rad=0.3, brake_accel_radps2=0.0)
     with pytest.raises(ValueError, match="tilt_limit"):
         OrientationAdmittance(tilt_limit=0.3)
+
+
+def test_a_reference_at_the_euler_singularity_is_refused():
+    """The class promises a ValueError when Theta_a reaches |pitch| = pi/2 - PITCH_SINGULARITY_MARGIN, where
+    its Euler rates (and w_a) are singular; just inside the band it still answers."""
+    from drake_hri.so3 import PITCH_SINGULARITY_MARGIN
+    adm = OrientationAdmittance()
+    ref = np.zeros(15)
+    edge = np.pi / 2 - PITCH_SINGULARITY_MARGIN
+    assert np.all(np.isfinite(adm.reference_from_deviation(ref, [0.0, edge - 1e-3, 0.0], np.zeros(3), np.zeros(3))))
+    with pytest.raises(ValueError, match="pitch .* PITCH_SINGULARITY_MARGIN"):
+        adm.reference_from_deviation(ref, [0.0, edge + 1e-3, 0.0], np.zeros(3), np.zeros(3))
