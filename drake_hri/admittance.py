@@ -142,25 +142,35 @@ class InteractionLowPass(LeafSystem):
         return self._params
 
     def _update(self, context, discrete_state):
-        s = self._size
-        x = context.get_discrete_state(self._state).value()
-        u = self.F_int_input.Eval(context)
-        f, fdot = x[:s], x[s:2 * s]
-        new = np.empty(3 * s)
-        new[:s] = self._Ad[0, 0] * f + self._Ad[0, 1] * fdot + self._Bd[0] * u
-        new[s:2 * s] = self._Ad[1, 0] * f + self._Ad[1, 1] * fdot + self._Bd[1] * u
-        new[2 * s:] = u
-        discrete_state.get_mutable_vector(self._state).SetFromVector(new)
+        _low_pass_step(context.get_discrete_state(self._state).value(), self.F_int_input.Eval(context),
+                       self._Ad, self._Bd, discrete_state.get_mutable_value(self._state))
 
     def _calc_F_a(self, context, output):
         output.SetFromVector(context.get_discrete_state(self._state).value()[:self._size])
 
     def _calc_derivatives(self, context, output):
-        s = self._size
-        x = context.get_discrete_state(self._state).value()
-        f, fdot, u = x[:s], x[s:2 * s], x[2 * s:]
-        fddot = self._wn ** 2 * (u - f) - 2.0 * self._zeta * self._wn * fdot
-        output.SetFromVector(np.concatenate([fdot, fddot]))
+        _low_pass_rates(context.get_discrete_state(self._state).value(), self._wn, self._zeta,
+                        output.get_mutable_value())
+
+
+@kernel
+def _low_pass_step(x, u, Ad, Bd, new):
+    """The exact update of (3.20) per channel: [F_a, F_a'] <- Ad [F_a, F_a'] + Bd u, and the held u."""
+    s = u.size
+    for i in range(s):
+        f, fdot = x[i], x[s + i]
+        new[i] = Ad[0, 0] * f + Ad[0, 1] * fdot + Bd[0] * u[i]
+        new[s + i] = Ad[1, 0] * f + Ad[1, 1] * fdot + Bd[1] * u[i]
+        new[2 * s + i] = u[i]
+
+
+@kernel
+def _low_pass_rates(x, wn, zeta, out):
+    """[F_a', F_a''] with F_a'' = w_n^2 (u - F_a) - 2 zeta w_n F_a' from the filter ODE and the held u."""
+    s = x.size // 3
+    for i in range(s):
+        out[i] = x[s + i]
+        out[s + i] = wn ** 2 * (x[2 * s + i] - x[i]) - 2.0 * zeta * wn * x[s + i]
 
 
 @dataclasses.dataclass
