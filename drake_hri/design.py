@@ -1,14 +1,15 @@
 """Design tools for the tilted-propeller hexarotor: invertibility maps and tilt-angle optimisation (sec 5.4).
 
 * :func:`tilted_allocation_matrix` -- Jbar(alpha_h, beta_h) of (5.17) for the common tilts of (5.24),
-  (5.25) and a :class:`SignPattern`, written once for float and ``AutoDiffXd`` (exact gradients).
+  (5.25) and a :class:`SignPattern`, written once for float and ``AutoDiffXd``;
+  :func:`tilted_allocation_matrix_with_gradient` -- its closed-form derivatives (the optimiser's inner loop).
 * :func:`determinant_map` -- det Jbar and the condition number over an (alpha_h, beta_h) grid (Fig. 5.6);
   :func:`check_invertible` refuses singular or near-singular tilts before a simulation starts.
 * :func:`required_wrenches` -- the body wrench a trajectory needs under exact tracking (the feedforward of
   (5.18) at the reference), :class:`TrajectoryWrenches`; :func:`check_trajectory_feasible` says where and
   why a trajectory needs negative rotor speeds.
 * :func:`optimize_tilts` -- (5.26) to (5.29) as a Drake ``MathematicalProgram`` solved with SNOPT (IPOPT as
-  fallback or on request), analytic gradients through the autodiff Jbar; :func:`rank_sign_patterns`
+  fallback or on request), analytic gradients from the closed-form dJbar; :func:`rank_sign_patterns`
   (table 5.1), :func:`objective_landscape` (Fig. 5.8), :class:`RollPitchSinusoidReference` (Fig. 5.7).
 
 Objective: ``int_0^tf ||u(t)|| dt`` with ``u = Jbar^-1 w(t)`` (2-norm of u = omega^2, (rad/s)^2 s),
@@ -26,10 +27,10 @@ import time
 import typing
 
 import numpy as np
-from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
-from drake_hri.geometry import allocation_matrix, allocation_properties
+from drake_hri.geometry import allocation_matrix, allocation_properties, rotor_positions
 from drake_hri.params import MultirotorParams
 from drake_hri.trajectories import Reference
 
@@ -123,12 +124,57 @@ def tilted_allocation_matrix(params: MultirotorParams, alpha_h, beta_h, pattern:
 
 
 def tilted_allocation_matrix_with_gradient(params, alpha_h: float, beta_h: float, pattern: SignPattern):
-    """(Jbar, dJbar/dalpha_h, dJbar/dbeta_h), each 6 x n, exact (forward-mode autodiff)."""
-    ab = InitializeAutoDiff(np.array([float(alpha_h), float(beta_h)])).reshape(2)
-    J_ad = tilted_allocation_matrix(params, ab[0], ab[1], pattern)
-    grad = ExtractGradient(J_ad.reshape(-1))  # (6n, 2), row-major over J's entries
-    shape = J_ad.shape
-    return ExtractValue(J_ad).reshape(shape), grad[:, 0].reshape(shape), grad[:, 1].reshape(shape)
+    """(Jbar, dJbar/dalpha_h, dJbar/dbeta_h), each 6 x n, exact (closed-form derivatives, see
+    :class:`_TiltedJbar`)."""
+    return _TiltedJbar(params, pattern)(float(alpha_h), float(beta_h), with_gradient=True)
+
+
+class _TiltedJbar:
+    """Jbar(alpha_h, beta_h) of one vehicle and sign pattern and its exact partial derivatives, vectorised
+    over the rotors (the optimiser's inner loop).
+
+    The rotor axis of (5.2) / (A.9) is ``z_i = Rz(lambda_i) [sin b_i, -sin a_i cos b_i, cos a_i cos b_i]``
+    with ``a_i = s_i alpha_h``, ``b_i = t_i beta_h``, and Jbar is linear in the axes: ``F = k_f z_i``
+    (5.13), ``H = k_f p_i x z_i + spin_i k_m z_i`` (5.10). The derivative of Jbar is therefore the same
+    linear map applied to ``dz_i/dalpha_h = s_i Rz(lambda_i) [0, -cos a cos b, -sin a cos b]`` and
+    ``dz_i/dbeta_h = t_i Rz(lambda_i) [cos b, sin a sin b, -cos a sin b]``. Every operation is the one
+    :func:`drake_hri.geometry.allocation_matrix` performs on ``AutoDiffXd`` tilts, in the same order, so
+    value and derivatives equal forward-mode autodiff to the last bit (tested) at a fraction of its cost.
+    """
+
+    def __init__(self, params: MultirotorParams, pattern: SignPattern):
+        _check_pattern(params, pattern)
+        rotors = params.rotors
+        self.cos_l = np.array([math.cos(r.arm_angle_rad) for r in rotors])
+        self.sin_l = np.array([math.sin(r.arm_angle_rad) for r in rotors])
+        self.p = rotor_positions(params).T  # 3 x n
+        self.k_f = np.array([r.k_f for r in rotors])
+        self.drag = np.array([r.spin * r.k_m for r in rotors])
+        self.s = np.array(pattern.alpha_signs, dtype=float)
+        self.t = np.array(pattern.beta_signs, dtype=float)
+
+    def _linear_map(self, lx, ly, lz):
+        """Jbar of the axes Rz(lambda_i) [lx, ly, lz] (each (..., n)): (5.13) over (5.10), as 6 x (..., n)."""
+        x = self.cos_l * lx - self.sin_l * ly
+        y = self.sin_l * lx + self.cos_l * ly
+        p0, p1, p2 = self.p
+        return np.stack([x * self.k_f, y * self.k_f, lz * self.k_f,
+                         (p1 * lz - p2 * y) * self.k_f + x * self.drag,
+                         (p2 * x - p0 * lz) * self.k_f + y * self.drag,
+                         (p0 * y - p1 * x) * self.k_f + lz * self.drag])
+
+    def __call__(self, alpha_h: float, beta_h: float, with_gradient: bool = False):
+        """Jbar (6 x n), or (Jbar, dJbar/dalpha_h, dJbar/dbeta_h) with ``with_gradient``."""
+        a, b = self.s * alpha_h, self.t * beta_h
+        sa, ca, sb, cb = np.sin(a), np.cos(a), np.sin(b), np.cos(b)
+        if not with_gradient:
+            return self._linear_map(sb, -sa * cb, ca * cb)
+        dsb = self.t * -sb  # d cos(b_i) / d beta_h
+        lx = np.stack([sb, 0.0 * sb, self.t * cb])
+        ly = np.stack([-sa * cb, -(self.s * ca) * cb, -sa * dsb])
+        lz = np.stack([ca * cb, (self.s * -sa) * cb, ca * dsb])
+        J = self._linear_map(lx, ly, lz)  # 6 x 3 x n
+        return J[:, 0], J[:, 1], J[:, 2]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -260,22 +306,41 @@ def check_trajectory_feasible(params: MultirotorParams, samples: TrajectoryWrenc
 # The effort objective and its exact gradient
 # --------------------------------------------------------------------------------------------------
 class _Effort:
-    """u_k(alpha_h, beta_h) = Jbar^-1 w_k and int ||u|| dt, with gradients, for one sign pattern."""
+    """u_k(alpha_h, beta_h) = Jbar^-1 w_k and int ||u|| dt, with gradients, for one sign pattern.
+
+    The last point evaluated with gradients is kept: SNOPT asks for the cost and the constraints (5.29) at
+    the same point, and both need the same U and dU.
+    """
 
     def __init__(self, params, samples: TrajectoryWrenches, pattern: SignPattern):
         self.params, self.samples, self.pattern = params, samples, pattern
+        self.jbar = _TiltedJbar(params, pattern)
         self.weights = samples.weights
         self.W = samples.wrench_B.T  # 6 x N
+        self._last = (None, None)
 
     def commands(self, alpha_h, beta_h, with_gradient=False):
         """U (n x N), and dU/dalpha, dU/dbeta when asked; None if Jbar is singular there."""
-        J, dJa, dJb = tilted_allocation_matrix_with_gradient(self.params, alpha_h, beta_h, self.pattern)
+        key = (float(alpha_h), float(beta_h), with_gradient)
+        if self._last[0] == key:
+            return self._last[1]
+        out = self.jbar(key[0], key[1], with_gradient)
+        J = out[0] if with_gradient else out
         if np.linalg.cond(J) > 1e12:
-            return None
-        U = np.linalg.solve(J, self.W)
-        if not with_gradient:
-            return U
-        return U, -np.linalg.solve(J, dJa @ U), -np.linalg.solve(J, dJb @ U)
+            result = None
+        else:
+            U = np.linalg.solve(J, self.W)
+            if with_gradient:
+                dU = -np.linalg.solve(J, np.stack([out[1] @ U, out[2] @ U]))
+                result = (U, dU[0], dU[1])
+            else:
+                result = U
+        self._last = (key, result)
+        return result
+
+    def value(self, U) -> float:
+        """int ||u|| dt (trapezoidal) of the commands U (n x N)."""
+        return float(self.weights @ np.linalg.norm(U, axis=0))
 
     def objective(self, alpha_h, beta_h, with_gradient=False):
         out = self.commands(alpha_h, beta_h, with_gradient)
@@ -288,6 +353,20 @@ class _Effort:
             return value
         grad = np.array([self.weights @ (np.sum(U * dU, axis=0) / norms) for dU in out[1:]])
         return value, grad
+
+    def grid_commands(self, alphas, betas):
+        """U at every (alpha, beta) of the grid alphas x betas, alpha-major: a list, None where singular.
+
+        One batched Jbar, condition number and solve over the grid (numpy's stacked linalg runs the same
+        LAPACK routine per matrix, so every U equals :meth:`commands` at that point).
+        """
+        A, B = np.meshgrid(np.asarray(alphas, float), np.asarray(betas, float), indexing="ij")
+        J = np.moveaxis(self.jbar(A.reshape(-1, 1), B.reshape(-1, 1)), 0, 1)  # G x 6 x n
+        regular = np.linalg.cond(J) <= 1e12
+        out = [None] * len(J)
+        for g, U in zip(np.flatnonzero(regular), np.linalg.solve(J[regular], self.W)):
+            out[g] = U
+        return out
 
 
 def _autodiff_wrap(x, value_and_gradient):
@@ -371,15 +450,14 @@ def optimize_tilts(params: MultirotorParams, samples: TrajectoryWrenches,
     if initial_guess is None:
         grid = np.linspace(lo, hi, grid_size + 2)[1:-1]
         best = None
-        for a in grid:
-            for b in grid:
-                U = effort.commands(a, b)
-                if U is None:
-                    continue
-                violation = max(0.0, u_lower - U.min(), U.max() - u_upper)
-                key = (violation, effort.objective(a, b))
-                if best is None or key < best[0]:
-                    best = (key, (a, b))
+        points = itertools.product(grid, grid)
+        for (a, b), U in zip(points, effort.grid_commands(grid, grid)):
+            if U is None:
+                continue
+            violation = max(0.0, u_lower - U.min(), U.max() - u_upper)
+            key = (violation, effort.value(U))
+            if best is None or key < best[0]:
+                best = (key, (a, b))
         initial_guess = best[1]
         grid_feasible = best[0][0] == 0.0
     else:
@@ -454,12 +532,10 @@ def objective_landscape(params: MultirotorParams, samples: TrajectoryWrenches, p
     effort = _Effort(params, samples, pattern)
     obj = np.full((len(alphas_rad), len(betas_rad)), np.inf)
     feasible = np.zeros(obj.shape, dtype=bool)
-    for i, a in enumerate(alphas_rad):
-        for j, b in enumerate(betas_rad):
-            U = effort.commands(a, b)
-            if U is not None:
-                obj[i, j] = float(effort.weights @ np.linalg.norm(U, axis=0))
-                feasible[i, j] = U.min() >= u_lower
+    for g, U in enumerate(effort.grid_commands(alphas_rad, betas_rad)):
+        if U is not None:
+            obj.flat[g] = effort.value(U)
+            feasible.flat[g] = U.min() >= u_lower
     return obj, feasible
 
 

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
 from drake_hri import design
 from drake_hri.geometry import allocation_matrix, solve_rotor_commands
@@ -46,7 +47,7 @@ def test_tilted_allocation_matrix_matches_geometry(pattern):
                                    atol=1e-15)
 
 
-def test_autodiff_gradient_matches_central_differences():
+def test_jbar_gradient_matches_central_differences():
     base = sec_5_5_vehicle()
     J, dJa, dJb = design.tilted_allocation_matrix_with_gradient(base, 0.4, 0.25, PATTERN_B)
     h = 1e-6
@@ -58,6 +59,33 @@ def test_autodiff_gradient_matches_central_differences():
     np.testing.assert_allclose(dJb, fd_b, atol=1e-11)
 
 
+@pytest.mark.parametrize("pattern", design.symmetric_sign_patterns()[::3])
+def test_closed_form_jbar_equals_forward_mode_autodiff(pattern):
+    # Oracle: Drake's AutoDiffXd through geometry.allocation_matrix. The closed form performs the same
+    # floating-point operations in the same order, so the optimiser sees the same numbers to the last bit.
+    base = sec_5_5_vehicle()
+    for a, b in np.random.default_rng(7).uniform(0.0, math.pi / 2, size=(20, 2)):
+        ab = InitializeAutoDiff(np.array([a, b])).reshape(2)
+        J_ad = design.tilted_allocation_matrix(base, ab[0], ab[1], pattern)
+        grad = ExtractGradient(J_ad.reshape(-1))
+        J, dJa, dJb = design.tilted_allocation_matrix_with_gradient(base, a, b, pattern)
+        np.testing.assert_array_equal(J, ExtractValue(J_ad))
+        np.testing.assert_array_equal(dJa, grad[:, 0].reshape(J.shape))
+        np.testing.assert_array_equal(dJb, grad[:, 1].reshape(J.shape))
+
+
+def test_grid_commands_equal_pointwise_commands(samples_551):
+    effort = design._Effort(sec_5_5_vehicle(), samples_551, PATTERN_B)
+    alphas, betas = [0.0, 0.2, 0.9], [0.0, 0.1, 0.3, 1.4]
+    grid = effort.grid_commands(alphas, betas)
+    for (a, b), U in zip([(a, b) for a in alphas for b in betas], grid):
+        expected = design._Effort(sec_5_5_vehicle(), samples_551, PATTERN_B).commands(a, b)
+        if expected is None:  # alpha = beta = 0: rank 4 (sec 5.2)
+            assert U is None and a == 0.0 and b == 0.0
+        else:
+            np.testing.assert_array_equal(U, expected)
+
+
 def test_objective_gradient_matches_finite_differences(samples_551):
     effort = design._Effort(sec_5_5_vehicle(), samples_551, PATTERN_B)
     value, grad = effort.objective(0.4, 0.25, with_gradient=True)
@@ -65,6 +93,10 @@ def test_objective_gradient_matches_finite_differences(samples_551):
     fd = [(effort.objective(0.4 + h, 0.25) - effort.objective(0.4 - h, 0.25)) / (2 * h),
           (effort.objective(0.4, 0.25 + h) - effort.objective(0.4, 0.25 - h)) / (2 * h)]
     np.testing.assert_allclose(grad, fd, rtol=1e-6)
+    U, dUa, dUb = effort.commands(0.4, 0.25, with_gradient=True)  # the constraint (5.29)'s Jacobian
+    for dU, (da, db) in ((dUa, (h, 0.0)), (dUb, (0.0, h))):
+        fd_U = (effort.commands(0.4 + da, 0.25 + db) - effort.commands(0.4 - da, 0.25 - db)) / (2 * h)
+        np.testing.assert_allclose(dU, fd_U, rtol=1e-6, atol=1e-6 * np.abs(U).max())
 
 
 def test_hover_objective_is_hover_command_norm_times_duration():
