@@ -1,9 +1,13 @@
 """Chapter-5 benchmark: real-time factor of the sec 5.5 scenarios and wall time of one tilt optimisation.
 
-Run: ``python benchmarks/bench_ch5.py [--duration 10]`` (simulated seconds per scenario).
+Run: ``python benchmarks/bench_ch5.py [--duration 10] [--tilt-only] [--profile]`` (simulated seconds per
+scenario; ``--tilt-only`` skips the scenarios, ``--profile`` adds a cProfile table of one SNOPT optimisation:
+where its time goes between the start grid, the cost and constraint callbacks and SNOPT itself).
 """
 
 import argparse
+import cProfile
+import pstats
 import time
 
 import numpy as np
@@ -17,8 +21,10 @@ from drake_hri.trajectories import WaypointReference
 def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per scenario")
+    parser.add_argument("--tilt-only", action="store_true", help="only the tilt optimisations")
+    parser.add_argument("--profile", action="store_true", help="profile one SNOPT tilt optimisation")
     args = parser.parse_args()
-    for name in ("ch5_reorient_hover", "ch5_6dof_square"):
+    for name in () if args.tilt_only else ("ch5_reorient_hover", "ch5_6dof_square"):
         for period in (1e-3, 0.0):
             r = scenarios.run(name, duration_s=args.duration, progress=False,
                               overrides_yaml=f"{{vehicles: {{hexarotor: {{controller: {{period_s: {period}}}}}}}}}")
@@ -27,7 +33,9 @@ def main():
                   f"{r.metrics['real_time_factor']:.2f} ({args.duration:.0f} s simulated)")
     base = physical_params(TiltedHexarotor(base="sec_5_5", alpha_deg=13.6, beta_deg=10.6))
     ref = WaypointReference.thesis_sec_5_5_1()
+    t0 = time.perf_counter()
     samples = design.required_wrenches(base, ref, np.linspace(0.0, ref.end_time, 60))
+    print(f"required wrenches along 5.5.1, 60 samples: {1e3 * (time.perf_counter() - t0):.1f} ms")
     pattern = design.SignPattern.configuration_b()
     for solver in ("snopt", "ipopt"):
         walls = []
@@ -35,8 +43,12 @@ def main():
             t0 = time.perf_counter()
             result = design.optimize_tilts(base, samples, pattern, solver=solver)
             walls.append(time.perf_counter() - t0)
-        print(f"tilt optimisation 5.5.1, 60 samples, {solver:5s}: {1e3 * min(walls):.0f} ms "
+        print(f"tilt optimisation 5.5.1, 60 samples, {solver:5s}: {1e3 * min(walls):.0f}-{1e3 * max(walls):.0f} ms "
               f"(alpha* = {result.alpha_rad:.4f} rad, beta* = {result.beta_rad:.4f} rad)")
+    if args.profile:
+        profile = cProfile.Profile()
+        profile.runcall(design.optimize_tilts, base, samples, pattern, solver="snopt")
+        pstats.Stats(profile).sort_stats("cumulative").print_stats(15)
     t0 = time.perf_counter()
     design.rank_sign_patterns(base, samples)
     print(f"ranking of the 16 symmetric sign patterns: {time.perf_counter() - t0:.2f} s")
