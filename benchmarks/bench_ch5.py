@@ -1,13 +1,10 @@
 """Chapter-5 benchmark: real-time factor of the sec 5.5 scenarios and wall time of one tilt optimisation.
 
-Run: ``python benchmarks/bench_ch5.py [--duration 10] [--tilt-only] [--profile]`` (simulated seconds per
-scenario; ``--tilt-only`` skips the scenarios, ``--profile`` adds a cProfile table of one SNOPT optimisation:
-where its time goes between the start grid, the cost and constraint callbacks and SNOPT itself).
+Run: ``python benchmarks/bench_ch5.py [--duration 10] [--tilt-only]`` (simulated seconds per scenario;
+``--tilt-only`` skips the scenarios).
 """
 
 import argparse
-import cProfile
-import pstats
 import time
 
 import numpy as np
@@ -22,7 +19,6 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per scenario")
     parser.add_argument("--tilt-only", action="store_true", help="only the tilt optimisations")
-    parser.add_argument("--profile", action="store_true", help="profile one SNOPT tilt optimisation")
     args = parser.parse_args()
     for name in () if args.tilt_only else ("ch5_reorient_hover", "ch5_6dof_square"):
         for period in (1e-3, 0.0):
@@ -45,10 +41,6 @@ def main():
             walls.append(time.perf_counter() - t0)
         print(f"tilt optimisation 5.5.1, 60 samples, {solver:5s}: {1e3 * min(walls):.0f}-{1e3 * max(walls):.0f} ms "
               f"(alpha* = {result.alpha_rad:.4f} rad, beta* = {result.beta_rad:.4f} rad)")
-    if args.profile:
-        profile = cProfile.Profile()
-        profile.runcall(design.optimize_tilts, base, samples, pattern, solver="snopt")
-        pstats.Stats(profile).sort_stats("cumulative").print_stats(15)
     t0 = time.perf_counter()
     design.rank_sign_patterns(base, samples)
     print(f"ranking of the 16 symmetric sign patterns: {time.perf_counter() - t0:.2f} s")
