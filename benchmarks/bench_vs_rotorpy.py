@@ -4,7 +4,8 @@
     python benchmarks/bench_vs_rotorpy.py [--duration 20] [--repeats 3] [--radius 1.5] [--frequency 0.2]
 
 One process alternates the two simulations ``--repeats`` times and prints each real-time factor (simulated
-time / wall time of the simulation alone; building is timed separately) and their ratio per alternation.
+time / wall time of the simulation alone; building is timed separately) and their ratio per alternation,
+and the same factor over the process' CPU time, which a machine shared with other jobs disturbs less.
 
 drake_hri, built from the public API as a user would (the wiring of ``tests/test_geometric.py``): the
 table-3.1 quadrotor (``drake_hri.params``) as a continuous MultibodyPlant with Propellers
@@ -81,17 +82,16 @@ def drake_hri_run(duration_s: float, radius_m: float, frequency_hz: float) -> di
 
     adapter_context = diagram.GetSubsystemContext(vehicle.adapter, simulator.get_context())
     errors = []
-    t0 = time.perf_counter()
-    simulator.AdvanceTo(duration_s - 1.0)
-    sim_s = time.perf_counter() - t0
-    for t in np.linspace(duration_s - 1.0, duration_s, 11)[1:]:  # the last second, 10 samples
-        t0 = time.perf_counter()
+    sim_s = cpu_s = 0.0
+    for t in np.concatenate([[duration_s - 1.0], np.linspace(duration_s - 1.0, duration_s, 11)[1:]]):
+        t0, c0 = time.perf_counter(), time.process_time()
         simulator.AdvanceTo(t)
-        sim_s += time.perf_counter() - t0
-        p = vehicle.state_output.Eval(adapter_context)[:3]
+        sim_s, cpu_s = sim_s + time.perf_counter() - t0, cpu_s + time.process_time() - c0
+        p = vehicle.state_output.Eval(adapter_context)[:3]  # the last second, 10 samples (+ one at its start)
         errors.append(np.linalg.norm(p - reference.position(t)[0]))
     integrator = simulator.get_integrator()
-    return {"build_s": build_s, "sim_s": sim_s, "rtf": duration_s / sim_s, "error_m": max(errors),
+    return {"build_s": build_s, "sim_s": sim_s, "rtf": duration_s / sim_s, "cpu_rtf": duration_s / cpu_s,
+            "error_m": max(errors),
             "integrator": type(integrator).__name__, "steps": integrator.get_num_steps_taken()}
 
 
@@ -108,12 +108,13 @@ def rotorpy_run(duration_s: float, radius_m: float, frequency_hz: float) -> dict
                                                     freq=np.array([frequency_hz, frequency_hz, 0.0])),
                       sim_rate=1000)
     build_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     result = env.run(t_final=duration_s, terminate=False, plot=False, animate_bool=False, verbose=False)
-    sim_s = time.perf_counter() - t0
+    sim_s, cpu_s = time.perf_counter() - t0, time.process_time() - c0
     last = result["time"] >= result["time"][-1] - 1.0
     error = np.linalg.norm(result["state"]["x"][last] - result["flat"]["x"][last], axis=1).max()
-    return {"build_s": build_s, "sim_s": sim_s, "rtf": duration_s / sim_s, "error_m": float(error),
+    return {"build_s": build_s, "sim_s": sim_s, "rtf": duration_s / sim_s, "cpu_rtf": duration_s / cpu_s,
+            "error_m": float(error),
             "steps": len(result["time"]) - 1, "exit": result["exit"].name}
 
 
@@ -130,18 +131,20 @@ def main(argv=None):
         parser.error(f"--repeats = {args.repeats}: must be >= 1")
     print(f"circle r = {args.radius} m at {2 * math.pi * args.radius * args.frequency:.3f} m/s, "
           f"{args.duration:g} s simulated per run, controllers at 1 kHz")
-    ratios = []
+    ratios, cpu_ratios = [], []
     for k in range(args.repeats):
         d = drake_hri_run(args.duration, args.radius, args.frequency)
         r = rotorpy_run(args.duration, args.radius, args.frequency)
         ratios.append(d["rtf"] / r["rtf"])
-        print(f"[{k + 1}] drake_hri: RTF {d['rtf']:6.2f} ({d['sim_s']:6.2f} s wall, build {d['build_s']:.2f} s, "
-              f"{d['integrator']} {d['steps']} steps, last-second error {d['error_m']:.3f} m)")
-        print(f"    RotorPy:   RTF {r['rtf']:6.2f} ({r['sim_s']:6.2f} s wall, build {r['build_s']:.2f} s, "
-              f"{r['steps']} RK45 intervals, last-second error {r['error_m']:.3f} m, {r['exit']})")
-        print(f"    ratio drake_hri / RotorPy: {ratios[-1]:.1f}x")
+        cpu_ratios.append(d["cpu_rtf"] / r["cpu_rtf"])
+        print(f"[{k + 1}] drake_hri: RTF {d['rtf']:6.2f} (CPU {d['cpu_rtf']:6.2f}; {d['sim_s']:6.2f} s wall, build "
+              f"{d['build_s']:.2f} s, {d['integrator']} {d['steps']} steps, last-second error {d['error_m']:.3f} m)")
+        print(f"    RotorPy:   RTF {r['rtf']:6.2f} (CPU {r['cpu_rtf']:6.2f}; {r['sim_s']:6.2f} s wall, build "
+              f"{r['build_s']:.2f} s, {r['steps']} RK45 intervals, last-second error {r['error_m']:.3f} m, "
+              f"{r['exit']})")
+        print(f"    ratio drake_hri / RotorPy: {ratios[-1]:.1f}x (CPU {cpu_ratios[-1]:.1f}x)")
     print(f"ratio over {args.repeats} alternations: {min(ratios):.1f}-{max(ratios):.1f}x "
-          f"(median {float(np.median(ratios)):.1f}x)")
+          f"(median {float(np.median(ratios)):.1f}x; CPU {min(cpu_ratios):.1f}-{max(cpu_ratios):.1f}x)")
 
 
 if __name__ == "__main__":
