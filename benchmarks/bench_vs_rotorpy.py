@@ -22,7 +22,8 @@ rigid body, the rotor-speed lag and its aerodynamic drag with ``scipy.integrate.
 default tolerances) under a constant command, then evaluates the trajectory, the default mocap and IMU
 models and the controller: controller and integration interval are both 1 ms, as on the Drake side.
 
-Both vehicles start at rest at the circle's start point ``(r, 0, z)``; the circle is flown
+One untimed 2 s run of each comes first (the first drake_hri run loads its compiled kernels from the
+disk cache). Both vehicles start at rest at the circle's start point ``(r, 0, z)``; the circle is flown
 counter-clockwise at ``2 pi r f`` m/s from t = 0. The tracking error of the last second is printed so that
 a fast but wrong loop cannot pass unnoticed.
 """
@@ -131,6 +132,8 @@ def main(argv=None):
         parser.error(f"--repeats = {args.repeats}: must be >= 1")
     print(f"circle r = {args.radius} m at {2 * math.pi * args.radius * args.frequency:.3f} m/s, "
           f"{args.duration:g} s simulated per run, controllers at 1 kHz")
+    drake_hri_run(2.0, args.radius, args.frequency)  # untimed warm-up: loads the compiled kernels from disk
+    rotorpy_run(2.0, args.radius, args.frequency)
     ratios, cpu_ratios = [], []
     for k in range(args.repeats):
         d = drake_hri_run(args.duration, args.radius, args.frequency)
