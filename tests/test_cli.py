@@ -206,22 +206,22 @@ def test_a_bug_prints_the_traceback_and_asks_for_a_report(monkeypatch, tmp_path)
 def test_a_run_that_fails_mid_simulation_keeps_its_outputs_and_exits_1(monkeypatch, tmp_path):
     """A system raising at t > 0.3 s (as a controller refusing a NaN does) ends the run; what was simulated
     is written with the error."""
-    from drake_hri.trajectories import ReferenceSource
-    original = ReferenceSource._calc_position
+    from drake_hri.control.near_hover import NearHoverController
+    original = NearHoverController._update
 
-    def failing(self, context, output):
+    def failing(self, context, discrete_state):
         if context.get_time() > 0.3:
-            raise ValueError("a NaN in the reference")
-        original(self, context, output)
-    monkeypatch.setattr(ReferenceSource, "_calc_position", failing)
+            raise ValueError("a NaN in the measured state")
+        original(self, context, discrete_state)
+    monkeypatch.setattr(NearHoverController, "_update", failing)
     out = tmp_path / "o"
-    code, stdout, err, _ = _main(["run", "hover", "--no-replay", "--quiet", "--out", str(out),
-                                  "--set", "duration_s: 2.0"])
+    code, stdout, err, _ = _main(["run", CH2, "--no-replay", "--quiet", "--out", str(out),
+                                  "--set", "duration_s: 1.0"])
     assert code == 1, err
-    metrics = json.loads((out / "metrics.json").read_text())
-    # hover reads the reference only in its logs (every 10 ms): the first read after 0.3 s raises
-    assert metrics["partial"] is True and 0.3 < metrics["simulated_s"] <= 0.31 + 1e-9
-    assert "ValueError: a NaN in the reference" in metrics["error"]
+    metrics = json.loads((out / "metrics.json").read_text(), parse_constant=_no_constant)
+    # the controllers update every 8 ms: the first update after 0.3 s (at 0.304 s) raises
+    assert metrics["partial"] is True and 0.3 < metrics["simulated_s"] <= 0.304 + 1e-9
+    assert "ValueError: a NaN in the measured state" in metrics["error"]
     assert json.loads(stdout, parse_constant=_no_constant)["partial"] is True
     assert list(out.glob("*.png")) and "Traceback" not in err
 

@@ -148,9 +148,12 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
                             rotor_time_constant_s=config.rotor_time_constant_s)
     x = vehicle.state_output
     w.signals["x"] = x
-    source = w.add("reference", ReferenceSource(reference))
-    w.signals["desired_position"] = source.GetOutputPort("position_reference")
-    w.signals["desired_attitude"] = source.GetOutputPort("attitude_reference")
+    open_loop = isinstance(config.controller, cfg.HoverCommand)  # its reference only places the vehicle
+    source = None
+    if not open_loop:
+        source = w.add("reference", ReferenceSource(reference))
+        w.signals["desired_position"] = source.GetOutputPort("position_reference")
+        w.signals["desired_attitude"] = source.GetOutputPort("attitude_reference")
 
     x_meas, x_est = _add_measurement(w, config, x, vehicle, random_seed)
     allocation = None
@@ -166,7 +169,12 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     observer = _add_observer(w, config, params, x_est, allocation)
     human = _add_disturbances(w, config, vehicle, steps, gusts, pushes, presses, random_seed)
     splitter, F_a = _add_ring_and_splitter(w, config, params, x, x_est, observer, human)
-    position_reference, attitude_reference = _add_admittances(w, config, params, source, observer, F_a)
+    position_reference = attitude_reference = None
+    if open_loop:
+        if config.admittance is not None or config.orientation_admittance is not None:
+            raise ValueError("admittance: the open-loop !HoverCommand follows no reference for it to shape")
+    else:
+        position_reference, attitude_reference = _add_admittances(w, config, params, source, observer, F_a)
     _add_controller(w, config, params, vehicle, x_meas, observer, splitter, allocation,
                     position_reference, attitude_reference, random_seed)
 
