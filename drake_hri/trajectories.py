@@ -25,19 +25,32 @@ Rest-to-rest motions use the minimum-snap polynomial ``s(tau) = 126 tau^5 - 420 
 - 315 tau^8 + 70 tau^9`` (s(0) = 0, s(1) = 1, derivatives 1..4 zero at both ends), whose peak slope
 :data:`PEAK_VELOCITY` = s'(1/2) and peak curvature :data:`PEAK_ACCELERATION` = |s''(1/2 -+ 1/sqrt(28))| give
 the shortest duration meeting velocity and acceleration limits in closed form (:func:`rest_to_rest_duration`).
+
+**Evaluation.** Each reference type has one ``numba`` kernel (:func:`drake_hri.systems_util.kernel`) that
+writes, for a time t, the position block, the attitude block and the defining Euler angles with their two
+rates in one pass; ``position``, ``attitude`` and ``euler_angles`` read that block, and
+:class:`ReferenceSource` publishes it without Python arithmetic per tick: from Drake's C++ systems where they
+reproduce the reference (a constant reference is a ``ConstantVectorSource``; the position of waypoints
+flown at a constant attitude is a ``TrajectorySource`` of the same degree-9 ``PiecewisePolynomial``), else
+from the kernel, evaluated once per time into one output that a ``Demultiplexer`` splits.
 """
 
 import abc
 import dataclasses
+import math
 from math import comb, sqrt
 from typing import Optional
 
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 from pydrake.math import RollPitchYaw, RotationMatrix
-from pydrake.systems.framework import LeafSystem
+from pydrake.polynomial import Polynomial
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_hri.so3 import (
+    PITCH_SINGULARITY_MARGIN,
     as_vector,
     body_rates_from_euler,
     check_euler_order,
@@ -46,6 +59,7 @@ from drake_hri.so3 import (
     rotation_from_euler,
     rpy_from_matrix,
 )
+from drake_hri.systems_util import kernel
 from drake_hri.validation import finite, non_negative, positive
 
 POSITION_REFERENCE_SIZE = 15
@@ -77,6 +91,218 @@ PEAK_VELOCITY = 630.0 / 256.0
 #: max |s''(tau)|, reached at tau = 1/2 -+ 1/sqrt(28): 5040 (1/sqrt(28)) (3/14)^3.
 PEAK_ACCELERATION = 5040.0 / sqrt(28.0) * (3.0 / 14.0) ** 3
 
+#: Layout of a kernel's block: position reference, attitude reference, then the defining Euler angles
+#: [q; q_dot; q_ddot] in the reference's ``euler_order`` (rows of 3).
+_A0 = POSITION_REFERENCE_SIZE
+_E0 = _A0 + ATTITUDE_REFERENCE_SIZE
+_BLOCK_SIZE = _E0 + 9
+_ZYX_AXES = np.array([2, 1, 0])
+#: |cos(pitch)| below this: R_d is at the ZYX singularity, where T(rpy) (2.9) does not exist.
+_SINGULAR_COS = math.sin(PITCH_SINGULARITY_MARGIN)
+_BINOMIAL = np.array([[comb(k, j) for j in range(5)] for k in range(5)], dtype=float)
+
+
+@kernel
+def _smooth_step_into(u, duration, out):
+    """Writes smooth_step(u, duration) into out (5,)."""
+    out[:] = 0.0
+    if u <= 0:
+        return
+    if u >= duration:
+        out[0] = 1.0
+        return
+    tau = u / duration
+    for k in range(5):
+        value = 0.0
+        for j in range(10):
+            value += _SMOOTH_STEP_DERIVATIVES[k, j] * math.pow(tau, j)
+        out[k] = value / math.pow(duration, k)
+
+
+@kernel
+def _smooth_step_integral(u, duration):
+    """Integral of smooth_step(., duration) from 0 to u (duration > 0), in s (Horner, as numpy's polyval)."""
+    if u <= 0:
+        return 0.0
+    tau, extra = (1.0, u - duration) if u >= duration else (u / duration, 0.0)
+    c = _SMOOTH_STEP_INTEGRAL
+    value = c[-1]
+    for i in range(len(c) - 2, -1, -1):
+        value = c[i] + value * tau
+    return duration * value + extra
+
+
+@kernel
+def _elementary(axis, angle):
+    """Rx, Ry or Rz (axis 0, 1, 2) of ``angle``."""
+    c, s = math.cos(angle), math.sin(angle)
+    R = np.eye(3)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+@kernel
+def _matmul(A, B):
+    C = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+    return C
+
+
+@kernel
+def _matvec(A, x):
+    return np.array([A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2] for i in range(3)])
+
+
+@kernel
+def _rate_matrix(q, axes):
+    """E(q) with w_B = E q_dot for R = R_a1(q) R_a2(q) R_a3(q): column a_k is row a_k of R_a(k+1) ... R_a3."""
+    E = np.empty((3, 3))
+    tail = np.eye(3)
+    for n in range(2, -1, -1):
+        k = axes[n]
+        E[:, k] = tail[k]
+        tail = _matmul(_elementary(k, q[k]), tail)
+    return E
+
+
+@kernel
+def _rate_matrix_dot(E, q_dot, axes):
+    """dE/dt along q_dot: column a_k moves as c_k x (sum of the later factors' c_j q_dot_j)."""
+    E_dot = np.empty((3, 3))
+    w = np.zeros(3)
+    for n in range(2, -1, -1):
+        k = axes[n]
+        c = E[:, k]
+        E_dot[0, k] = c[1] * w[2] - c[2] * w[1]
+        E_dot[1, k] = c[2] * w[0] - c[0] * w[2]
+        E_dot[2, k] = c[0] * w[1] - c[1] * w[0]
+        w = w + c * q_dot[k]
+    return E_dot
+
+
+@kernel
+def _attitude_from_euler(axes, out):
+    """Fills the attitude block of ``out`` from its defining Euler angles (order ``axes``); False at the ZYX
+    singularity of a non-ZYX reference.
+
+    w_d = E q_dot, wdot_d = E q_ddot + dE/dt q_dot; a ZYX reference publishes q as defined, another order
+    publishes Drake's RollPitchYaw of R_d and the ZYX rates through T = E^-1 in closed form (2.9)."""
+    e = _E0
+    q, q_dot, q_ddot = out[e:e + 3], out[e + 3:e + 6], out[e + 6:e + 9]
+    E = _rate_matrix(q, axes)
+    w = _matvec(E, q_dot)
+    w_dot = _matvec(E, q_ddot) + _matvec(_rate_matrix_dot(E, q_dot, axes), q_dot)
+    a = _A0
+    out[a + 9:a + 12], out[a + 12:a + 15] = w, w_dot
+    if axes[0] == 2 and axes[1] == 1 and axes[2] == 0:
+        out[a:a + 9] = out[e:e + 9]
+        return True
+    R = np.eye(3)
+    for n in range(3):
+        R = _matmul(R, _elementary(axes[n], q[axes[n]]))
+    roll, pitch = math.atan2(R[2, 1], R[2, 2]), math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    rpy = np.array([roll, pitch, math.atan2(R[1, 0], R[0, 0])])
+    if abs(math.cos(pitch)) < _SINGULAR_COS:
+        return False
+    sp, cp = math.sin(roll), math.cos(roll)
+    tt, sec = math.tan(pitch), 1.0 / math.cos(pitch)
+    T = np.array([[1.0, sp * tt, cp * tt], [0.0, cp, -sp], [0.0, sp * sec, cp * sec]])
+    rpy_dot = _matvec(T, w)
+    E_zyx = _rate_matrix(rpy, _ZYX_AXES)
+    rpy_ddot = _matvec(T, w_dot - _matvec(_rate_matrix_dot(E_zyx, rpy_dot, _ZYX_AXES), rpy_dot))
+    out[a:a + 3], out[a + 3:a + 6], out[a + 6:a + 9] = rpy, rpy_dot, rpy_ddot
+    return True
+
+
+@kernel
+def _hover_kernel(t, p, rpy, out):
+    """HoverReference: p and [roll, pitch, yaw] held, every rate zero."""
+    out[:] = 0.0
+    out[0:3] = p
+    out[_E0:_E0 + 3] = rpy
+    return _attitude_from_euler(_ZYX_AXES, out)
+
+
+@kernel
+def _blend_into(x, i, sigma, rows, out, offset):
+    """Rows 0..rows-1 of (1 - s) x_i + s x_(i+1) and s^(k) (x_(i+1) - x_i) into out[offset:] (exact at s = 0
+    and s = 1)."""
+    for a in range(3):
+        start, end = x[i, a], x[i + 1, a]
+        out[offset + a] = (1.0 - sigma[0]) * start + sigma[0] * end
+        for k in range(1, rows):
+            out[offset + 3 * k + a] = sigma[k] * (end - start)
+
+
+@kernel
+def _waypoint_kernel(t, starts, durations, points, angles, axes, out):
+    """WaypointReference: segment i = the last started (0 before the first), blended by s(t - t_i) with
+    (1 - s) x_i + s x_(i+1) and s^(k) (x_(i+1) - x_i), for the position and the Euler angles alike."""
+    i = np.searchsorted(starts, t, side="right") - 1
+    sigma = np.zeros(5)
+    if i < 0:
+        i = 0
+    else:
+        _smooth_step_into(t - starts[i], durations[i], sigma)
+    _blend_into(points, i, sigma, 5, out, 0)
+    _blend_into(angles, i, sigma, 3, out, _E0)
+    return _attitude_from_euler(axes, out)
+
+
+@kernel
+def _sinusoid_kernel(t, amplitude, frequency, phase, offset, ramp_time, start_time, out):
+    """SinusoidReference: channels x, y, z, yaw of offset + e(u) A sin(w u + phase), u = t - t0, and their
+    derivatives by the Leibniz rule (the k-th derivative of the carrier is A w^k sin(w u + phase + k pi/2))."""
+    u = t - start_time
+    envelope = np.zeros(5)
+    if ramp_time > 0:
+        _smooth_step_into(u, ramp_time, envelope)
+    else:
+        envelope[0] = 1.0
+    out[:] = 0.0
+    carrier = np.empty(5)
+    for a in range(4):
+        for k in range(5):
+            carrier[k] = amplitude[a] * math.pow(frequency[a], k) * math.sin(
+                frequency[a] * u + phase[a] + k * np.pi / 2)
+        for k in range(5 if a < 3 else 3):
+            value = 0.0
+            for j in range(k + 1):
+                value += _BINOMIAL[k, j] * envelope[j] * carrier[k - j]
+            if k == 0:
+                value += offset[a]
+            out[3 * k + a if a < 3 else _E0 + 3 * k + 2] = value
+    return _attitude_from_euler(_ZYX_AXES, out)
+
+
+@kernel
+def _circle_kernel(t, center, radius, rate, phase, yaw, ramp_time, start_time, out):
+    """CircleReference: derivatives of center + radius exp(i a(t)) through the complete Bell polynomials of
+    i a', i a'', ... (Faa di Bruno), a = phase + rate * integral of the ramp."""
+    u = t - start_time
+    a = np.zeros(5)
+    if ramp_time == 0:
+        a[0], a[1] = phase + rate * u, rate
+    else:
+        envelope = np.empty(5)
+        _smooth_step_into(u, ramp_time, envelope)
+        a[0] = phase + rate * _smooth_step_integral(u, ramp_time)
+        a[1:] = rate * envelope[:4]
+    x1, x2, x3, x4 = 1j * a[1], 1j * a[2], 1j * a[3], 1j * a[4]
+    bell = (1.0 + 0j, x1, x1 * x1 + x2, x1 * x1 * x1 + 3 * x1 * x2 + x3,
+            (x1 * x1) * (x1 * x1) + 6 * (x1 * x1) * x2 + 4 * x1 * x3 + 3 * (x2 * x2) + x4)
+    rotation = radius * complex(math.cos(a[0]), math.sin(a[0]))
+    out[:] = 0.0
+    for k in range(5):
+        z = rotation * bell[k]
+        out[3 * k], out[3 * k + 1] = z.real, z.imag
+    out[0:3] += center
+    out[_E0 + 2] = yaw
+    return _attitude_from_euler(_ZYX_AXES, out)
+
 
 def smooth_step(t, duration):
     """Minimum-snap step s(t / duration) and its time derivatives 1..4, as a (5,) array.
@@ -86,20 +312,9 @@ def smooth_step(t, duration):
     """
     if duration < 0 or not np.isfinite(duration):
         raise ValueError(f"duration must be finite and >= 0, got {duration}")
-    if t <= 0:
-        return np.zeros(5)
-    if t >= duration:
-        return np.array([1.0, 0.0, 0.0, 0.0, 0.0])
-    return (_SMOOTH_STEP_DERIVATIVES @ (t / duration) ** _POWERS) / duration ** _ORDERS
-
-
-def _smooth_step_integral(t, duration):
-    """Integral of smooth_step(., duration) from 0 to t (duration > 0), in s."""
-    if t <= 0:
-        return 0.0
-    if t >= duration:
-        return duration * npoly.polyval(1.0, _SMOOTH_STEP_INTEGRAL) + (t - duration)
-    return duration * npoly.polyval(t / duration, _SMOOTH_STEP_INTEGRAL)
+    out = np.empty(5)
+    _smooth_step_into(float(t), float(duration), out)
+    return out
 
 
 def rest_to_rest_duration(distance, v_max, a_max):
@@ -179,8 +394,44 @@ class Reference(abc.ABC):
         return rotation_from_euler(self.euler_angles(t)[0], self.euler_order)
 
 
+class _CompiledReference(Reference):
+    """A Reference whose numbers all come from its type's kernel: ``_compile(kernel, *arguments)`` (in
+    ``__post_init__``) binds ``kernel(t, *arguments, out)``, which fills the block (position, attitude,
+    defining Euler angles) and returns False at the attitude's ZYX singularity."""
+
+    def _compile(self, function, *arguments):
+        object.__setattr__(self, "_kernel_call", (function, arguments))
+
+    def _evaluate_into(self, t, out):
+        """Writes the block at time t [s] into out (size 39)."""
+        function, arguments = self._kernel_call
+        if not function(t, *arguments, out):
+            raise ValueError(
+                f"{type(self).__name__} at t = {t} s: R_d is at the ZYX pitch singularity, where T(rpy) (2.9) "
+                f"does not exist (|pitch| must stay below pi/2 - {PITCH_SINGULARITY_MARGIN})")
+
+    def _block(self, t):
+        out = np.empty(_BLOCK_SIZE)
+        self._evaluate_into(_check_time(t), out)
+        return out
+
+    def position(self, t):
+        return self._block(t)[:_A0].reshape(5, 3)
+
+    def attitude(self, t):
+        return self._block(t)[_A0:_E0].reshape(5, 3)
+
+    def euler_angles(self, t):
+        return self._block(t)[_E0:].reshape(3, 3)
+
+    def _drake_sources(self):
+        """(position, attitude) as a constant vector or a Trajectory each when Drake's C++ systems reproduce
+        them, else None (the kernel publishes both)."""
+        return None
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
-class HoverReference(Reference):
+class HoverReference(_CompiledReference):
     """Constant position p [m, W] and constant attitude R_d = Rz(yaw) Ry(pitch) Rx(roll) [rad]."""
 
     p: np.ndarray
@@ -192,18 +443,14 @@ class HoverReference(Reference):
         object.__setattr__(self, "p", _frozen(as_vector(self.p, 3, "p")))
         for name in ("yaw", "roll", "pitch"):
             object.__setattr__(self, name, finite(getattr(self, name), name))
+        self._compile(_hover_kernel, self.p, np.array([self.roll, self.pitch, self.yaw]))
 
-    def position(self, t):
-        _check_time(t)
-        return np.vstack([self.p, np.zeros((4, 3))])
-
-    def euler_angles(self, t):
-        _check_time(t)
-        return np.vstack([[self.roll, self.pitch, self.yaw], np.zeros((2, 3))])
+    def _drake_sources(self):
+        return self.position(0.0).reshape(-1), self.attitude(0.0).reshape(-1)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class WaypointReference(Reference):
+class WaypointReference(_CompiledReference):
     """Rest-to-rest minimum-snap moves through waypoints, position along straight lines.
 
     Segment i moves from waypoint i to i+1 in position (straight line) and in the Euler angles
@@ -287,6 +534,8 @@ class WaypointReference(Reference):
         object.__setattr__(self, "_angles", _frozen(angles))
         object.__setattr__(self, "_starts", _frozen(starts))
         object.__setattr__(self, "_durations", _frozen(durations))
+        self._compile(_waypoint_kernel, self._starts, self._durations, self.points, self._angles,
+                      np.array(["XYZ".index(axis) for axis in self.euler_order]))
 
     @property
     def waypoint_angles(self):
@@ -325,48 +574,39 @@ class WaypointReference(Reference):
                    rpy_rate_max=np.deg2rad(15.0), rpy_accel_max=np.deg2rad(5.0),
                    start_time=start_time, dwell=dwell)
 
-    def _segment(self, t):
-        """(i, sigma): the segment under way or last finished and its blend s(t) with derivatives 1..4;
-        (0, zeros) before the first move starts."""
-        t = _check_time(t)
-        i = int(np.searchsorted(self.segment_start_times, t, side="right")) - 1
-        if i < 0:
-            return 0, np.zeros(5)
-        return i, smooth_step(t - self.segment_start_times[i], self.segment_durations[i])
+    def _drake_sources(self):
+        """A constant attitude: the position is constant too, or a PiecewisePolynomial (hold, then per segment
+        p_i + (p_(i+1) - p_i) s((t - t_i) / T_i) in the local time t - t_i, then the dwell's hold)."""
+        if np.any(self._angles != self._angles[0]):
+            return None
+        attitude = self.attitude(0.0).reshape(-1)
+        points, starts, durations = self.points, self._starts, self._durations
+        if np.all(points == points[0]):
+            return self.position(0.0).reshape(-1), attitude
 
-    @staticmethod
-    def _blend(start, end, sigma, rows):
-        """Rows 0..rows-1 of (1 - s) start + s end and its derivatives (exact at s = 0 and s = 1)."""
-        out = np.empty((rows, 3))
-        out[0] = (1.0 - sigma[0]) * start + sigma[0] * end
-        out[1:] = sigma[1:rows, None] * (end - start)
-        return out
+        def hold(p):
+            return np.array([[Polynomial(float(x))] for x in p])
 
-    def position(self, t):
-        i, sigma = self._segment(t)
-        return self._blend(self.points[i], self.points[i + 1], sigma, 5)
-
-    def euler_angles(self, t):
-        i, sigma = self._segment(t)
-        return self._blend(self._angles[i], self._angles[i + 1], sigma, 3)
-
-
-def _ramped_sinusoid(t, *, amplitude, frequency, phase, offset, ramp_time, start_time):
-    """(5, n): offset + e(t - t0) A sin(w (t - t0) + phase) and its derivatives 1..4 (Leibniz rule).
-
-    e is :func:`smooth_step` over ``ramp_time`` (e = 1 for all t if ramp_time == 0).
-    """
-    u = t - start_time
-    envelope = smooth_step(u, ramp_time) if ramp_time > 0 else np.array([1.0, 0, 0, 0, 0])
-    carrier = np.array([amplitude * frequency ** k * np.sin(frequency * u + phase + k * np.pi / 2)
-                        for k in range(5)])
-    result = np.array([sum(comb(k, j) * envelope[j] * carrier[k - j] for j in range(k + 1)) for k in range(5)])
-    result[0] += offset
-    return result
+        polynomials, breaks = [hold(points[0])], [starts[0] - 1.0, starts[0]]
+        n = len(durations)
+        for i in range(n):
+            end = starts[i] + durations[i]
+            after = starts[i + 1] if i + 1 < n else end + 1.0   # the next move, or one held second
+            if durations[i] > 0:
+                coefficients = _SMOOTH_STEP / durations[i] ** _POWERS   # of (t - t_i)^k
+                polynomials.append(np.array([[Polynomial(np.concatenate([[points[i, a]],
+                                                                         d * coefficients[1:]]))]
+                                             for a, d in enumerate(points[i + 1] - points[i])]))
+                # a rest shorter than the trajectory's time resolution is absorbed by the move
+                breaks.append(end if after - end > 1e-9 else after)
+            if after > breaks[-1]:
+                polynomials.append(hold(points[i + 1]))
+                breaks.append(after)
+        return PiecewisePolynomial(polynomials, breaks), attitude
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class SinusoidReference(Reference):
+class SinusoidReference(_CompiledReference):
     """Per-axis sinusoid p_d = offset + e(t - t0) A sin(w (t - t0) + phase) in W, optionally with yaw too.
 
     With ``ramp_time > 0`` the envelope e(u) = smooth_step(u, ramp_time) makes the reference start from rest
@@ -401,23 +641,13 @@ class SinusoidReference(Reference):
             object.__setattr__(self, name, finite(getattr(self, name), name))
         for name in ("yaw_frequency", "ramp_time"):
             object.__setattr__(self, name, non_negative(getattr(self, name), name))
-
-    def position(self, t):
-        return _ramped_sinusoid(_check_time(t), amplitude=self.amplitude, frequency=self.frequency,
-                                phase=self.phase, offset=self.offset, ramp_time=self.ramp_time,
-                                start_time=self.start_time)
-
-    def euler_angles(self, t):
-        yaw = _ramped_sinusoid(_check_time(t), amplitude=self.yaw_amplitude, frequency=self.yaw_frequency,
-                               phase=self.yaw_phase, offset=self.yaw_offset, ramp_time=self.ramp_time,
-                               start_time=self.start_time)
-        angles = np.zeros((3, 3))
-        angles[:, 2] = yaw[:3]
-        return angles
+        channels = [np.append(getattr(self, name), getattr(self, f"yaw_{name}"))
+                    for name in ("amplitude", "frequency", "phase", "offset")]
+        self._compile(_sinusoid_kernel, *channels, self.ramp_time, self.start_time)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class CircleReference(Reference):
+class CircleReference(_CompiledReference):
     """Horizontal circle p_d = center + radius [cos a(t), sin a(t), 0] at constant speed, constant yaw.
 
     The polar angle is a(t) = phase +- (speed / radius) integral e, with e = smooth_step(t - t0, ramp_time)
@@ -449,38 +679,36 @@ class CircleReference(Reference):
         object.__setattr__(self, "ramp_time", non_negative(self.ramp_time, "ramp_time"))
         if not isinstance(self.clockwise, bool):
             raise ValueError(f"clockwise must be a bool, got {self.clockwise!r}")
+        rate = (-1.0 if self.clockwise else 1.0) * self.speed / self.radius
+        self._compile(_circle_kernel, self.center, self.radius, rate, self.phase, self.yaw, self.ramp_time,
+                      self.start_time)
 
     @classmethod
     def thesis_sec_3_8_2(cls, *, center=(0.0, 0.0, 1.0), ramp_time=5.0, start_time=0.0):
         """Sec. 3.8.2: circle of 3 m diameter flown at 0.3 m/s (center height is not given: 1 m default)."""
         return cls(center, 1.5, 0.3, ramp_time=ramp_time, start_time=start_time)
 
-    def _angle_derivatives(self, t):
-        """Polar angle a and its derivatives 1..4 [rad, rad/s^k]."""
-        rate = (-1.0 if self.clockwise else 1.0) * self.speed / self.radius
-        u = t - self.start_time
-        if self.ramp_time == 0:
-            return np.array([self.phase + rate * u, rate, 0.0, 0.0, 0.0])
-        envelope = smooth_step(u, self.ramp_time)
-        return np.concatenate([[self.phase + rate * _smooth_step_integral(u, self.ramp_time)],
-                               rate * envelope[:4]])
 
-    def position(self, t):
-        a = self._angle_derivatives(_check_time(t))
-        x1, x2, x3, x4 = 1j * a[1:]
-        bell = np.array([1.0, x1, x1 ** 2 + x2, x1 ** 3 + 3 * x1 * x2 + x3,
-                         x1 ** 4 + 6 * x1 ** 2 * x2 + 4 * x1 * x3 + 3 * x2 ** 2 + x4])
-        z = self.radius * np.exp(1j * a[0]) * bell
-        result = np.column_stack([z.real, z.imag, np.zeros(5)])
-        result[0] += self.center
-        return result
+class _CompiledReferenceOutput(LeafSystem):
+    """The kernel's block of a :class:`Reference` at the context time (one output, its cache entry).
 
-    def euler_angles(self, t):
-        _check_time(t)
-        return np.array([[0.0, 0.0, self.yaw], np.zeros(3), np.zeros(3)])
+    .. pydrake_system::
+
+        name: _CompiledReferenceOutput
+        output_ports:
+        - block
+    """
+
+    def __init__(self, reference):
+        super().__init__()
+        self._evaluate_into = reference._evaluate_into
+        self.DeclareVectorOutputPort("block", _BLOCK_SIZE, self._calc, prerequisites_of_calc={self.time_ticket()})
+
+    def _calc(self, context, output):
+        self._evaluate_into(context.get_time(), output.get_mutable_value())
 
 
-class ReferenceSource(LeafSystem):
+class ReferenceSource(Diagram):
     """Publishes a :class:`Reference` evaluated at the context time (no state, no inputs).
 
     .. pydrake_system::
@@ -495,29 +723,39 @@ class ReferenceSource(LeafSystem):
     * ``position_reference`` (15): [p_d, pdot_d, pddot_d, jerk_d, snap_d], W frame, m and s.
     * ``attitude_reference`` (15): [rpy_d (ZYX), rpydot_d, rpyddot_d, w_d_D, wdot_d_D], rad and s.
 
+    Inside, ``ConstantVectorSource`` / ``TrajectorySource`` (derivatives 0..4) where they reproduce the
+    reference, else the type's kernel evaluated once per time into one output split by a ``Demultiplexer``.
+
     Args:
-        reference: the :class:`Reference` to publish.
+        reference: the :class:`HoverReference`, :class:`WaypointReference`, :class:`SinusoidReference` or
+            :class:`CircleReference` to publish.
     """
 
     def __init__(self, reference):
         super().__init__()
-        if not isinstance(reference, Reference):
-            raise ValueError(f"reference must be a drake_hri.trajectories.Reference, got {type(reference).__name__}")
+        if not isinstance(reference, _CompiledReference):
+            raise ValueError(f"reference must be a drake_hri.trajectories.Reference with a compiled kernel "
+                             f"(HoverReference, WaypointReference, SinusoidReference or CircleReference), got "
+                             f"{type(reference).__name__}")
         self._reference = reference
-        self._position_port = self.DeclareVectorOutputPort(
-            "position_reference", POSITION_REFERENCE_SIZE, self._calc_position,
-            prerequisites_of_calc={self.time_ticket()})
-        self._attitude_port = self.DeclareVectorOutputPort(
-            "attitude_reference", ATTITUDE_REFERENCE_SIZE, self._calc_attitude,
-            prerequisites_of_calc={self.time_ticket()})
+        builder = DiagramBuilder()
+        sources = reference._drake_sources()
+        if sources is None:
+            block = builder.AddNamedSystem("kernel", _CompiledReferenceOutput(reference))
+            split = builder.AddNamedSystem("split", Demultiplexer([_A0, _E0 - _A0, _BLOCK_SIZE - _E0]))
+            builder.Connect(block.get_output_port(), split.get_input_port())
+            ports = split.get_output_port(0), split.get_output_port(1)
+        else:
+            ports = []
+            for name, value in zip(("position", "attitude"), sources):
+                system = (TrajectorySource(value, output_derivative_order=4) if isinstance(value, PiecewisePolynomial)
+                          else ConstantVectorSource(value))
+                ports.append(builder.AddNamedSystem(name, system).get_output_port())
+        builder.ExportOutput(ports[0], "position_reference")
+        builder.ExportOutput(ports[1], "attitude_reference")
+        builder.BuildInto(self)
 
     @property
     def reference(self):
         """The wrapped Reference."""
         return self._reference
-
-    def _calc_position(self, context, output):
-        output.SetFromVector(self._reference.position(context.get_time()).reshape(-1))
-
-    def _calc_attitude(self, context, output):
-        output.SetFromVector(self._reference.attitude(context.get_time()).reshape(-1))

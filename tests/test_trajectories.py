@@ -1,11 +1,12 @@
-"""Tests for drake_hri.trajectories: derivatives against finite differences, rest-to-rest limits, ports."""
+"""Tests for drake_hri.trajectories: derivatives against finite differences, attitudes against Drake's
+rotations, rest-to-rest limits, ports (the C++ sources and the compiled kernel against the reference)."""
 
 import numpy as np
 import pytest
-from pydrake.math import RollPitchYaw
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, TrajectorySource
 
 from drake_hri import trajectories as tr
 from drake_hri.so3 import vee
@@ -20,6 +21,16 @@ FD_TOL = 1e-6
 TAU_PEAK_VELOCITY = 0.5
 TAU_PEAK_ACCELERATION = 0.5 - 1.0 / np.sqrt(28.0)
 THESIS_2_5_3_POINTS = [[0, 0, 1], [2, 0, 2], [2, 2, 1], [0, 2, 2], [0, 0, 1]]
+
+
+class _UncompiledReference(tr.Reference):
+    """A Reference defined in Python only (as design.RollPitchSinusoidReference): no kernel to publish."""
+
+    def position(self, t):
+        return np.zeros((5, 3))
+
+    def euler_angles(self, t):
+        return np.zeros((3, 3))
 
 
 def _rx(a):
@@ -320,6 +331,86 @@ def test_reference_source_in_a_simulated_diagram():
         np.testing.assert_allclose(sample[tr.P4_D], reference.position(t)[4], atol=1e-12)
 
 
+_DRAKE_ROTATION = {"X": RotationMatrix.MakeXRotation, "Y": RotationMatrix.MakeYRotation,
+                   "Z": RotationMatrix.MakeZRotation}
+
+
+@pytest.mark.parametrize("name", list(_references()))
+def test_attitude_is_drakes_roll_pitch_yaw_of_the_defining_rotation(name):
+    """R_d = R_a(q_a) R_b(q_b) R_c(q_c) built from Drake's elementary rotations; rpy_d is Drake's RollPitchYaw
+    of it (ZYX: the defining angles themselves, unwrapped)."""
+    reference = _references()[name]
+    rng = np.random.default_rng(13)
+    for t in _sample_times(reference, rng):
+        q = reference.euler_angles(t)[0]
+        R = RotationMatrix()
+        for axis in reference.euler_order:
+            R = R.multiply(_DRAKE_ROTATION[axis](q["XYZ".index(axis)]))
+        rpy = reference.attitude(t)[0]
+        if reference.euler_order == "ZYX":
+            np.testing.assert_array_equal(rpy, q)
+        else:
+            np.testing.assert_allclose(rpy, RollPitchYaw(R).vector(), atol=1e-13)
+        np.testing.assert_allclose(RollPitchYaw(rpy).ToRotationMatrix().matrix(), R.matrix(), atol=1e-13)
+
+
+def _constant_attitude_waypoints():
+    return tr.WaypointReference(THESIS_2_5_3_POINTS, v_max=0.8, a_max=0.6, dwell=1.0, start_time=2.0)
+
+
+def _python_systems(source):
+    return [s for s in source.GetSystems() if isinstance(s, LeafSystem) and type(s).__module__.startswith("drake_hri")]
+
+
+@pytest.mark.parametrize("name", list(_references()) + ["waypoints_constant_attitude"])
+def test_reference_source_publishes_the_reference(name):
+    """Both ports equal Reference.position / attitude at every time (the kernel's path bit for bit, Drake's
+    PiecewisePolynomial to round-off), a constant reference and the position of waypoints flown at a constant
+    attitude have no Python system, and the kernel runs once per time for both ports."""
+    reference = _constant_attitude_waypoints() if name == "waypoints_constant_attitude" else _references()[name]
+    source = tr.ReferenceSource(reference)
+    python = _python_systems(source)
+    moving_attitude = isinstance(reference, tr.WaypointReference) and np.ptp(reference.waypoint_angles) > 0
+    if isinstance(reference, tr.HoverReference) or name == "waypoints_constant_attitude":
+        assert python == []
+        kinds = {type(s) for s in source.GetSystems()}
+        assert kinds == ({ConstantVectorSource} if isinstance(reference, tr.HoverReference)
+                         else {ConstantVectorSource, TrajectorySource})
+    else:
+        assert len(python) == 1 and (not isinstance(reference, tr.WaypointReference) or moving_attitude)
+    calls = []
+    if python:
+        kernel_system = python[0]
+        kernel_system._evaluate_into = lambda t, out, f=kernel_system._evaluate_into: (calls.append(t), f(t, out))
+    context = source.CreateDefaultContext()
+    end = getattr(reference, "end_time", 8.0)
+    times = np.concatenate([np.linspace(0.0, end + 2.0, 301), getattr(reference, "segment_start_times", [])])
+    for t in times:
+        context.SetTime(t)
+        position = source.GetOutputPort("position_reference").Eval(context)
+        attitude = source.GetOutputPort("attitude_reference").Eval(context)
+        if python:
+            np.testing.assert_array_equal(position, reference.position(t).reshape(-1))
+        else:
+            np.testing.assert_allclose(position, reference.position(t).reshape(-1), rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(attitude, reference.attitude(t).reshape(-1))
+    assert len(calls) == (len(times) if python else 0)
+
+
+def test_attitude_at_the_zyx_singularity_raises():
+    """An XYZ reorientation to R_d = Ry(pi/2) reaches ZYX pitch pi/2, where no rpy rates exist (2.9)."""
+    reference = tr.WaypointReference([[0, 0, 0], [0, 0, 0]], rpys=[[0, 0, 0], [0, np.pi / 2, 0]],
+                                     rpy_rate_max=1.0, rpy_accel_max=1.0, euler_order="XYZ")
+    reference.attitude(0.5 * reference.end_time)
+    with pytest.raises(ValueError, match="WaypointReference at t = .* ZYX pitch singularity"):
+        reference.attitude(reference.end_time + 1.0)
+    source = tr.ReferenceSource(reference)
+    context = source.CreateDefaultContext()
+    context.SetTime(reference.end_time + 1.0)
+    with pytest.raises(ValueError, match="ZYX pitch singularity"):
+        source.GetOutputPort("attitude_reference").Eval(context)
+
+
 @pytest.mark.parametrize("build, match", [
     (lambda: tr.WaypointReference(THESIS_2_5_3_POINTS, v_max=0.0, a_max=1.0), "v_max must be finite and > 0"),
     (lambda: tr.WaypointReference(THESIS_2_5_3_POINTS, v_max=1.0, a_max=-1.0), "a_max must be finite and > 0"),
@@ -344,6 +435,7 @@ def test_reference_source_in_a_simulated_diagram():
     (lambda: tr.CircleReference([0, 0, 1], 1.0, -0.3), "speed must be finite and > 0"),
     (lambda: tr.CircleReference([0, 0, 1], 1.0, 0.3, clockwise=1), "clockwise must be a bool"),
     (lambda: tr.ReferenceSource("circle"), "reference must be a drake_hri.trajectories.Reference"),
+    (lambda: tr.ReferenceSource(_UncompiledReference()), "with a compiled kernel .* got _UncompiledReference"),
     (lambda: tr.HoverReference([0, 0, 1]).position(np.nan), "t must be finite"),
     (lambda: tr.attitude_reference_to_rotation(np.zeros(12)), "attitude_reference must have shape"),
     (lambda: tr.smooth_step(0.5, -1.0), "duration must be finite and >= 0"),
