@@ -361,7 +361,13 @@ def _frozen(array):
 
 
 class Reference(abc.ABC):
-    """A desired position p_d(t) (W) and attitude R_d(t) with derivatives (see the module docstring)."""
+    """A desired position p_d(t) (W) and attitude R_d(t) with derivatives (see the module docstring).
+
+    A subclass defines :meth:`position` and :meth:`euler_angles`; :meth:`attitude` follows from them (2.9).
+    The library's four types instead read every number from their compiled kernel, and only those can be
+    published by :class:`ReferenceSource`; a reference written in Python (``design.RollPitchSinusoidReference``)
+    serves analyses that sample it.
+    """
 
     #: Euler order in which :meth:`euler_angles` is expressed ("ZYX" = thesis (2.2)).
     euler_order = "ZYX"
