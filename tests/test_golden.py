@@ -26,6 +26,9 @@ MOVED = {
     "ch2_hover_varying_wind": (1e-5, 1e-12, SHARED_INTEGRATOR),
     "ch2_track_constant_wind": (1e-4, 1e-12, SHARED_INTEGRATOR),
     "ch2_track_varying_wind": (1e-5, 1e-12, SHARED_INTEGRATOR),
+    "ch5_tilt_sweep": (1e-7, 1e-12, "the tilt optimisations (IPOPT, SNOPT) stop within their convergence "
+                       "tolerance: the compiled references change the sampled 5.5.1 attitude by round-off "
+                       "(3e-14 rad), which moves the optima by up to 3e-8 relative"),
 }
 
 
