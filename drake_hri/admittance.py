@@ -28,7 +28,7 @@ import typing
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, body_rates_zyx_into
+from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, body_rates_into, euler_axes
 from drake_hri.systems_util import kernel
 from drake_hri.trajectories import POSITION_REFERENCE_SIZE
 from drake_hri.validation import positive
@@ -554,6 +554,7 @@ class OrientationAdmittance(LeafSystem):
 
 
 _MIN_COS_PITCH = math.sin(PITCH_SINGULARITY_MARGIN)
+_ZYX = euler_axes("ZYX")
 
 
 def _singular(reference) -> str:
@@ -564,11 +565,11 @@ def _singular(reference) -> str:
 @kernel
 def _attitude_reference(ref, x, tau, M, D, S, min_cos_pitch, out):
     """``out`` (15) = [Theta_d + e, Theta_d' + e', Theta_d'' + e'', w_a, w_a'] with M e'' + D e' + S e = tau
-    and (w_a, w_a') the body rates of Theta_a (ZYX, :func:`drake_hri.so3.body_rates_zyx_into`); False if
+    and (w_a, w_a') the body rates of Theta_a (ZYX, :func:`drake_hri.so3.body_rates_into`); False if
     |cos(pitch_a)| < ``min_cos_pitch`` (the Euler singularity)."""
     for i in range(3):
         out[i] = ref[i] + x[i]
         out[3 + i] = ref[3 + i] + x[3 + i]
         out[6 + i] = ref[6 + i] + (tau[i] - D[i] * x[3 + i] - S[i] * x[i]) / M[i]
-    body_rates_zyx_into(out[0:3], out[3:6], out[6:9], out[9:12], out[12:15])
+    body_rates_into(out[0:3], out[3:6], out[6:9], _ZYX, out[9:12], out[12:15])
     return abs(math.cos(out[1])) >= min_cos_pitch

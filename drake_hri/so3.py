@@ -114,29 +114,6 @@ def rotation_zyx_into(rpy, R):
     R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
 
 
-@kernel
-def body_rates_zyx_into(rpy, rpy_dot, rpy_ddot, w, w_dot):
-    """Writes w_B = E rpy_dot and dw_B/dt = E rpy_ddot + dE/dt rpy_dot (:func:`body_rates_from_euler`, ZYX)
-    into ``w`` and ``w_dot``, compiled for the kHz admittance and reference ticks."""
-    sp, cp = math.sin(rpy[0]), math.cos(rpy[0])
-    st, ct = math.sin(rpy[1]), math.cos(rpy[1])
-    # columns c_k of E (k = roll, pitch, yaw) and dc_k/dt = c_k x w_tail (see _rate_matrix_dot)
-    c0x, c0y, c0z = 1.0, 0.0, 0.0
-    c1x, c1y, c1z = 0.0, cp, -sp
-    c2x, c2y, c2z = -st, sp * ct, cp * ct
-    # roll first: w_tail = 0, so dc_0/dt = 0; then pitch with w_tail = c_0 roll_dot; yaw with c_0 and c_1
-    t0x, t0y, t0z = c0x * rpy_dot[0], c0y * rpy_dot[0], c0z * rpy_dot[0]
-    d1x, d1y, d1z = c1y * t0z - c1z * t0y, c1z * t0x - c1x * t0z, c1x * t0y - c1y * t0x
-    t1x, t1y, t1z = t0x + c1x * rpy_dot[1], t0y + c1y * rpy_dot[1], t0z + c1z * rpy_dot[1]
-    d2x, d2y, d2z = c2y * t1z - c2z * t1y, c2z * t1x - c2x * t1z, c2x * t1y - c2y * t1x
-    w[0] = c0x * rpy_dot[0] + c1x * rpy_dot[1] + c2x * rpy_dot[2]
-    w[1] = c0y * rpy_dot[0] + c1y * rpy_dot[1] + c2y * rpy_dot[2]
-    w[2] = c0z * rpy_dot[0] + c1z * rpy_dot[1] + c2z * rpy_dot[2]
-    w_dot[0] = (c0x * rpy_ddot[0] + c1x * rpy_ddot[1] + c2x * rpy_ddot[2]) + (d1x * rpy_dot[1] + d2x * rpy_dot[2])
-    w_dot[1] = (c0y * rpy_ddot[0] + c1y * rpy_ddot[1] + c2y * rpy_ddot[2]) + (d1y * rpy_dot[1] + d2y * rpy_dot[2])
-    w_dot[2] = (c0z * rpy_ddot[0] + c1z * rpy_ddot[1] + c2z * rpy_ddot[2]) + (d1z * rpy_dot[1] + d2z * rpy_dot[2])
-
-
 def rpy_from_matrix(R):
     """ZYX roll-pitch-yaw [rad] of a 3x3 rotation matrix, R = Rz(psi) Ry(theta) Rx(phi) (2.2).
 
@@ -148,39 +125,86 @@ def rpy_from_matrix(R):
                      math.atan2(R[1, 0], R[0, 0])])
 
 
-def _rate_matrix(rpy, order):
-    """E(rpy) for a validated rpy and order.
+def euler_axes(order):
+    """The axis indices (X 0, Y 1, Z 2) of ``order``'s factors, left to right, for the compiled kernels."""
+    return np.array([_AXIS_INDEX[axis] for axis in order])
 
-    For ``R = R_1 R_2 R_3`` factor k contributes ``c_k qdot_k`` to w_B with ``c_k = (R_{k+1} ... R_3)^T e_k``,
-    the k-th row of ``R_{k+1} ... R_3``; column ``index(axis_k)`` of E is c_k. ZYX (the library's default,
-    evaluated in every controller step) uses the closed form of (2.9)'s inverse.
-    """
-    if order == "ZYX":
-        sp, cp = math.sin(rpy[0]), math.cos(rpy[0])
-        st, ct = math.sin(rpy[1]), math.cos(rpy[1])
-        return np.array([[1.0, 0.0, -st], [0.0, cp, sp * ct], [0.0, -sp, cp * ct]])
+
+@kernel
+def elementary_rotation(axis, angle):
+    """Rx, Ry or Rz (axis 0, 1, 2) of ``angle`` [rad], compiled."""
+    c, s = math.cos(angle), math.sin(angle)
+    R = np.eye(3)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+@kernel
+def matmul3(A, B):
+    """A B of two 3x3 arrays, compiled (sums in index order)."""
+    C = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+    return C
+
+
+@kernel
+def matvec3(A, x):
+    """A x of a 3x3 array and a 3-vector, compiled (sums in index order)."""
+    return np.array([A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2] for i in range(3)])
+
+
+@kernel
+def rate_matrix(q, axes):
+    """E(q) with ``w_B = E q_dot`` for ``R = R_a1(q) R_a2(q) R_a3(q)`` (``axes`` from :func:`euler_axes`).
+
+    Factor k contributes ``c_k qdot_k`` to w_B with ``c_k = (R_{k+1} ... R_3)^T e_k``, the k-th row of
+    ``R_{k+1} ... R_3``; column ``axes[k]`` of E is c_k. For ZYX this is the inverse of (2.9),
+    ``[[1, 0, -s(theta)], [0, c(phi), s(phi) c(theta)], [0, -s(phi), c(phi) c(theta)]]``, exactly (the
+    products with the identity's 0 and 1 are exact)."""
     E = np.empty((3, 3))
-    tail = np.eye(3)  # R_{k+1} ... R_3
-    for axis in reversed(order):
-        k = _AXIS_INDEX[axis]
+    tail = np.eye(3)
+    for n in range(2, -1, -1):
+        k = axes[n]
         E[:, k] = tail[k]
-        tail = _elementary_rotation(axis, rpy[k]) @ tail
+        tail = matmul3(elementary_rotation(k, q[k]), tail)
     return E
 
 
-def _rate_matrix_dot(E, rpy_dot, order):
-    """dE/dt from E's columns: with ``Q_k = R_{k+1} ... R_3``, ``d(Q_k^T)/dt = -[w_Q]^ Q_k^T`` and
+@kernel
+def rate_matrix_dot(E, q_dot, axes):
+    """dE/dt along q_dot: with ``Q_k = R_{k+1} ... R_3``, ``d(Q_k^T)/dt = -[w_Q]^ Q_k^T`` and
     ``w_Q = sum_{j>k} c_j qdot_j``, so ``dc_k/dt = c_k x w_Q``."""
     E_dot = np.empty((3, 3))
-    w_tail = np.zeros(3)
-    for axis in reversed(order):
-        k = _AXIS_INDEX[axis]
+    w = np.zeros(3)
+    for n in range(2, -1, -1):
+        k = axes[n]
         c = E[:, k]
-        E_dot[:, k] = (c[1] * w_tail[2] - c[2] * w_tail[1],
-                       c[2] * w_tail[0] - c[0] * w_tail[2],
-                       c[0] * w_tail[1] - c[1] * w_tail[0])
-        w_tail = w_tail + c * rpy_dot[k]
+        E_dot[0, k] = c[1] * w[2] - c[2] * w[1]
+        E_dot[1, k] = c[2] * w[0] - c[0] * w[2]
+        E_dot[2, k] = c[0] * w[1] - c[1] * w[0]
+        w = w + c * q_dot[k]
     return E_dot
+
+
+@kernel
+def body_rates_into(q, q_dot, q_ddot, axes, w, w_dot):
+    """Writes ``w_B = E q_dot`` and ``dw_B/dt = E q_ddot + dE/dt q_dot`` into ``w`` and ``w_dot``."""
+    E = rate_matrix(q, axes)
+    w[:] = matvec3(E, q_dot)
+    w_dot[:] = matvec3(E, q_ddot) + matvec3(rate_matrix_dot(E, q_dot, axes), q_dot)
+
+
+def _rate_matrix(rpy, order):
+    """E(rpy) for a validated rpy and order (:func:`rate_matrix`)."""
+    return rate_matrix(np.asarray(rpy, dtype=float), euler_axes(order))
+
+
+def _rate_matrix_dot(E, rpy_dot, order):
+    """dE/dt for a validated order (:func:`rate_matrix_dot`)."""
+    return rate_matrix_dot(np.asarray(E, dtype=float), np.asarray(rpy_dot, dtype=float), euler_axes(order))
 
 
 def euler_rate_matrix_inverse(rpy, order="ZYX"):
@@ -233,9 +257,11 @@ def angular_acceleration_from_euler(rpy, rpy_dot, rpy_ddot, order="ZYX"):
 
 def body_rates_from_euler(rpy, rpy_dot, rpy_ddot, order="ZYX"):
     """(w_B, dw_B/dt) = (E rpy_dot, E rpy_ddot + dE/dt rpy_dot) in one pass [rad/s, rad/s^2]."""
-    E = euler_rate_matrix_inverse(rpy, order)
-    rpy_dot = as_vector(rpy_dot, 3, "rpy_dot")
-    return E @ rpy_dot, E @ as_vector(rpy_ddot, 3, "rpy_ddot") + _rate_matrix_dot(E, rpy_dot, order) @ rpy_dot
+    check_euler_order(order)
+    w, w_dot = np.empty(3), np.empty(3)
+    body_rates_into(as_vector(rpy, 3, "rpy"), as_vector(rpy_dot, 3, "rpy_dot"), as_vector(rpy_ddot, 3, "rpy_ddot"),
+                    euler_axes(order), w, w_dot)
+    return w, w_dot
 
 
 def euler_rates_from_angular_velocity(rpy, w_B, w_B_dot, order="ZYX"):

@@ -53,9 +53,16 @@ from drake_hri.so3 import (
     PITCH_SINGULARITY_MARGIN,
     as_vector,
     body_rates_from_euler,
+    body_rates_into,
     check_euler_order,
+    elementary_rotation,
+    euler_axes,
     euler_matrix,
     euler_rates_from_angular_velocity,
+    matmul3,
+    matvec3,
+    rate_matrix,
+    rate_matrix_dot,
     rotation_from_euler,
     rpy_from_matrix,
 )
@@ -96,7 +103,7 @@ PEAK_ACCELERATION = 5040.0 / sqrt(28.0) * (3.0 / 14.0) ** 3
 _A0 = POSITION_REFERENCE_SIZE
 _E0 = _A0 + ATTITUDE_REFERENCE_SIZE
 _BLOCK_SIZE = _E0 + 9
-_ZYX_AXES = np.array([2, 1, 0])
+_ZYX_AXES = euler_axes("ZYX")
 #: |cos(pitch)| below this: R_d is at the ZYX singularity, where T(rpy) (2.9) does not exist.
 _SINGULAR_COS = math.sin(PITCH_SINGULARITY_MARGIN)
 _BINOMIAL = np.array([[comb(k, j) for j in range(5)] for k in range(5)], dtype=float)
@@ -133,57 +140,6 @@ def _smooth_step_integral(u, duration):
 
 
 @kernel
-def _elementary(axis, angle):
-    """Rx, Ry or Rz (axis 0, 1, 2) of ``angle``."""
-    c, s = math.cos(angle), math.sin(angle)
-    R = np.eye(3)
-    i, j = (axis + 1) % 3, (axis + 2) % 3
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
-
-
-@kernel
-def _matmul(A, B):
-    C = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-    return C
-
-
-@kernel
-def _matvec(A, x):
-    return np.array([A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2] for i in range(3)])
-
-
-@kernel
-def _rate_matrix(q, axes):
-    """E(q) with w_B = E q_dot for R = R_a1(q) R_a2(q) R_a3(q): column a_k is row a_k of R_a(k+1) ... R_a3."""
-    E = np.empty((3, 3))
-    tail = np.eye(3)
-    for n in range(2, -1, -1):
-        k = axes[n]
-        E[:, k] = tail[k]
-        tail = _matmul(_elementary(k, q[k]), tail)
-    return E
-
-
-@kernel
-def _rate_matrix_dot(E, q_dot, axes):
-    """dE/dt along q_dot: column a_k moves as c_k x (sum of the later factors' c_j q_dot_j)."""
-    E_dot = np.empty((3, 3))
-    w = np.zeros(3)
-    for n in range(2, -1, -1):
-        k = axes[n]
-        c = E[:, k]
-        E_dot[0, k] = c[1] * w[2] - c[2] * w[1]
-        E_dot[1, k] = c[2] * w[0] - c[0] * w[2]
-        E_dot[2, k] = c[0] * w[1] - c[1] * w[0]
-        w = w + c * q_dot[k]
-    return E_dot
-
-
-@kernel
 def _attitude_from_euler(axes, out):
     """Fills the attitude block of ``out`` from its defining Euler angles (order ``axes``); False at the ZYX
     singularity of a non-ZYX reference.
@@ -192,17 +148,15 @@ def _attitude_from_euler(axes, out):
     publishes Drake's RollPitchYaw of R_d and the ZYX rates through T = E^-1 in closed form (2.9)."""
     e = _E0
     q, q_dot, q_ddot = out[e:e + 3], out[e + 3:e + 6], out[e + 6:e + 9]
-    E = _rate_matrix(q, axes)
-    w = _matvec(E, q_dot)
-    w_dot = _matvec(E, q_ddot) + _matvec(_rate_matrix_dot(E, q_dot, axes), q_dot)
     a = _A0
-    out[a + 9:a + 12], out[a + 12:a + 15] = w, w_dot
+    w, w_dot = out[a + 9:a + 12], out[a + 12:a + 15]
+    body_rates_into(q, q_dot, q_ddot, axes, w, w_dot)
     if axes[0] == 2 and axes[1] == 1 and axes[2] == 0:
         out[a:a + 9] = out[e:e + 9]
         return True
     R = np.eye(3)
     for n in range(3):
-        R = _matmul(R, _elementary(axes[n], q[axes[n]]))
+        R = matmul3(R, elementary_rotation(axes[n], q[axes[n]]))
     roll, pitch = math.atan2(R[2, 1], R[2, 2]), math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
     rpy = np.array([roll, pitch, math.atan2(R[1, 0], R[0, 0])])
     if abs(math.cos(pitch)) < _SINGULAR_COS:
@@ -210,9 +164,9 @@ def _attitude_from_euler(axes, out):
     sp, cp = math.sin(roll), math.cos(roll)
     tt, sec = math.tan(pitch), 1.0 / math.cos(pitch)
     T = np.array([[1.0, sp * tt, cp * tt], [0.0, cp, -sp], [0.0, sp * sec, cp * sec]])
-    rpy_dot = _matvec(T, w)
-    E_zyx = _rate_matrix(rpy, _ZYX_AXES)
-    rpy_ddot = _matvec(T, w_dot - _matvec(_rate_matrix_dot(E_zyx, rpy_dot, _ZYX_AXES), rpy_dot))
+    rpy_dot = matvec3(T, w)
+    E_zyx = rate_matrix(rpy, _ZYX_AXES)
+    rpy_ddot = matvec3(T, w_dot - matvec3(rate_matrix_dot(E_zyx, rpy_dot, _ZYX_AXES), rpy_dot))
     out[a:a + 3], out[a + 3:a + 6], out[a + 6:a + 9] = rpy, rpy_dot, rpy_ddot
     return True
 
@@ -541,7 +495,7 @@ class WaypointReference(_CompiledReference):
         object.__setattr__(self, "_starts", _frozen(starts))
         object.__setattr__(self, "_durations", _frozen(durations))
         self._compile(_waypoint_kernel, self._starts, self._durations, self.points, self._angles,
-                      np.array(["XYZ".index(axis) for axis in self.euler_order]))
+                      euler_axes(self.euler_order))
 
     @property
     def waypoint_angles(self):
