@@ -45,7 +45,7 @@ from pydrake.systems.primitives import FirstOrderLowPassFilter, MatrixGain
 
 from drake_hri.geometry import rotor_positions, rotor_rotation
 from drake_hri.params import MultirotorParams
-from drake_hri.so3 import rpy_from_matrix
+from drake_hri.systems_util import kernel
 
 #: Indices into the thesis state vector x (4.5).
 P_W = slice(0, 3)
@@ -55,25 +55,45 @@ W_B = slice(9, 12)
 STATE_SIZE = 12
 
 
+@kernel
+def _write_thesis_state(q_v, x):
+    """Writes the thesis x (12) of the free-body state ``q_v`` (13) into ``x`` (see
+    :func:`thesis_state_from_plant_state`)."""
+    qw, qx, qy, qz = q_v[0], q_v[1], q_v[2], q_v[3]
+    inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    qw, qx, qy, qz = qw * inv, qx * inv, qy * inv, qz * inv
+    r00 = 1 - 2 * (qy * qy + qz * qz)
+    r01 = 2 * (qx * qy - qw * qz)
+    r02 = 2 * (qx * qz + qw * qy)
+    r10 = 2 * (qx * qy + qw * qz)
+    r11 = 1 - 2 * (qx * qx + qz * qz)
+    r12 = 2 * (qy * qz - qw * qx)
+    r20 = 2 * (qx * qz - qw * qy)
+    r21 = 2 * (qy * qz + qw * qx)
+    r22 = 1 - 2 * (qx * qx + qy * qy)
+    for i in range(3):
+        x[i] = q_v[4 + i]
+        x[6 + i] = q_v[10 + i]
+    # ZYX roll-pitch-yaw of R_WB, as so3.rpy_from_matrix.
+    x[3] = math.atan2(r21, r22)
+    x[4] = math.atan2(-r20, math.hypot(r00, r10))
+    x[5] = math.atan2(r10, r00)
+    # omega_B = R_WB^T w_WB_W.
+    wx, wy, wz = q_v[7], q_v[8], q_v[9]
+    x[9] = r00 * wx + r10 * wy + r20 * wz
+    x[10] = r01 * wx + r11 * wy + r21 * wz
+    x[11] = r02 * wx + r12 * wy + r22 * wz
+
+
 def thesis_state_from_plant_state(q_v: np.ndarray) -> np.ndarray:
     """Free-body state [q_WB (wxyz), p_WB, w_WB_W, v_WB_W] (13) -> thesis x (12).
 
     Closed-form quaternion -> R_WB -> ZYX roll-pitch-yaw (the angles of Drake's RollPitchYaw, whose
-    class the tests compare against); written with scalars because the adapter runs at every
-    integrator stage that needs x.
+    class the tests compare against), in one compiled kernel: the adapter runs at every integrator stage
+    that needs x.
     """
-    qw, qx, qy, qz = q_v[0:4]
-    inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    qw, qx, qy, qz = qw * inv, qx * inv, qy * inv, qz * inv
-    R = np.array([
-        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
-        [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
-        [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)]])
     x = np.empty(STATE_SIZE)
-    x[P_W] = q_v[4:7]
-    x[RPY] = rpy_from_matrix(R)
-    x[V_W] = q_v[10:13]
-    x[W_B] = R.T @ q_v[7:10]
+    _write_thesis_state(np.asarray(q_v, dtype=float), x)
     return x
 
 
@@ -109,7 +129,7 @@ class ThesisStateAdapter(LeafSystem):
         self.x_output = self.DeclareVectorOutputPort("x", STATE_SIZE, self._calc_x)
 
     def _calc_x(self, context, output):
-        output.SetFromVector(thesis_state_from_plant_state(self.plant_state_input.Eval(context)))
+        _write_thesis_state(self.plant_state_input.Eval(context), output.get_mutable_value())
 
 
 class RotorLag(Diagram):
