@@ -101,3 +101,26 @@ def test_more_rotors_than_rank_uses_the_least_norm_solution():
     A = allocation_matrix(params)[2:]
     # Least norm: u is in the row space of A.
     np.testing.assert_allclose(u, A.T @ np.linalg.lstsq(A @ A.T, w, rcond=None)[0], rtol=1e-9)
+
+
+def test_each_output_alone_is_the_clipped_least_norm_allocation():
+    """Every output, evaluated on its own fresh context, against numpy: u = clip(pinv(Jbar) w), Jbar u and
+    the clipping signs, on a request that saturates some rotors at each bound and leaves the others free."""
+    params = MultirotorParams.thesis_table_5_2()
+    J = allocation_matrix(params)
+    system = RotorAllocation(params)
+    request = np.array([8.0, 0.0, 1.6 * params.weight_N, 0.0, 0.0, 6.0])
+    raw = np.linalg.pinv(J) @ request
+    u_min, u_max = np.asarray(params.u_min), np.asarray(params.u_max)
+    expected_sat = (raw > u_max).astype(float) - (raw < u_min).astype(float)
+    assert 0 < np.count_nonzero(expected_sat) < params.num_rotors  # a mix of clipped and free rotors
+    u = np.clip(raw, u_min, u_max)
+    for port, expected in ((system.rotor_command_output, u), (system.produced_wrench_output, J @ u),
+                           (system.saturation_output, expected_sat)):
+        context = system.CreateDefaultContext()
+        system.wrench_cmd_input.FixValue(context, request)
+        np.testing.assert_allclose(port.Eval(context), expected, rtol=1e-12, atol=1e-9)
+        bad = system.CreateDefaultContext()
+        system.wrench_cmd_input.FixValue(bad, [0, 0, np.inf, 0, 0, 0])
+        with pytest.raises(ValueError, match="wrench_cmd"):
+            port.Eval(bad)

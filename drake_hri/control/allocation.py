@@ -23,8 +23,8 @@ Inputs and outputs (body frame B, about the centre of mass):
 
 At its limits: per-rotor clipping (no re-allocation), reported on ``saturation``; a non-finite command
 raises a ValueError naming the port. A layout whose allocation is neither full rank 6 nor rank 4 with
-parallel axes is refused at construction with its rank. All outputs have direct feedthrough; the three
-come from one cache entry, computed once per new command.
+parallel axes is refused at construction with its rank. All outputs have direct feedthrough; each is
+computed from the command by one compiled kernel, once per new command.
 """
 
 from __future__ import annotations
@@ -32,35 +32,41 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem
 
 from drake_hri.geometry import allocation_matrix, allocation_properties
 from drake_hri.params import MultirotorParams
 from drake_hri.systems_util import kernel
 
 
+#: The blocks of :func:`_allocate`'s output.
+ROTOR_COMMAND, PRODUCED_WRENCH, SATURATION = 0, 1, 2
+
+
 @kernel
-def _allocate(w, A_pinv, J, u_min, u_max, out):
-    """Writes [u = clip(A^+ w) (n), Jbar u (6), saturation (n)] into ``out``; False (writing nothing) for a
-    non-finite w."""
+def _allocate(w, A_pinv, J, u_min, u_max, block, out):
+    """Writes one block of the allocation of w into ``out``: ``ROTOR_COMMAND`` u = clip(A^+ w) (n),
+    ``PRODUCED_WRENCH`` Jbar u (6) or ``SATURATION`` (n); False (writing nothing) for a non-finite w."""
     total = 0.0
     for j in range(w.shape[0]):
         total += w[j]
     if not math.isfinite(total):
         return False
-    n = A_pinv.shape[0]
-    for i in range(n):
+    if block == PRODUCED_WRENCH:
+        for k in range(6):
+            out[k] = 0.0
+    for i in range(A_pinv.shape[0]):
         raw = 0.0
         for j in range(w.shape[0]):
             raw += A_pinv[i, j] * w[j]
-        out[i] = min(max(raw, u_min[i]), u_max[i])
-        out[n + 6 + i] = (1.0 if raw > u_max[i] else 0.0) - (1.0 if raw < u_min[i] else 0.0)
-    for k in range(6):
-        produced = 0.0
-        for i in range(n):
-            produced += J[k, i] * out[i]
-        out[n + k] = produced
+        if block == ROTOR_COMMAND:
+            out[i] = min(max(raw, u_min[i]), u_max[i])
+        elif block == SATURATION:
+            out[i] = (1.0 if raw > u_max[i] else 0.0) - (1.0 if raw < u_min[i] else 0.0)
+        else:
+            u = min(max(raw, u_min[i]), u_max[i])
+            for k in range(6):
+                out[k] += J[k, i] * u
     return True
 
 
@@ -94,29 +100,23 @@ class RotorAllocation(LeafSystem):
         self.fully_actuated = props.rank == 6
         self.wrench_cmd_input = self.DeclareVectorInputPort("wrench_cmd", self.wrench_size)
         # Outputs depend on the command only (not on time or state): with a discrete controller upstream
-        # they are computed once per controller update, not at every integrator stage.
-        self._all = self.DeclareCacheEntry(
-            "rotor_command, produced_wrench_B, saturation",
-            ValueProducer(allocate=lambda: AbstractValue.Make(BasicVector(2 * n + 6)), calc=self._calc_all),
-            prerequisites_of_calc={self.wrench_cmd_input.ticket()})
-        depends = {self._all.ticket()}
+        # each is computed once per controller update, not at every integrator stage.
+        depends = {self.wrench_cmd_input.ticket()}
 
-        def output(name, block):
+        def output(name, size, block):
             return self.DeclareVectorOutputPort(
-                name, len(range(2 * n + 6)[block]),
-                lambda context, out: out.SetFromVector(self._all.Eval(context).value()[block]),
+                name, size, lambda context, out: self._calc(context, block, out.get_mutable_value()),
                 prerequisites_of_calc=depends)
 
-        self.rotor_command_output = output("rotor_command", slice(0, n))
-        self.produced_wrench_output = output("produced_wrench_B", slice(n, n + 6))
-        self.saturation_output = output("saturation", slice(n + 6, 2 * n + 6))
+        self.rotor_command_output = output("rotor_command", n, ROTOR_COMMAND)
+        self.produced_wrench_output = output("produced_wrench_B", 6, PRODUCED_WRENCH)
+        self.saturation_output = output("saturation", n, SATURATION)
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """A^+ w before clipping (for analysis and tests)."""
         return self._A_pinv @ np.asarray(wrench_cmd, dtype=float)
 
-    def _calc_all(self, context, value):
+    def _calc(self, context, block, out):
         w = self.wrench_cmd_input.Eval(context)
-        if not _allocate(w, self._A_pinv, self._J, self._u_min, self._u_max,
-                         value.get_mutable_value().get_mutable_value()):
+        if not _allocate(w, self._A_pinv, self._J, self._u_min, self._u_max, block, out):
             raise ValueError(f"RotorAllocation({self._params.name}).wrench_cmd = {w}: non-finite entry")
