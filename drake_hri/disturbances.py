@@ -8,7 +8,9 @@ an offset point.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
+import math
 import typing
 
 import numpy as np
@@ -18,7 +20,8 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem
 
-from drake_hri.plant import RPY, STATE_SIZE
+from drake_hri.plant import STATE_SIZE
+from drake_hri.systems_util import kernel
 
 FRAMES = ("W", "H", "B")
 
@@ -66,6 +69,107 @@ def frame_rotation(frame: str, rpy) -> RotationMatrix:
     return RollPitchYaw(rpy).ToRotationMatrix()
 
 
+#: Kernel codes of the frames.
+_FRAME_CODE = {"W": 0, "H": 1, "B": 2}
+
+
+@kernel
+def _rotation_WF(code, rpy, R):
+    """Writes R_WF (3x3) of frame ``code`` (0 W, 1 H = Rz(psi), 2 B = Rz Ry Rx) at ``rpy`` into R: the
+    entries of Drake's RotationMatrix.MakeZRotation and RollPitchYaw.ToRotationMatrix."""
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = 1.0 if i == j else 0.0
+    if code == 1:
+        c, s = math.cos(rpy[2]), math.sin(rpy[2])
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
+    elif code == 2:
+        c0, c1, c2 = math.cos(rpy[0]), math.cos(rpy[1]), math.cos(rpy[2])
+        s0, s1, s2 = math.sin(rpy[0]), math.sin(rpy[1]), math.sin(rpy[2])
+        c2_s1, s2_s1 = c2 * s1, s2 * s1
+        R[0, 0], R[0, 1], R[0, 2] = c2 * c1, c2_s1 * s0 - s2 * c0, c2_s1 * c0 + s2 * s0
+        R[1, 0], R[1, 1], R[1, 2] = s2 * c1, s2_s1 * s0 + c2 * c0, s2_s1 * c0 - c2 * s0
+        R[2, 0], R[2, 1], R[2, 2] = -s1, c1 * s0, c1 * c0
+
+
+@kernel
+def _world_wrenches(x, codes, scales, local, R, out):
+    """``out[k] = [R_WF f_k; R_WF tau_k]`` for the rows ``local[k] = [f_k; tau_k]`` (in frame ``codes[k]``)
+    scaled by ``scales[k]``, at the attitude ``x[3:6]`` of the thesis state x; R (3x3) is scratch."""
+    rpy = x[3:6]
+    for k in range(local.shape[0]):
+        _rotation_WF(codes[k], rpy, R)
+        for block in (0, 3):
+            for i in range(3):
+                out[k, block + i] = (R[i, 0] * (scales[k] * local[k, block])
+                                     + R[i, 1] * (scales[k] * local[k, block + 1])
+                                     + R[i, 2] * (scales[k] * local[k, block + 2]))
+
+
+@kernel
+def _true_wrench(x, points_B, wrenches_W, out):
+    """``out = [sum f_W; R_WB^T sum (tau_W + (R_WB p_B) x f_W)]``: the total at the centre of mass of the
+    wrenches ``wrenches_W[k] = [f_W; tau_W]`` applied at the body points ``points_B[k]``."""
+    R = np.empty((3, 3))
+    _rotation_WF(2, x[3:6], R)
+    f0 = f1 = f2 = 0.0
+    t0 = t1 = t2 = 0.0
+    for k in range(points_B.shape[0]):
+        p0 = R[0, 0] * points_B[k, 0] + R[0, 1] * points_B[k, 1] + R[0, 2] * points_B[k, 2]
+        p1 = R[1, 0] * points_B[k, 0] + R[1, 1] * points_B[k, 1] + R[1, 2] * points_B[k, 2]
+        p2 = R[2, 0] * points_B[k, 0] + R[2, 1] * points_B[k, 1] + R[2, 2] * points_B[k, 2]
+        g0, g1, g2 = wrenches_W[k, 0], wrenches_W[k, 1], wrenches_W[k, 2]
+        f0 += g0
+        f1 += g1
+        f2 += g2
+        t0 += wrenches_W[k, 3] + (p1 * g2 - p2 * g1)
+        t1 += wrenches_W[k, 4] + (p2 * g0 - p0 * g2)
+        t2 += wrenches_W[k, 5] + (p0 * g1 - p1 * g0)
+    out[0], out[1], out[2] = f0, f1, f2
+    for i in range(3):
+        out[3 + i] = R[0, i] * t0 + R[1, i] * t1 + R[2, i] * t2
+
+
+class _Segment:
+    """The sources active between two consecutive switch times: their body points and wrenches in their
+    own frames (``rows``: (frame, [f; tau], p_B) per source), and, when ``constant`` and none of them needs
+    the attitude (all in W), the plant's force list, built once."""
+
+    def __init__(self, body_index, items, rows, constant=True):
+        self.items = items
+        self.codes = np.array([_FRAME_CODE[frame] for frame, _, _ in rows], dtype=np.int64)
+        self.scales = np.ones(len(rows))
+        self.local = np.array([wrench for _, wrench, _ in rows], dtype=float).reshape(-1, 6)
+        self.points_B = np.array([p for _, _, p in rows], dtype=float).reshape(-1, 3)
+        self.wrenches_W = np.empty_like(self.local)
+        self.forces = None
+        if constant and not self.codes.any():
+            self.wrenches_W[:] = self.local
+            self.forces = Value[list[ExternallyAppliedSpatialForce]](
+                [_applied(body_index, p, w) for p, w in zip(self.points_B, self.wrenches_W)])
+
+
+def _segments(body_index, windows, row, constant=True):
+    """(switch times, segments) of sources ``windows`` (each with ``t_start_s``, ``t_end_s``): segment k
+    covers [times[k-1], times[k]) and holds the sources active there, ``row(source)`` giving each one's
+    row of :class:`_Segment`."""
+    times = sorted({w.t_start_s for w in windows} | {w.t_end_s for w in windows if math.isfinite(w.t_end_s)})
+    segments = []
+    for t in [-math.inf] + times:
+        active = [w for w in windows if w.t_start_s <= t < w.t_end_s]
+        segments.append(_Segment(body_index, active, [row(w) for w in active], constant))
+    return times, segments
+
+
+def _applied(body_index, p_B, wrench_W) -> ExternallyAppliedSpatialForce:
+    """The plant's force ``wrench_W = [f_W; tau_W]`` at the body point ``p_B``."""
+    F = ExternallyAppliedSpatialForce()
+    F.body_index = body_index
+    F.p_BoBq_B = p_B
+    F.F_Bq_W = SpatialForce(tau=wrench_W[3:], f=wrench_W[:3])
+    return F
+
+
 class ExternalWrenchSchedule(LeafSystem):
     """Piecewise-constant external force/torque steps, each in W, H or B, at a body point.
 
@@ -82,6 +186,11 @@ class ExternalWrenchSchedule(LeafSystem):
     ExternallyAppliedSpatialForce on ``body_index``. ``wrench_true`` (6): ``[f_W; tau_B]`` about the centre
     of mass. Windows are half open, ``[t_start, t_end)``; overlapping steps add.
 
+    The switch times cut time into segments with a fixed set of active steps, tabulated at construction;
+    an output call looks its segment up. A segment of world-frame steps only hands the plant a force list
+    built once; one with H or B steps rotates them by the attitude in a compiled kernel. Without H or B
+    steps ``spatial_forces`` depends on time alone (not on ``x``).
+
     Args:
         body_index: the vehicle body's BodyIndex (``Multirotor.body.index()``).
         steps: the schedule.
@@ -93,52 +202,55 @@ class ExternalWrenchSchedule(LeafSystem):
             s.validate()
         self._body_index = body_index
         self._steps = list(steps)
+        self._no_forces = Value[list[ExternallyAppliedSpatialForce]]([])
+        self._R = np.empty((3, 3))
+        self._times, self._segments = _segments(
+            body_index, self._steps, lambda s: (s.frame, list(s.force_N) + list(s.torque_Nm), s.point_B_m))
         self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
+        forces_depend = ({self.time_ticket()} if steps and all(s.frame == "W" for s in steps)
+                         else {self.all_sources_ticket()})
         self.spatial_forces_output = self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: Value[list[ExternallyAppliedSpatialForce]](),
-            self._calc_spatial_forces)
+            self._calc_spatial_forces, prerequisites_of_calc=forces_depend)
         self.wrench_true_output = self.DeclareVectorOutputPort("wrench_true", 6, self._calc_wrench_true)
 
-    def _active(self, t):
-        return [s for s in self._steps if s.t_start_s <= t < s.t_end_s]
+    def _segment(self, t) -> _Segment:
+        return self._segments[bisect.bisect_right(self._times, t)]
 
     def _world_components(self, context):
         """(step, f_W, tau_W) for each active step.
 
         The state is read only when an active step is in H or B: with nothing active (or only world-frame
-        steps) the plant's force input does not pull the state adapter at every integrator stage.
+        steps) the plant's force input does not pull the state adapter at every integrator stage. The
+        returned vectors are views of a buffer the next call overwrites.
         """
-        active = self._active(context.get_time())
-        if not active:
-            return []
-        rpy = self.x_input.Eval(context)[RPY] if any(s.frame != "W" for s in active) else None
-        out = []
-        for s in active:
-            R_WF = frame_rotation(s.frame, rpy)
-            out.append((s, R_WF.multiply(np.asarray(s.force_N, float)),
-                        R_WF.multiply(np.asarray(s.torque_Nm, float))))
-        return out
+        seg = self._segment(context.get_time())
+        if seg.forces is None:
+            _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
+        return [(s, w[:3], w[3:]) for s, w in zip(seg.items, seg.wrenches_W)]
 
     def _calc_spatial_forces(self, context, output):
-        forces = []
-        for s, f_W, tau_W in self._world_components(context):
-            F = ExternallyAppliedSpatialForce()
-            F.body_index = self._body_index
-            F.p_BoBq_B = np.asarray(s.point_B_m, dtype=float)
-            F.F_Bq_W = SpatialForce(tau=tau_W, f=f_W)
-            forces.append(F)
-        output.set_value(forces)
+        if self._steps:
+            fixed = self._segment(context.get_time()).forces
+            if fixed is not None:
+                output.SetFrom(fixed)
+                return
+        components = self._world_components(context)
+        if not components:
+            output.SetFrom(self._no_forces)
+            return
+        output.set_value([_applied(self._body_index, np.asarray(s.point_B_m, dtype=float),
+                                   np.concatenate([f, tau])) for s, f, tau in components])
 
     def _calc_wrench_true(self, context, output):
-        rpy = self.x_input.Eval(context)[RPY]
-        R_WB = RollPitchYaw(rpy).ToRotationMatrix()
-        f_W = np.zeros(3)
-        tau_W = np.zeros(3)
-        for s, f, tau in self._world_components(context):
-            p_W = R_WB.multiply(np.asarray(s.point_B_m, dtype=float))
-            f_W += f
-            tau_W += tau + np.cross(p_W, f)
-        output.SetFromVector(np.concatenate([f_W, R_WB.inverse().multiply(tau_W)]))
+        components = self._world_components(context)
+        value = output.get_mutable_value()
+        if not components:
+            value[:] = 0.0
+            return
+        _true_wrench(self.x_input.Eval(context),
+                     np.array([s.point_B_m for s, _, _ in components], dtype=float),
+                     np.array([np.concatenate([f, tau]) for _, f, tau in components]), value)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -231,22 +343,36 @@ class WindGust(ExternalWrenchSchedule):
         self._lo = np.asarray(config.min_force_N, dtype=float)
         self._hi = np.asarray(config.max_force_N, dtype=float)
         self._at_com = WrenchStep(frame=config.frame)
+        self._gust_times, self._gust_segments = _segments(
+            body_index, [config], lambda c: (c.frame, np.zeros(6), np.zeros(3)), constant=False)
 
     def force(self, t: float) -> np.ndarray:
         """The gust force (3) [N] in the config's frame at time t (zero outside the window)."""
+        f = np.zeros(3)
         c = self._config
-        if not c.t_start_s <= t < c.t_end_s:
-            return np.zeros(3)
-        s = np.sum(self._weights * np.sin(self._omega * (t - c.t_start_s) + self._phase), axis=1)
-        return self._lo + (self._hi - self._lo) * 0.5 * (1.0 + s)
+        if c.t_start_s <= t < c.t_end_s:
+            _gust_force(t - c.t_start_s, self._weights, self._omega, self._phase, self._lo, self._hi, f)
+        return f
 
     def _world_components(self, context):
         t = context.get_time()
-        c = self._config
-        if not c.t_start_s <= t < c.t_end_s:
+        seg = self._gust_segments[bisect.bisect_right(self._gust_times, t)]
+        if not seg.items:
             return []
-        R_WF = frame_rotation(c.frame, self.x_input.Eval(context)[RPY])
-        return [(self._at_com, R_WF.multiply(self.force(t)), np.zeros(3))]
+        c = self._config
+        _gust_force(t - c.t_start_s, self._weights, self._omega, self._phase, self._lo, self._hi, seg.local[0])
+        _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
+        return [(self._at_com, seg.wrenches_W[0, :3], seg.wrenches_W[0, 3:])]
+
+
+@kernel
+def _gust_force(t, weights, omega, phase, lo, hi, out):
+    """Writes the gust force (:class:`WindGustConfig`) at ``t`` [s] after the window's start into out[:3]."""
+    for i in range(3):
+        s = 0.0
+        for k in range(weights.shape[1]):
+            s += weights[i, k] * math.sin(omega[i, k] * t + phase[i, k])
+        out[i] = lo[i] + (hi[i] - lo[i]) * 0.5 * (1.0 + s)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -309,13 +435,16 @@ class RingPush:
         a = np.deg2rad(self.angle_deg)
         return ring_radius_m * np.array([np.cos(a), np.sin(a), 0.0])
 
-    def force(self, t: float) -> np.ndarray:
-        """The force (3) [N] at time t, in ``frame``."""
+    def full_force(self) -> np.ndarray:
+        """The force (3) [N] at full magnitude, in ``frame``."""
         a = np.deg2rad(self.angle_deg)
         e_r = np.array([np.cos(a), np.sin(a), 0.0])
         e_t = np.array([-np.sin(a), np.cos(a), 0.0])
-        return self.envelope(t) * (-self.inward_N * e_r + self.tangential_N * e_t
-                                   + self.vertical_N * np.array([0.0, 0.0, 1.0]))
+        return -self.inward_N * e_r + self.tangential_N * e_t + self.vertical_N * np.array([0.0, 0.0, 1.0])
+
+    def force(self, t: float) -> np.ndarray:
+        """The force (3) [N] at time t, in ``frame``."""
+        return self.envelope(t) * self.full_force()
 
 
 @dataclasses.dataclass
@@ -384,8 +513,11 @@ class HumanContact(ExternalWrenchSchedule):
             press.validate()
             if max(press.sensors) > num_sensors:
                 raise ValueError(f"ButtonPress.sensors = {press.sensors!r}: the ring has {num_sensors} sensors")
-        self._pushes = [(push, WrenchStep(frame="B", point_B_m=list(push.point_B(ring_radius_m))))
-                        for push in pushes]
+        self._at = {id(push): WrenchStep(frame="B", point_B_m=list(push.point_B(ring_radius_m))) for push in pushes}
+        self._push_times, self._push_segments = _segments(
+            body_index, list(pushes),
+            lambda push: (push.frame, list(push.full_force()) + [0.0, 0.0, 0.0], self._at[id(push)].point_B_m),
+            constant=False)
         self._presses = list(button_presses)
         self._num_sensors = num_sensors
         self.buttons_override_output = self.DeclareVectorOutputPort(
@@ -394,11 +526,13 @@ class HumanContact(ExternalWrenchSchedule):
 
     def _world_components(self, context):
         t = context.get_time()
-        active = [(push, at) for push, at in self._pushes if push.t_start_s <= t < push.t_end_s]
-        if not active:
+        seg = self._push_segments[bisect.bisect_right(self._push_times, t)]
+        if not seg.items:
             return []
-        rpy = self.x_input.Eval(context)[RPY]
-        return [(at, frame_rotation(push.frame, rpy).multiply(push.force(t)), np.zeros(3)) for push, at in active]
+        for k, push in enumerate(seg.items):
+            seg.scales[k] = push.envelope(t)
+        _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
+        return [(self._at[id(push)], w[:3], w[3:]) for push, w in zip(seg.items, seg.wrenches_W)]
 
     def _calc_buttons_override(self, context, output):
         t = context.get_time()

@@ -104,3 +104,24 @@ def test_bad_input():
         make(presses=[ButtonPress(0.0, 1.0, [9])])
     with pytest.raises(ValueError, match="ring_radius_m"):
         HumanContact(BodyIndex(1), ring_radius_m=0.0)
+
+
+def test_ramped_pushes_reach_the_plant_scaled_by_their_envelopes():
+    """Two overlapping ramped pushes (H and B) at the port: each force is envelope(t) times its full
+    force, rotated by Drake's Rz(psi) or R_WB, at its ring point."""
+    pushes = [RingPush(0.0, 2.0, angle_deg=60.0, inward_N=3.0, tangential_N=-1.0, ramp_s=0.4),
+              RingPush(0.5, 1.5, angle_deg=250.0, inward_N=1.0, vertical_N=2.0, ramp_s=0.3, frame="B")]
+    system = make(pushes)
+    rpy = (-0.1, 0.25, 2.0)
+    R = {"H": RollPitchYaw(0.0, 0.0, rpy[2]).ToRotationMatrix(), "B": RollPitchYaw(rpy).ToRotationMatrix()}
+    for t in (0.1, 0.6, 1.0, 1.4, 1.9):
+        forces = system.spatial_forces_output.Eval(at(system, t, rpy))
+        active = [p for p in pushes if p.t_start_s <= t < p.t_end_s]
+        assert len(forces) == len(active)
+        for F, push in zip(forces, active):
+            a = math.radians(push.angle_deg)
+            full = (-push.inward_N * np.array([math.cos(a), math.sin(a), 0.0])
+                    + push.tangential_N * np.array([-math.sin(a), math.cos(a), 0.0]) + [0.0, 0.0, push.vertical_N])
+            np.testing.assert_allclose(F.F_Bq_W.translational(), R[push.frame].multiply(push.envelope(t) * full),
+                                       rtol=1e-13, atol=1e-14)
+            np.testing.assert_allclose(F.p_BoBq_B, L * np.array([math.cos(a), math.sin(a), 0.0]), atol=1e-15)

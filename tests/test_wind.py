@@ -70,3 +70,38 @@ def test_H_frame_force_reaches_the_plant_rotated_by_yaw():
     np.testing.assert_allclose(forces[0].p_BoBq_B, 0.0, atol=0)
     np.testing.assert_allclose(g.wrench_true_output.Eval(context), np.concatenate([f_W, np.zeros(3)]),
                                rtol=1e-14, atol=1e-15)
+
+
+def test_force_is_the_documented_sum_of_sinusoids():
+    """force(t) against WindGustConfig's formula in numpy: lo + (hi - lo) (1 + sum_k c_k sin(2 pi nu_k
+    (t - t_start) + phi_k)) / 2, with the weights, frequencies and phases drawn from the seed in the
+    documented order (weights normalised per axis, then frequencies, then phases)."""
+    config = WindGustConfig(**{**THESIS, "t_start_s": 1.5, "seed": 9, "num_components": 3,
+                               "min_force_N": [0.0, -0.5, 0.2], "max_force_N": [1.5, 0.5, 0.4]})
+    rng = np.random.default_rng(9)
+    c = rng.uniform(0.2, 1.0, size=(3, 3))
+    c /= c.sum(axis=1, keepdims=True)
+    nu = rng.uniform(config.min_frequency_hz, config.max_frequency_hz, size=(3, 3))
+    phi = rng.uniform(0.0, 2 * np.pi, size=(3, 3))
+    lo, hi = np.array(config.min_force_N), np.array(config.max_force_N)
+    g = WindGust(BodyIndex(1), config)
+    for t in (1.5, 2.0, 7.77, 123.4):
+        expected = lo + (hi - lo) * (1 + np.sum(c * np.sin(2 * np.pi * nu * (t - 1.5) + phi), axis=1)) / 2
+        np.testing.assert_allclose(g.force(t), expected, rtol=1e-13, atol=1e-15)
+
+
+def test_B_frame_force_reaches_the_plant_rotated_by_the_attitude():
+    g = gust(seed=2, frame="B")
+    context = g.CreateDefaultContext()
+    context.SetTime(3.1)
+    x = np.zeros(12)
+    x[3:6] = [0.25, -0.3, 0.7]
+    g.x_input.FixValue(context, x)
+    f_W = RollPitchYaw(x[3:6]).ToRotationMatrix().multiply(g.force(3.1))
+    forces = g.spatial_forces_output.Eval(context)
+    np.testing.assert_allclose(forces[0].F_Bq_W.translational(), f_W, rtol=1e-14)
+    np.testing.assert_allclose(g.wrench_true_output.Eval(context), np.concatenate([f_W, np.zeros(3)]),
+                               rtol=1e-14, atol=1e-15)
+    context.SetTime(-1.0)
+    assert g.spatial_forces_output.Eval(context) == []
+    np.testing.assert_array_equal(g.wrench_true_output.Eval(context), 0.0)
