@@ -296,3 +296,71 @@ def test_rotor_lag_is_a_first_order_response_and_starts_where_it_is_set():
     with pytest.raises(ValueError, match="rotor_time_constant_s"):
         AddMultirotor(DiagramBuilder(), params, rotor_time_constant_s=-1.0)
     assert AddMultirotor(DiagramBuilder(), params).rotor_output is None
+
+
+def test_state_adapter_port_is_drakes_roll_pitch_yaw_and_body_rate():
+    """The adapter's output port (written in place by its kernel) against Drake's Quaternion ->
+    RotationMatrix -> RollPitchYaw and R^T w."""
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RotationMatrix
+    adapter = ThesisStateAdapter()
+    context = adapter.CreateDefaultContext()
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        q = rng.normal(size=4)
+        q_v = np.concatenate([q, rng.normal(size=9)])
+        adapter.plant_state_input.FixValue(context, q_v)
+        x = adapter.x_output.Eval(context)
+        R = RotationMatrix(Quaternion(q / np.linalg.norm(q)))
+        np.testing.assert_allclose(x[RPY], RollPitchYaw(R).vector(), atol=1e-10)
+        np.testing.assert_allclose(x[W_B], R.inverse().multiply(q_v[7:10]), atol=1e-12)
+        np.testing.assert_array_equal(x[P_W], q_v[4:7])
+        np.testing.assert_array_equal(x[V_W], q_v[10:13])
+
+
+def _schedule_oracle(steps, t, rpy):
+    """[(p_B, f_W, tau_W)] of the active steps and [f_W; tau_B] about the centre of mass, from the steps'
+    definitions with Drake's rotations and SpatialForce.Shift."""
+    from pydrake.math import RotationMatrix
+    R_WB = RollPitchYaw(rpy).ToRotationMatrix()
+    R_WF = {"W": RotationMatrix(), "H": RotationMatrix.MakeZRotation(rpy[2]), "B": R_WB}
+    applied, total = [], SpatialForce(np.zeros(3), np.zeros(3))
+    for s in steps:
+        if s.t_start_s <= t < s.t_end_s:
+            F = SpatialForce(tau=R_WF[s.frame].multiply(s.torque_Nm), f=R_WF[s.frame].multiply(s.force_N))
+            applied.append((np.asarray(s.point_B_m), F.translational(), F.rotational()))
+            total += F.Shift(-R_WB.multiply(s.point_B_m))
+    return applied, np.concatenate([total.translational(), R_WB.inverse().multiply(total.rotational())])
+
+
+def test_wrench_schedule_in_every_frame_and_point_against_drake():
+    """ExternalWrenchSchedule: each frame (W, H, B), at the centre of mass and off it, overlapping, with
+    half-open windows, against :func:`_schedule_oracle`; a world-frame schedule does not read x."""
+    from pydrake.multibody.tree import BodyIndex
+    from drake_hri.disturbances import ExternalWrenchSchedule, WrenchStep
+    steps = [WrenchStep(0.0, 2.0, force_N=[1.0, -2.0, 0.5]),
+             WrenchStep(1.0, 3.0, force_N=[0.0, 0.3, -1.0], torque_Nm=[0.1, 0.0, -0.2], point_B_m=[0.2, 0.0, 0.1]),
+             WrenchStep(1.5, 2.5, force_N=[2.0, 1.0, 0.0], torque_Nm=[0.0, 0.05, 0.1], frame="H",
+                        point_B_m=[0.0, -0.3, 0.0]),
+             WrenchStep(2.0, math.inf, force_N=[0.4, 0.0, 3.0], torque_Nm=[0.2, -0.1, 0.3], frame="B",
+                        point_B_m=[-0.1, 0.25, 0.05])]
+    rpy = (0.3, -0.2, 1.1)
+    x = np.zeros(STATE_SIZE)
+    x[RPY] = rpy
+    system = ExternalWrenchSchedule(BodyIndex(1), steps)
+    for t in (-1.0, 0.0, 0.5, 1.0, 1.5, 1.9999999, 2.0, 2.4, 2.5, 3.0, 40.0):
+        context = system.CreateDefaultContext()
+        context.SetTime(t)
+        system.x_input.FixValue(context, x)
+        applied, truth = _schedule_oracle(steps, t, rpy)
+        forces = system.spatial_forces_output.Eval(context)
+        assert len(forces) == len(applied), t
+        for F, (p_B, f_W, tau_W) in zip(forces, applied):
+            assert F.body_index == BodyIndex(1)
+            np.testing.assert_array_equal(F.p_BoBq_B, p_B)
+            np.testing.assert_allclose(F.F_Bq_W.translational(), f_W, rtol=1e-14, atol=1e-15)
+            np.testing.assert_allclose(F.F_Bq_W.rotational(), tau_W, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(system.wrench_true_output.Eval(context), truth, rtol=1e-13, atol=1e-14)
+    world = ExternalWrenchSchedule(BodyIndex(1), [s for s in steps if s.frame == "W"])
+    assert not world.HasDirectFeedthrough(0, 0) and world.HasDirectFeedthrough(0, 1)
+    assert system.HasDirectFeedthrough(0, 0)
