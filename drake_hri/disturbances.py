@@ -203,6 +203,8 @@ class ExternalWrenchSchedule(LeafSystem):
         self._body_index = body_index
         self._steps = list(steps)
         self._no_forces = Value[list[ExternallyAppliedSpatialForce]]([])
+        self._applied = {}
+        self._own_steps(self._steps)
         self._R = np.empty((3, 3))
         self._times, self._segments = _segments(
             body_index, self._steps, lambda s: (s.frame, list(s.force_N) + list(s.torque_Nm), s.point_B_m))
@@ -239,8 +241,20 @@ class ExternalWrenchSchedule(LeafSystem):
         if not components:
             output.SetFrom(self._no_forces)
             return
-        output.set_value([_applied(self._body_index, np.asarray(s.point_B_m, dtype=float),
-                                   np.concatenate([f, tau])) for s, f, tau in components])
+        forces = []
+        for step, f, tau in components:
+            F = self._applied.get(id(step))
+            if F is None:  # a step made by a subclass' _world_components
+                F = _applied(self._body_index, np.asarray(step.point_B_m, dtype=float), np.zeros(6))
+            F.F_Bq_W = SpatialForce(tau=tau, f=f)
+            forces.append(F)
+        output.set_value(forces)
+
+    def _own_steps(self, steps) -> None:
+        """Gives each of ``steps`` (kept alive by this system, so their ids stay theirs) a reusable force
+        object for the plant's list."""
+        self._applied.update({id(s): _applied(self._body_index, np.asarray(s.point_B_m, dtype=float), np.zeros(6))
+                              for s in steps})
 
     def _calc_wrench_true(self, context, output):
         components = self._world_components(context)
@@ -343,6 +357,7 @@ class WindGust(ExternalWrenchSchedule):
         self._lo = np.asarray(config.min_force_N, dtype=float)
         self._hi = np.asarray(config.max_force_N, dtype=float)
         self._at_com = WrenchStep(frame=config.frame)
+        self._own_steps([self._at_com])
         self._gust_times, self._gust_segments = _segments(
             body_index, [config], lambda c: (c.frame, np.zeros(6), np.zeros(3)), constant=False)
 
@@ -514,6 +529,7 @@ class HumanContact(ExternalWrenchSchedule):
             if max(press.sensors) > num_sensors:
                 raise ValueError(f"ButtonPress.sensors = {press.sensors!r}: the ring has {num_sensors} sensors")
         self._at = {id(push): WrenchStep(frame="B", point_B_m=list(push.point_B(ring_radius_m))) for push in pushes}
+        self._own_steps(self._at.values())
         self._push_times, self._push_segments = _segments(
             body_index, list(pushes),
             lambda push: (push.frame, list(push.full_force()) + [0.0, 0.0, 0.0], self._at[id(push)].point_B_m),
