@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Microseconds per discrete update of each thesis system, on a context with fixed inputs.
+"""Microseconds per discrete update of each thesis system, and per output of the systems the plant's
+integrator evaluates, on a context with fixed inputs.
 
     python benchmarks/bench_systems.py [--calls N] [--repeats K] [--clock cpu|wall] [--python] [SYSTEM ...]
 
@@ -13,6 +14,12 @@ mean time per call, timed by this thread's CPU time (robust to other jobs on a s
 code, interpreted). ``framework`` is a
 LeafSystem whose update copies one input into its state: Drake's own cost of one update, included in
 every other row. Fixed inputs are cached, so this measures the update itself, not the systems upstream.
+
+The second table times one output-port ``Eval`` of the systems evaluated inside the continuous plant's
+derivatives or once per command (the state adapter, the allocation, the disturbance sources), each after
+the time moved on and, for an output of an input only, the fixed input was marked changed, so that the
+cached value is stale. ``framework_output`` is a LeafSystem output copying its input: Drake's cost of one
+Python output, included in every other row.
 """
 
 from __future__ import annotations
@@ -22,14 +29,18 @@ import math
 import time
 
 import numpy as np
+from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 
+from drake_hri.control.allocation import RotorAllocation
 from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuatedAstcController
 from drake_hri.control.feedback_linearization import FeedbackLinearizationController
 from drake_hri.control.geometric import GeometricController
 from drake_hri.control.near_hover import NearHoverController
 from drake_hri.observers import MomentumObserver, MomentumObserverParams
+from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, RingPush, WindGust, WindGustConfig, WrenchStep
 from drake_hri.params import MultirotorParams
+from drake_hri.plant import ThesisStateAdapter, plant_state_from_thesis_state
 from drake_hri.sensors import ContactSensorLayout
 from drake_hri.splitter import WrenchSplitter, WrenchSplitterParams
 
@@ -58,6 +69,15 @@ class _Copy(LeafSystem):
 
     def _update(self, context, discrete_state):
         discrete_state.get_mutable_vector(self._state).SetFromVector(self.u.Eval(context))
+
+
+class _CopyOutput(LeafSystem):
+    """The framework's cost of one Python output: a 12-vector output copying the input."""
+
+    def __init__(self):
+        super().__init__()
+        self.u = self.DeclareVectorInputPort("u", 12)
+        self.y = self.DeclareVectorOutputPort("y", 12, lambda context, out: out.SetFromVector(self.u.Eval(context)))
 
 
 def _fixed(system, values: dict, warm: bool = False):
@@ -108,6 +128,45 @@ def cases():
     return rows
 
 
+def _output(system, port, values: dict):
+    """(port, context, fixed input values) with every input of ``system`` FixValue'd."""
+    context = system.CreateDefaultContext()
+    fixed = [system.GetInputPort(name).FixValue(context, np.asarray(value, dtype=float))
+             for name, value in values.items()]
+    return port, context, fixed
+
+
+def output_cases():
+    """(name, factory of (port, context, fixed input values)) of every benchmarked output; the time is
+    inside every window of the disturbance sources."""
+    hexa = MultirotorParams.thesis_table_5_2()
+    wrench = np.array([1.0, -0.5, hexa.weight_N, 0.02, -0.01, 0.005])
+    body = BodyIndex(1)
+
+    def schedule(frame, point=(0.0, 0.0, 0.0)):
+        return ExternalWrenchSchedule(body, [WrenchStep(0.0, math.inf, force_N=[2.0, -1.0, 0.5],
+                                                        torque_Nm=[0.01, 0.0, 0.02], frame=frame,
+                                                        point_B_m=list(point))])
+
+    rows = [("framework_output", lambda: (lambda s: _output(s, s.y, {"u": X}))(_CopyOutput())),
+            ("state_adapter", lambda: (lambda s: _output(s, s.x_output, {
+                "plant_state": plant_state_from_thesis_state(X)}))(ThesisStateAdapter()))]
+    for port in ("rotor_command", "produced_wrench_B", "saturation"):
+        rows.append((f"allocation_{port}", lambda port=port: (lambda s: _output(
+            s, s.GetOutputPort(port), {"wrench_cmd": wrench}))(RotorAllocation(hexa))))
+    for frame, point in (("W", (0.0, 0.0, 0.0)), ("H", (0.0, -0.3, 0.0)), ("B", (0.1, 0.2, 0.0))):
+        for port in ("spatial_forces", "wrench_true"):
+            rows.append((f"schedule_{frame}_{port}", lambda frame=frame, point=point, port=port: (
+                lambda s: _output(s, s.GetOutputPort(port), {"x": X}))(schedule(frame, point))))
+    rows += [
+        ("gust_H_spatial_forces", lambda: (lambda s: _output(s, s.spatial_forces_output, {"x": X}))(
+            WindGust(body, WindGustConfig()))),
+        ("ring_push_H_spatial_forces", lambda: (lambda s: _output(s, s.spatial_forces_output, {"x": X}))(
+            HumanContact(body, ring_radius_m=0.34, pushes=[RingPush(0.0, 1e9, angle_deg=30.0, ramp_s=1.0)]))),
+    ]
+    return rows
+
+
 def uncompile():
     """Replaces every numba kernel in drake_hri's modules by its Python original (same arithmetic, run by
     the interpreter): the plain-Python cost of the same per-tick code."""
@@ -137,6 +196,22 @@ def measure(system, context, calls: int, repeats: int, clock=time.thread_time) -
     return float(np.median(samples))
 
 
+def measure_output(port, context, fixed, calls: int, repeats: int, clock=time.thread_time) -> float:
+    """Median over ``repeats`` of the mean microseconds per output ``Eval`` over ``calls`` evaluations."""
+    t = context.get_time()
+    samples = []
+    for _ in range(repeats):
+        t0 = clock()
+        for _ in range(calls):
+            t += 1e-3
+            context.SetTime(t)
+            for value in fixed:
+                value.GetMutableData()  # marks the input changed: outputs of the input only go stale too
+            port.Eval(context)
+        samples.append((clock() - t0) / calls * 1e6)
+    return float(np.median(samples))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("systems", nargs="*", help="names to run (default: all)")
@@ -156,6 +231,12 @@ def main(argv=None):
         system, context = make()
         us = measure(system, context, args.calls, args.repeats, CLOCKS[args.clock])
         print(f"{name:28s} {us:10.1f}" if math.isfinite(us) else f"{name:28s} failed", flush=True)
+    print(f"\n{'output':28s} {'us/Eval':>10s}")
+    for name, make in output_cases():
+        if args.systems and name not in args.systems:
+            continue
+        us = measure_output(*make(), args.calls, args.repeats, CLOCKS[args.clock])
+        print(f"{name:28s} {us:10.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,8 @@ Python (building the diagram, metrics, figures).
 ``--cprofile N`` also runs the scenario under cProfile and prints, after the per-system table, the N
 functions of largest internal time (cProfile slows Python code by about x1.5-2, so the table's shares are
 then those of a slower run). Before the run, one update of every thesis system (``bench_systems.py``)
-loads the compiled kernels from numba's disk cache, a once-per-process cost that is printed
+and one evaluation of every benchmarked output load the compiled kernels from numba's disk cache, a
+once-per-process cost that is printed
 (``--no-warm-up`` leaves it in the run).
 """
 
@@ -118,9 +119,9 @@ def instrument():
 
 
 def warm_up() -> float:
-    """Runs one update of every benchmarked system (bench_systems.py beside this file), so that loading
-    the compiled kernels from numba's disk cache (once per process) is not charged to the first ticks.
-    Returns the time it took [s]."""
+    """Runs one update of every benchmarked system and one evaluation of every benchmarked output
+    (bench_systems.py beside this file), so that loading the compiled kernels from numba's disk cache
+    (once per process) is not charged to the first ticks. Returns the time it took [s]."""
     import importlib.util
     spec = importlib.util.spec_from_file_location(
         "bench_systems", os.path.join(os.path.dirname(os.path.abspath(__file__)), "bench_systems.py"))
@@ -130,6 +131,9 @@ def warm_up() -> float:
     for _, make in bench.cases():
         system, context = make()
         system.EvalUniquePeriodicDiscreteUpdate(context)
+    for _, make in bench.output_cases():
+        port, context, _ = make()
+        port.Eval(context)
     RECORDS.clear()
     return time.perf_counter() - t0
 
