@@ -107,10 +107,10 @@ def _world_wrenches(x, codes, scales, local, R, out):
 
 
 @kernel
-def _true_wrench(x, points_B, wrenches_W, out):
+def _true_wrench(x, points_B, wrenches_W, R, out):
     """``out = [sum f_W; R_WB^T sum (tau_W + (R_WB p_B) x f_W)]``: the total at the centre of mass of the
-    wrenches ``wrenches_W[k] = [f_W; tau_W]`` applied at the body points ``points_B[k]``."""
-    R = np.empty((3, 3))
+    wrenches ``wrenches_W[k] = [f_W; tau_W]`` applied at the body points ``points_B[k]``; R (3x3) is
+    scratch."""
     _rotation_WF(2, x[3:6], R)
     f0 = f1 = f2 = 0.0
     t0 = t1 = t2 = 0.0
@@ -264,7 +264,7 @@ class ExternalWrenchSchedule(LeafSystem):
             return
         _true_wrench(self.x_input.Eval(context),
                      np.array([s.point_B_m for s, _, _ in components], dtype=float),
-                     np.array([np.concatenate([f, tau]) for _, f, tau in components]), value)
+                     np.array([np.concatenate([f, tau]) for _, f, tau in components]), self._R, value)
 
 
 # --------------------------------------------------------------------------------------------------
