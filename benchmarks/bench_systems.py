@@ -18,8 +18,9 @@ every other row. Fixed inputs are cached, so this measures the update itself, no
 The second table times one output-port ``Eval`` of the systems evaluated inside the continuous plant's
 derivatives or once per command (the state adapter, the allocation, the disturbance sources), each after
 the time moved on and, for an output of an input only, the fixed input was marked changed, so that the
-cached value is stale. ``framework_output`` is a LeafSystem output copying its input: Drake's cost of one
-Python output, included in every other row.
+cached value is stale (the attitude is held: the H- and B-frame schedule rows time the reuse of the last
+force list, as at the integrator stages between two attitude samples). ``framework_output`` is a LeafSystem
+output copying its input: Drake's cost of one Python output, included in every other row.
 """
 
 from __future__ import annotations

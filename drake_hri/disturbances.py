@@ -188,8 +188,9 @@ class ExternalWrenchSchedule(LeafSystem):
 
     The switch times cut time into segments with a fixed set of active steps, tabulated at construction;
     an output call looks its segment up. A segment of world-frame steps only hands the plant a force list
-    built once; one with H or B steps rotates them by the attitude in a compiled kernel. Without H or B
-    steps ``spatial_forces`` depends on time alone (not on ``x``).
+    built once; one with H or B steps rotates them by the attitude in a compiled kernel, and reuses its
+    last list while neither the segment nor the attitude changed. Without H or B steps ``spatial_forces``
+    depends on time alone (not on ``x``).
 
     Args:
         body_index: the vehicle body's BodyIndex (``Multirotor.body.index()``).
@@ -203,6 +204,8 @@ class ExternalWrenchSchedule(LeafSystem):
         self._body_index = body_index
         self._steps = list(steps)
         self._no_forces = Value[list[ExternallyAppliedSpatialForce]]([])
+        self._last_key = None  # (segment, attitude) of _last_forces
+        self._last_forces = Value[list[ExternallyAppliedSpatialForce]]([])
         self._applied = {}
         self._own_steps(self._steps)
         self._R = np.empty((3, 3))
@@ -233,14 +236,30 @@ class ExternalWrenchSchedule(LeafSystem):
 
     def _calc_spatial_forces(self, context, output):
         if self._steps:
-            fixed = self._segment(context.get_time()).forces
-            if fixed is not None:
-                output.SetFrom(fixed)
+            k = bisect.bisect_right(self._times, context.get_time())
+            seg = self._segments[k]
+            if seg.forces is not None:
+                output.SetFrom(seg.forces)
                 return
+            # H or B steps: the forces are a function of the segment and the attitude. The attitude is
+            # often a held sample (the station's disturbance-frame sample), the same at many consecutive
+            # integrator stages: the last list is reused while both are unchanged.
+            x = self.x_input.Eval(context)
+            key = (k, x[3], x[4], x[5])
+            if key != self._last_key:
+                _world_wrenches(x, seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
+                self._last_forces.set_value(self._forces(zip(seg.items, seg.wrenches_W[:, :3], seg.wrenches_W[:, 3:])))
+                self._last_key = key
+            output.SetFrom(self._last_forces)
+            return
         components = self._world_components(context)
         if not components:
             output.SetFrom(self._no_forces)
             return
+        output.set_value(self._forces(components))
+
+    def _forces(self, components) -> list:
+        """The plant's force list of (step, f_W, tau_W) components."""
         forces = []
         for step, f, tau in components:
             F = self._applied.get(id(step))
@@ -248,7 +267,7 @@ class ExternalWrenchSchedule(LeafSystem):
                 F = _applied(self._body_index, np.asarray(step.point_B_m, dtype=float), np.zeros(6))
             F.F_Bq_W = SpatialForce(tau=tau, f=f)
             forces.append(F)
-        output.set_value(forces)
+        return forces
 
     def _own_steps(self, steps) -> None:
         """Gives each of ``steps`` (kept alive by this system, so their ids stay theirs) a reusable force

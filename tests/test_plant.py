@@ -344,11 +344,15 @@ def test_wrench_schedule_in_every_frame_and_point_against_drake():
                         point_B_m=[0.0, -0.3, 0.0]),
              WrenchStep(2.0, math.inf, force_N=[0.4, 0.0, 3.0], torque_Nm=[0.2, -0.1, 0.3], frame="B",
                         point_B_m=[-0.1, 0.25, 0.05])]
-    rpy = (0.3, -0.2, 1.1)
-    x = np.zeros(STATE_SIZE)
-    x[RPY] = rpy
     system = ExternalWrenchSchedule(BodyIndex(1), steps)
-    for t in (-1.0, 0.0, 0.5, 1.0, 1.5, 1.9999999, 2.0, 2.4, 2.5, 3.0, 40.0):
+    # Attitudes change within a segment and come back (the system reuses its last list for an unchanged one).
+    for t, rpy in ((-1.0, (0.3, -0.2, 1.1)), (0.0, (0.3, -0.2, 1.1)), (0.5, (0.3, -0.2, 1.1)),
+                   (1.0, (0.3, -0.2, 1.1)), (1.5, (0.3, -0.2, 1.1)), (1.9999999, (0.3, -0.2, 1.1)),
+                   (2.0, (0.3, -0.2, 1.1)), (2.1, (0.3, -0.2, 1.1)), (2.2, (-0.4, 0.1, -2.0)),
+                   (2.3, (0.3, -0.2, 1.1)), (2.4, (0.3, -0.2, 1.1)), (2.5, (0.3, -0.2, 1.1)),
+                   (2.6, (0.0, 0.0, 0.7)), (3.0, (0.0, 0.0, 0.7)), (40.0, (0.3, -0.2, 1.1))):
+        x = np.zeros(STATE_SIZE)
+        x[RPY] = rpy
         context = system.CreateDefaultContext()
         context.SetTime(t)
         system.x_input.FixValue(context, x)
