@@ -453,10 +453,14 @@ class InteractiveSession:
 
     def advance(self, duration_s: float) -> None:
         """Simulates ``duration_s`` more seconds, in chunks of ``chunk_s`` (reset and stiffness read between)."""
-        end = self.context.get_time() + duration_s
-        while self.context.get_time() < end - 1e-12:
+        self._advance_to(self.context.get_time() + duration_s)
+
+    def _advance_to(self, end_s: float) -> None:
+        """Simulates up to the absolute time ``end_s``: every chunk ends at ``min(end_s, t + chunk_s)``, so
+        the sum of the chunks cannot round short of ``end_s`` (the simulator lands on it exactly)."""
+        while self.context.get_time() < end_s:
             self._apply_session_controls()
-            self.simulator.AdvanceTo(min(end, self.context.get_time() + self.chunk_s))
+            self.simulator.AdvanceTo(min(end_s, self.context.get_time() + self.chunk_s))
 
     def _apply_session_controls(self) -> None:
         clicks = self.meshcat.GetButtonClicks(RESET)
@@ -484,21 +488,35 @@ class InteractiveSession:
         self.loop.systems["view"].clear_trail()
         self.simulator.Initialize()
 
-    def run(self, duration_s: float = math.inf, *, report_every_s: float = 1.0, out=sys.stderr) -> None:
-        """Advances until ``duration_s`` (or Ctrl-C), saying on ``out`` (and in the control panel) when the
-        simulation falls behind real time by more than 2 % over ``report_every_s``."""
-        start = self.context.get_time()
+    def run(self, duration_s: float = math.inf, *, report_every_s: float = 1.0, out=None) -> float:
+        """Advances ``duration_s`` simulated seconds (or until Ctrl-C, or the kernel's interrupt in a notebook),
+        saying on ``out`` (default: ``sys.stderr`` now) and in the control panel when the simulation falls
+        behind real time by more than 2 % over ``report_every_s``; returns simulated / wall time over the run.
+
+        The end is the absolute time ``start + duration_s`` and each report window ends at ``min(end, t +
+        report_every_s)``: no remainder of accumulated chunks can leave a window of zero length to spin on.
+        The Meshcat server answers the browser from its own thread, so the controls work while this blocks
+        (a notebook cell included)."""
+        out = sys.stderr if out is None else out
+        if not (math.isfinite(report_every_s) and report_every_s > 0):
+            raise ValueError(f"report_every_s = {report_every_s!r}: must be a finite time > 0 s")
+        if not duration_s >= 0:
+            raise ValueError(f"duration_s = {duration_s!r}: must be >= 0 s (math.inf: until Ctrl-C)")
+        start, wall_start = self.context.get_time(), time.perf_counter()
+        end = start + duration_s
         self.simulator.ResetStatistics()  # pace from now (building took wall time the clock must not count)
         try:
-            while self.context.get_time() - start < duration_s:
+            while self.context.get_time() < end:
                 t0, w0 = self.context.get_time(), time.perf_counter()
-                self.advance(min(report_every_s, duration_s - (self.context.get_time() - start)))
+                self._advance_to(min(end, t0 + report_every_s))
                 self.note_pacing((self.context.get_time() - t0) / max(time.perf_counter() - w0, 1e-9), out)
         except KeyboardInterrupt:
             print("drake-hri interact: stopped", file=out)
+        return (self.context.get_time() - start) / max(time.perf_counter() - wall_start, 1e-9)
 
-    def note_pacing(self, rate: float, out=sys.stderr) -> None:
+    def note_pacing(self, rate: float, out=None) -> None:
         """Shows ``rate`` (simulated / wall time) and, when the target is real time, warns if it is behind."""
+        out = sys.stderr if out is None else out
         behind = self.realtime_rate > 0 and rate < PACING_TOLERANCE * self.realtime_rate
         if behind != self.behind:
             label = f"behind real time ({rate:.2f}x)"

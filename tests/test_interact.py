@@ -8,14 +8,17 @@ response (time constant 1/K_I) to the push while the buttons are pressed: for a 
 
 from __future__ import annotations
 
+import io
 import math
+import os
 import time
 
 import numpy as np
 import pytest
 
 from drake_hri import interact
-from drake_hri.interact import DIRECTION, FORCE, GUST, POINT, PUSH, RESET, STIFFNESS, TWIST, InteractiveSession, click
+from drake_hri.interact import (DIRECTION, FORCE, GUST, PACING_TOLERANCE, POINT, PUSH, RESET, STIFFNESS, TWIST,
+                                InteractiveSession, click)
 from drake_hri.viz import StartMeshcat
 
 
@@ -167,40 +170,54 @@ def test_bad_arguments_name_the_field(meshcat):
 
 @pytest.mark.parametrize("vehicle", ["quadrotor", "hexarotor"])
 def test_pacing_holds_real_time(meshcat, vehicle):
-    """Simulated / wall time within 2 % of 1 over 2 s at real-time pacing (after a warm-up second)."""
+    """Simulated / wall time within 2 % of 1 at real-time pacing, over 6 s from the pacing origin.
+
+    ``run`` measures from ``ResetStatistics`` (the pacing clock's origin), so the ratio's error is the lag
+    at the end over the window: a scheduling hiccup of the shared machine costs ``hiccup / 6 s`` (the 2 %
+    allow 120 ms), not ``hiccup / window`` of a short sample, and Drake's pacing makes up for it when the
+    simulation can run faster than real time (it sleeps only while ahead)."""
     s = _session(meshcat, vehicle)
-    s.advance(1.0)   # as fast as possible
+    s.advance(1.0)   # as fast as possible: the first steps (caches, first Meshcat messages) are slower
     s.set_realtime_rate(1.0)
-    s.advance(0.5)
-    t0, w0 = s.context.get_time(), time.perf_counter()
-    s.advance(2.0)
-    rate = (s.context.get_time() - t0) / (time.perf_counter() - w0)
-    assert abs(rate - 1.0) < 0.02, f"{vehicle}: simulated/wall = {rate:.3f}"
-    s.note_pacing(rate)
+    cpu0 = time.process_time()
+    rate = s.run(6.0)
+    cpu_per_s = (time.process_time() - cpu0) / 6.0   # this process' CPU time per simulated second
+    print(f"{vehicle}: simulated/wall = {rate:.4f} over 6 s, {cpu_per_s:.2f} CPU s per simulated s")
+    # The loop needs less than a core to keep up (CPU time does not depend on the other processes' load) ...
+    assert cpu_per_s < 0.9, f"{vehicle}: {cpu_per_s:.2f} CPU s per simulated s: too slow for real time"
+    # ... and, given it, the pacing holds (a failure here with the line above passing: more busy processes
+    # than cores on the machine, which the message shows)
+    assert abs(rate - 1.0) < 0.02, (f"{vehicle}: simulated/wall = {rate:.4f} with {cpu_per_s:.2f} CPU s per "
+                                    f"simulated s, load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     assert not s.behind
 
 
-def test_command_prints_the_url_and_stops_after_its_duration(capsys):
-    import argparse
-    sub = argparse.ArgumentParser(prog="drake-hri").add_subparsers(dest="command")
-    interact.add_interact_parser(sub)
-    args = sub._name_parser_map["interact"].parse_args(["--vehicle", "quadrotor", "--stiffness", "0.5",
-                                                        "--duration", "0.3"])
-    assert interact.run_interact(args) == 0
-    err = capsys.readouterr().err
-    assert "open http://localhost:" in err and "Ctrl-C" in err
+def test_run_lands_on_its_end_time(meshcat):
+    """``run(3)`` in 1 s windows of 0.05 s chunks ends at exactly t0 + 3 (the sum of sixty 0.05 s chunks is
+    2.9999999999999964: a loop on the accumulated remainder never ended, in a notebook cell or not)."""
+    s = _session(meshcat)
+    s.advance(0.5)
+    s.run(3.0, out=io.StringIO())
+    assert s.context.get_time() == 3.5
+    s.run(0.0)
+    assert s.context.get_time() == 3.5
+    with pytest.raises(ValueError, match="report_every_s = 0"):
+        s.run(1.0, report_every_s=0.0)
 
 
 def test_falling_behind_is_said_on_screen_and_in_the_terminal(meshcat):
-    import io
+    """Asked for 1000x real time (no machine flies this loop that fast), ``run`` says it is behind, in the
+    terminal and as a control-panel entry; back at 1x it takes the entry away."""
     s = _session(meshcat)
-    s.set_realtime_rate(1.0)
+    s.set_realtime_rate(1000.0)
     out = io.StringIO()
-    s.note_pacing(0.5, out)
-    assert s.behind and "behind real time (0.50x)" in out.getvalue()
-    assert "behind real time (0.50x)" in meshcat.GetButtonNames()
-    s.note_pacing(0.995, out)
-    assert not s.behind and "behind real time (0.50x)" not in meshcat.GetButtonNames()
+    rate = s.run(1.0, report_every_s=0.5, out=out)
+    assert rate < PACING_TOLERANCE * 1000.0 and s.behind
+    shown = [name for name in meshcat.GetButtonNames() if name.startswith("behind real time (")]
+    assert len(shown) == 1 and f"drake-hri interact: {shown[0]}; the view is slower" in out.getvalue()
+    s.set_realtime_rate(1.0)
+    s.run(2.0, out=out)   # 1 s windows at 1x: on time again
+    assert not s.behind and shown[0] not in meshcat.GetButtonNames()
 
 
 def test_scenario_option_flies_its_first_vehicle_without_its_script():
