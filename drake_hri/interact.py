@@ -81,8 +81,12 @@ class MeshcatHand(HumanContact):
     Every ``period_s`` a discrete update reads the controls into the state ``[held, point a [deg],
     magnitude F [N], direction d [deg], vertical f_z [N], twist tau_z [N m], height h [m]]``; the outputs follow from the
     state only, so a run is a function of the control values at the update times. While held, the force
-    ``F (-cos d e_r(a) + sin d e_t(a)) + f_z e_z`` (in H, as :class:`~drake_hri.disturbances.RingPush`) acts
-    at the body point ``[L cos a, L sin a, h]_B`` (on the ring for h = 0), with the torque ``tau_z z_B``. Ports as ``HumanContact``
+    ``F (-cos d e_r(a) + sin d e_t(a)) + f_z e_z`` in B (a :class:`~drake_hri.disturbances.RingPush` with
+    ``frame="B"``: along the ring's own plane and its normal, whatever the tilt) acts at the body point
+    ``[L cos a, L sin a, h]_B`` (on the ring for h = 0), with the torque ``tau_z z_B``. A push toward the
+    centre (d = 0, f_z = 0, h = 0) therefore passes through the centre of mass and has no moment about it; in
+    H (horizontal) the same push on a vehicle pitched by theta would have the moment ``L F sin(theta)``
+    about y_B, which grows with the tilt the push itself causes. Ports as ``HumanContact``
     (``buttons_override`` is zero: the buttons follow from the ring model).
 
     Args:
@@ -114,8 +118,8 @@ class MeshcatHand(HumanContact):
                    m.GetSliderValue(HEIGHT) if self._twist else 0.0]
         discrete_state.get_mutable_vector(self._command).SetFromVector(command)
 
-    def push_H(self, command) -> typing.Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(point p_B [m], force f_H [N], torque tau_B [N m]) of a command (the state's layout)."""
+    def push_B(self, command) -> typing.Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(point p_B [m], force f_B [N], torque tau_B [N m]) of a command (the state's layout)."""
         _, a, F, d, f_z, tau_z, h = command
         a, d = np.deg2rad(a), np.deg2rad(d)
         e_r = np.array([np.cos(a), np.sin(a), 0.0])
@@ -127,10 +131,9 @@ class MeshcatHand(HumanContact):
         command = context.get_discrete_state(self._command).value()
         if command[0] < 0.5:
             return []
-        p_B, f_H, tau_B = self.push_H(command)
-        rpy = self.x_input.Eval(context)[RPY]
-        at = WrenchStep(frame="B", point_B_m=list(p_B))
-        return [(at, frame_rotation("H", rpy).multiply(f_H), frame_rotation("B", rpy).multiply(tau_B))]
+        p_B, f_B, tau_B = self.push_B(command)
+        R_WB = frame_rotation("B", self.x_input.Eval(context)[RPY])
+        return [(WrenchStep(frame="B", point_B_m=list(p_B)), R_WB.multiply(f_B), R_WB.multiply(tau_B))]
 
 
 class MeshcatGust(ExternalWrenchSchedule):

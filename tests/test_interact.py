@@ -61,6 +61,8 @@ def test_push_moves_along_minus_x_and_stays_with_zero_stiffness(meshcat):
     K, D, F, T = 5.0, s.config.admittance.damping_Nspm, 5.0, 0.5
     expected = F * (T - (1 - math.exp(-K * T)) / K) / D
     moved = stopped - p0
+    print(f"S = 0: moved {moved} m (rest displacement of (3.21): {expected:.4f} m), "
+          f"{np.linalg.norm(s.position() - stopped):.4f} m in the 5 s after stopping")
     assert moved[0] < 0
     assert abs(-moved[0] - expected) < 0.15 * expected, (moved, expected)
     assert abs(moved[1]) < 0.02 * expected
@@ -76,6 +78,7 @@ def test_push_returns_with_stiffness(meshcat):
     click(meshcat, PUSH)
     assert s.position()[0] < p0[0] - 0.05
     s.advance(15.0)
+    print(f"S = 0.5: {np.linalg.norm(s.position() - p0):.4f} m from the start 15 s after the release")
     assert np.linalg.norm(s.position() - p0) < 0.10
 
 
@@ -85,11 +88,15 @@ def _fraction(part, truth):
 
 
 def test_splitter_tells_push_from_gust(meshcat):
-    """A 2 N push (the thesis' sec 3.8.1 size) held 3 s with the gust on: a 5 N push held that long tips the
-    quadrotor over (a horizontal push at a ring point of a pitched vehicle has the moment L sin(theta) F)."""
+    """The issue's 5 N push toward the centre at s_1, held 3 s with the gust on (0.5-1.5 N along y_H).
+
+    The hand pushes in the ring's plane (B), so the push toward the centre passes through the centre of mass:
+    no moment however far the vehicle pitches while it accelerates. (Held in H instead, horizontal in W, it
+    had the pitch moment L F sin(theta) = 0.34 m * 5 N * sin(theta) at the pitch theta the push causes, which
+    raised theta further: 0.39 rad 0.25 s into the push, pi/2 after 1.75 s, then the fall.)"""
     s = _session(meshcat, stiffness_Npm=0.0)
     s.advance(1.0)
-    _push_at_plus_x(meshcat, force_N=2.0)
+    _push_at_plus_x(meshcat)
     click(meshcat, PUSH)
     click(meshcat, GUST)
     s.advance(3.0)
@@ -102,10 +109,12 @@ def test_splitter_tells_push_from_gust(meshcat):
     dis_H = window(logs["wrench_dis_H"])[:, :3]
     dis_W = np.column_stack([np.cos(yaw) * dis_H[:, 0] - np.sin(yaw) * dis_H[:, 1],
                              np.sin(yaw) * dis_H[:, 0] + np.cos(yaw) * dis_H[:, 1], dis_H[:, 2]])
-    assert np.allclose(np.linalg.norm(push_W, axis=1), 2.0, atol=1e-9)
+    assert np.allclose(np.linalg.norm(push_W, axis=1), 5.0, atol=1e-9)
     assert np.min(np.linalg.norm(gust_W, axis=1)) >= 0.5 - 1e-9
-    assert _fraction(int_W, push_W) >= 0.9
-    assert _fraction(dis_W, gust_W) >= 0.9
+    share_int, share_dis = _fraction(int_W, push_W), _fraction(dis_W, gust_W)
+    print(f"interaction share of the push {share_int:.3f}, disturbance share of the gust {share_dis:.3f}")
+    assert share_int >= 0.9
+    assert share_dis >= 0.9
     assert abs(_fraction(int_W, gust_W)) < 0.1 and abs(_fraction(dis_W, push_W)) < 0.1
 
 
