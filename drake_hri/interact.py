@@ -549,6 +549,21 @@ def _vehicle_twist(config) -> bool:
     return _fully_actuated(params)
 
 
+def notebook_view(meshcat, *, height_px: int = 500):
+    """The Meshcat view inline in a notebook: an IFrame of ``meshcat.web_url()`` (as Drake's own notebooks show
+    it), with the controls' panel, under one line saying how to open it from another machine (an ``ssh -L``
+    tunnel of the server's port: the server listens on localhost). Make it the last value of a cell."""
+    from urllib.parse import urlsplit
+    from IPython.display import HTML
+    if not (isinstance(height_px, int) and height_px > 0):
+        raise ValueError(f"notebook_view.height_px = {height_px!r}: must be a whole number of pixels > 0")
+    url = meshcat.web_url()
+    port = urlsplit(url).port
+    return HTML(f'<iframe src="{url}" width="100%" height="{height_px}" style="border: 1px solid #ccc"></iframe>'
+                f'<p>Meshcat at <a href="{url}" target="_blank">{url}</a>; from another machine run '
+                f'<code>ssh -L {port}:localhost:{port} USER@THIS_HOST</code> there first, then open that URL.</p>')
+
+
 def click(meshcat, button: str) -> None:
     """Clicks ``button`` as a browser would (a websocket message into ``meshcat``)."""
     import msgpack
