@@ -2,7 +2,8 @@
 
 ``report.html`` holds, in one self-contained page (figures and the diagram inlined): the scenario's
 description and thesis section, the resolved ``scenario.yaml`` (enough to rerun it exactly), the metrics table
-with units (every key of metrics.json under its own name, ``id="metric-<name>"``), the figures, the
+with units (every key of metrics.json under its own name, ``id="metric-<name>"``) and the thesis' value where
+its analysis states one (``THESIS_VALUES``, :class:`~drake_hri.analysis.series.ThesisValue`), the figures, the
 Diagram drawn by Graphviz's ``dot`` from ``GetGraphvizString`` (or a note that ``dot`` is missing), and the
 Meshcat replay embedded when the folder holds ``replay.html``. ``logs.npz`` holds every logged signal as
 ``<vehicle>/<signal>/t`` (s), ``.../values`` (N x k), ``.../labels`` and ``.../unit``.
@@ -79,9 +80,11 @@ def report_html(result, *, scenario_yaml: str, metrics: typing.Mapping[str, typi
     """The page (module docstring) from its parts."""
     e = html.escape
     description, thesis = about(result)
+    published = thesis_values(result)
     rows = "".join(
         f'<tr id="metric-{e(k)}"><td class="name"><code>{e(k)}</code></td><td class="value">{e(_format(v))}</td>'
-        f"<td>{e(metric_unit(k))}</td></tr>" for k, v in sorted(metrics.items()))
+        f'<td>{e(metric_unit(k))}</td><td class="thesis">{e(str(published.get(k, "")))}</td></tr>'
+        for k, v in sorted(metrics.items()))
     figures = "".join(
         f'<figure><img alt="{e(n)}" src="data:image/png;base64,{base64.b64encode(png).decode()}">'
         f"<figcaption>{e(n)}</figcaption></figure>" for n, png in figures_png.items()) or "<p>No figures.</p>"
@@ -98,7 +101,7 @@ def report_html(result, *, scenario_yaml: str, metrics: typing.Mapping[str, typi
 <style>
 body {{ font: 15px/1.45 sans-serif; max-width: 1100px; margin: 1.5em auto; padding: 0 1em; color: #222; }}
 table {{ border-collapse: collapse; }} td, th {{ border-bottom: 1px solid #ddd; padding: 2px 10px; }}
-td.value {{ text-align: right; font-family: monospace; }} pre {{ background: #f6f6f6; padding: 0.8em;
+td.value {{ text-align: right; font-family: monospace; }} td.thesis {{ color: #555; }} pre {{ background: #f6f6f6; padding: 0.8em;
 overflow: auto; max-height: 30em; }} figure {{ display: inline-block; margin: 0.5em; }} img {{ max-width: 100%; }}
 .warn {{ color: #a40; }} .diagram svg {{ max-width: 100%; height: auto; }}
 iframe {{ width: 100%; height: 600px; border: 1px solid #ccc; }}
@@ -108,7 +111,7 @@ iframe {{ width: 100%; height: 600px; border: 1px solid #ccc; }}
 <p>Thesis section: <b>{e(thesis) or "none (beyond the thesis)"}</b></p>
 {status}
 <h2>Metrics</h2>
-<table id="metrics"><tr><th>metric</th><th>value</th><th>unit</th></tr>{rows}</table>
+<table id="metrics"><tr><th>metric</th><th>value</th><th>unit</th><th>thesis</th></tr>{rows}</table>
 <h2>Figures</h2>{figures}
 <h2>Diagram</h2>{diagram}
 <h2>Replay</h2>{replay_part}
@@ -126,6 +129,16 @@ def about(result) -> typing.Tuple[str, str]:
     if scenario is None:
         return "", ""
     return scenario.description, scenario.thesis
+
+
+def thesis_values(result) -> dict:
+    """Metric name -> the :class:`~drake_hri.analysis.series.ThesisValue` its analysis states for the
+    scenario's thesis section (empty without a scenario or without published values)."""
+    from drake_hri.analysis.series import thesis_values as published
+    scenario = getattr(result, "scenario", None)
+    if scenario is None or scenario.analysis is None:
+        return {}
+    return published(scenario.analysis, scenario.thesis)
 
 
 def _format(value) -> str:

@@ -35,7 +35,11 @@ def test_every_scenario_writes_its_report(name, tmp_path):
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     for key in metrics:
         assert f'id="metric-{html.escape(key)}"' in page, key
-    assert page.count('<tr id="metric-') == len(metrics)
+    assert page.count('<tr id="metric-') == len(metrics) == page.count('<td class="thesis">')
+    published = report.thesis_values(result)
+    for key in metrics:
+        shown = html.escape(str(published[key])) if key in published else ""
+        assert f'<td class="thesis">{shown}</td>' in _row(page, key), key
     assert page.count("<img ") == len(result.figures)
     entry = scenarios.find(name)
     assert f'<p class="description">{html.escape(entry.description)}</p>' in page
@@ -50,6 +54,54 @@ def test_every_scenario_writes_its_report(name, tmp_path):
             np.testing.assert_array_equal(logs[f"{key}/t"], series.t)
             np.testing.assert_array_equal(logs[f"{key}/values"], series.values)
             assert list(logs[f"{key}/labels"]) == list(series.labels)
+
+
+def _row(page, key):
+    return re.search(rf'<tr id="metric-{re.escape(html.escape(key))}">(.*?)</tr>', page, re.S).group(1)
+
+
+def test_the_thesis_value_stands_beside_its_metric(tmp_path):
+    """Sec 2.5.1 prints ~0.35 m and ~0.05 m for the largest position errors without and with compensation
+    (Fig. 2.4(d)) and nothing for the real-time factor: the report says so."""
+    _, path = _run("ch2_hover_constant_wind", tmp_path)
+    page = path.read_text(encoding="utf-8")
+    assert '<td class="thesis">≈ 0.35 (sec 2.5.1, Fig. 2.4(d): ~0.35 m)</td>' in _row(
+        page, "max_position_error_uncompensated_m")
+    assert '<td class="thesis">≈ 0.05 (sec 2.5.1, Fig. 2.4(d): ~0.05 m)</td>' in _row(
+        page, "max_position_error_compensated_m")
+    assert '<td class="thesis">&lt; 1 (sec 2.5.1, Fig. 2.4(d): less than 1 s)</td>' in _row(
+        page, "settling_time_compensated_s")
+    assert '<td class="thesis"></td>' in _row(page, "real_time_factor")
+
+
+def test_every_thesis_value_names_a_metric_of_a_scenario_of_its_section():
+    """No stated value is lost to a typo or a renamed metric: each one is a metric the golden run of some
+    catalogue scenario with that analysis and section produced, and each (analysis, section) has a scenario."""
+    import pathlib
+    from drake_hri.analysis import AnalysisSpec
+    from drake_hri.analysis.series import ThesisValue, thesis_values
+    golden = pathlib.Path(__file__).parent / "golden"
+    stated = {(cls, section): set(values) for cls in AnalysisSpec.__args__
+              for section, values in getattr(cls, "THESIS_VALUES", {}).items()}
+    assert stated, "no analysis states a thesis value"
+    produced = {}
+    for name in scenarios.catalog():
+        scenario = scenarios.load(name)
+        key = (type(scenario.analysis), scenario.thesis)
+        if key in stated and (golden / f"{name}.json").is_file():
+            produced.setdefault(key, set()).update(json.loads((golden / f"{name}.json").read_text())["metrics"])
+            assert all(isinstance(v, ThesisValue) for v in thesis_values(scenario.analysis, scenario.thesis).values())
+    for key, metrics in stated.items():
+        assert key in produced, f"{key[0].__name__} states values for sec {key[1]}: no scenario of it"
+        assert metrics <= produced[key], (key, sorted(metrics - produced[key]))
+
+
+def test_thesis_value_refuses_a_bad_relation():
+    from drake_hri.analysis.series import ThesisValue
+    with pytest.raises(ValueError, match="relation = '~'"):
+        ThesisValue(1.0, "sec 1", "~")
+    with pytest.raises(ValueError, match="reference"):
+        ThesisValue(1.0, "")
 
 
 def test_the_resolved_yaml_reruns_the_same_scenario(tmp_path):

@@ -37,10 +37,11 @@ plant state against the reference, sampled every ``log_period_s``):
 from __future__ import annotations
 
 import dataclasses
+import typing
 
 import numpy as np
 
-from drake_hri.analysis.series import RunData
+from drake_hri.analysis.series import RunData, ThesisValue
 from drake_hri.control.astc import wrap_angle
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import P_W, RPY
@@ -212,6 +213,16 @@ class AstcAnalysis:
     """
 
     transient_s: float = 6.0
+
+    #: Sec 4.4.2's tilt of the sinusoid and sec 4.4.3's fixed STC gains [alpha_x alpha_y alpha_z alpha_psi].
+    THESIS_VALUES: typing.ClassVar[dict] = {
+        "4.4.2": {"max_tilt_deg": ThesisValue(20.0, "sec 4.4.2: roll and pitch reach up to +-20 deg", "≈")},
+        "4.4.3": {**{f"max_tilt_deg_{c}": ThesisValue(20.0, "sec 4.4.2 (the same simulation): up to +-20 deg",
+                                                      "≈") for c in ("astc", "stc")},
+                  **{f"alpha_{kind}_{axis}_stc": ThesisValue(gain, "sec 4.4.3: STC gains fixed to [20 20 20 2]")
+                     for kind in ("peak", "baseline")
+                     for axis, gain in zip(("x", "y", "z", "psi"), (20.0, 20.0, 20.0, 2.0))}},
+    }
 
     def validate(self, scenario) -> None:
         if not 0.0 <= self.transient_s < scenario.duration_s:

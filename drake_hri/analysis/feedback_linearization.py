@@ -29,11 +29,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 
 import numpy as np
 from pydrake.math import RollPitchYaw
 
-from drake_hri.analysis.series import RunData
+from drake_hri.analysis.series import RunData, ThesisValue
 from drake_hri.plant import P_W, RPY
 from drake_hri.viz import figure, plot_series
 
@@ -94,6 +95,12 @@ def tracking_errors(x, reference) -> TrackingErrors:
 # --------------------------------------------------------------------------------------------------
 # The analysis
 # --------------------------------------------------------------------------------------------------
+def _tilts(alpha_rad: float, beta_rad: float, reference: str) -> dict:
+    """Thesis values of the flown and the configured tilts."""
+    return {f"{prefix}{angle}_rad": ThesisValue(value, reference) for prefix in ("", "thesis_")
+            for angle, value in (("alpha", alpha_rad), ("beta", beta_rad))}
+
+
 @dataclasses.dataclass
 class TrackingAnalysis:
     """Tracking errors, rotor commands and tilts of one feedback-linearised vehicle (module docstring).
@@ -105,6 +112,21 @@ class TrackingAnalysis:
 
     vehicle: str = "hexarotor"
     final_window_s: float = 1.0
+
+    #: The tilts sec 5.5 / 5.7 fly (the flown ``alpha_rad`` and the configured ``thesis_alpha_rad`` alike)
+    #: and the tracking errors the sec 5.7 experiments print.
+    THESIS_VALUES: typing.ClassVar[dict] = {
+        "5.5.1": _tilts(math.radians(13.6), math.radians(10.6), "sec 5.5.1: alpha'_h = 13.6 deg, beta'_h = 10.6 deg"),
+        "5.5.2": _tilts(math.radians(26.5), math.radians(19.0), "sec 5.5.2: alpha'_h = 26.5 deg, beta'_h = 19 deg"),
+        "5.7.1": {**_tilts(0.436332, 0.261799, "sec 5.7, table 5.2"),
+                  "max_position_error_m": ThesisValue(
+                      0.05, "sec 5.7.1, Fig. 5.12(e): less than 5 cm with roll and pitch at 12 deg", "<"),
+                  "max_orientation_error_rad": ThesisValue(0.1, "sec 5.7.1, Fig. 5.12(f): jumps up to 0.1 rad", "≈")},
+        "5.7.2": {**_tilts(0.436332, 0.261799, "sec 5.7, table 5.2"),
+                  "max_position_error_m": ThesisValue(
+                      0.15, "sec 5.7.2, Fig. 5.13(e): around 15 cm at t = 31 s after a 2 m waypoint", "≈"),
+                  "max_orientation_error_rad": ThesisValue(0.1, "sec 5.7.2, Fig. 5.13(f): starts at 0.1 rad", "≈")},
+    }
 
     def validate(self, scenario) -> None:
         """ValueError naming the setting if ``scenario`` cannot be analysed (checked before it is built)."""

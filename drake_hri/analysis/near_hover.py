@@ -33,7 +33,7 @@ import typing
 import numpy as np
 from pydrake.math import RollPitchYaw
 
-from drake_hri.analysis.series import RunData
+from drake_hri.analysis.series import RunData, ThesisValue
 from drake_hri.plant import P_W
 from drake_hri.viz import figure, plot_series
 
@@ -154,6 +154,18 @@ class NearHoverAnalysis:
     disturbance_start_s: float = 2.0
     settle_tolerance_m: float = 0.02
     steady_after_s: float = 1.0
+
+    #: What sec 2.5 prints of the compensated / uncompensated ("standard near-hovering") tracking errors.
+    THESIS_VALUES: typing.ClassVar[dict] = {
+        "2.5.1": {"max_position_error_compensated_m": ThesisValue(0.05, "sec 2.5.1, Fig. 2.4(d): ~0.05 m", "≈"),
+                  "max_position_error_uncompensated_m": ThesisValue(0.35, "sec 2.5.1, Fig. 2.4(d): ~0.35 m", "≈"),
+                  "settling_time_compensated_s": ThesisValue(1.0, "sec 2.5.1, Fig. 2.4(d): less than 1 s", "<"),
+                  "settling_time_uncompensated_s": ThesisValue(4.0, "sec 2.5.1, Fig. 2.4(d): more than 4 s", ">")},
+        "2.5.3": {"max_position_error_compensated_m": ThesisValue(0.05, "sec 2.5.3, Fig. 2.7(d)", "<"),
+                  "max_position_error_uncompensated_m": ThesisValue(0.5, "sec 2.5.3, Fig. 2.7(d)", ">")},
+        "2.5.4": {"max_position_error_compensated_m": ThesisValue(0.05, "sec 2.5.4, Fig. 2.8(d)", "<"),
+                  "max_position_error_uncompensated_m": ThesisValue(0.4, "sec 2.5.4, Fig. 2.8(d)", ">")},
+    }
 
     def evaluate(self, run: RunData) -> dict:
         metrics = {}

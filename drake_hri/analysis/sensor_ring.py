@@ -46,7 +46,7 @@ import typing
 import numpy as np
 from pydrake.math import RollPitchYaw
 
-from drake_hri.analysis.series import RunData
+from drake_hri.analysis.series import RunData, ThesisValue
 from drake_hri.plant import P_W
 from drake_hri.viz import figure, plot_series
 
@@ -115,9 +115,24 @@ def _only_vehicle(run: RunData) -> str:
     return next(iter(run.loops))
 
 
+def _hil_vector(window: str, key: str, value, reference: str, relation: str = "=") -> dict:
+    """Thesis values of the three components ``hil_<window>_<key>_<axis>_N``."""
+    return {f"hil_{window}_{key}_{axis}_N": ThesisValue(v, reference, relation) for axis, v in zip(XYZ, value)}
+
+
 @dataclasses.dataclass
 class HilAnalysis:
     """The HIL test's window means (module docstring); the force starts with the vehicle's first wrench step."""
+
+    #: Sec 3.7's split of F_ext = [2, -2, 0] N (in H) for each held press (Fig. 3.6(d-f)).
+    THESIS_VALUES: typing.ClassVar[dict] = {"3.7": {
+        **_hil_vector("none", "F_dis", [2.0, -2.0, 0.0], "sec 3.7: no sensor active, the whole F_ext is disturbance"),
+        **_hil_vector("s3", "F_int", [0.0, -2.0, 0.0], "sec 3.7: s3, F_int approx. [0 -2 0] N", "≈"),
+        **_hil_vector("s4", "F_int", [2.0, -2.0, 0.0], "sec 3.7: F_int = [2 -2 0] N at t = 35 s (s4)"),
+        **_hil_vector("s5", "F_int", [2.0, 0.0, 0.0], "sec 3.7: F_int = [2 0 0] N at t = 45 s (s5)"),
+        **_hil_vector("s4s5", "F_int", [2.0, -2.0, 0.0], "sec 3.7: F_int = [2 -2 0] N at t = 54 s (s4 and s5)"),
+        **_hil_vector("s7", "F_dis", [2.0, -2.0, 0.0], "sec 3.7: s7, all of F_ext is disturbance"),
+    }}
 
     def evaluate(self, run: RunData) -> dict:
         name = _only_vehicle(run)

@@ -47,3 +47,41 @@ class RunData:
         """The logs of one vehicle, by signal name."""
         prefix = f"{name}/"
         return {k[len(prefix):]: v for k, v in self.logs.items() if k.startswith(prefix)}
+
+
+#: How the thesis states a value: equal to it, about it (its "~", "approx."), below or above it (a bound).
+THESIS_RELATIONS = ("=", "≈", "<", ">")
+
+
+@dataclasses.dataclass(frozen=True)
+class ThesisValue:
+    """A metric's value as the thesis prints it: ``relation value`` in the metric's unit, and where.
+
+    An analysis keeps them beside its metrics' definitions, as a class attribute ``THESIS_VALUES``:
+    thesis section (a scenario's ``thesis``) -> metric name -> ThesisValue, only for values the thesis
+    prints (no estimate read off a plot). :func:`thesis_values` looks them up.
+
+    Args:
+        value: the printed value, converted to the metric's unit.
+        reference: where it is printed (section, figure or table) and how, e.g. ``"sec 2.5.1, Fig. 2.4(d)"``.
+        relation: one of :data:`THESIS_RELATIONS`.
+    """
+
+    value: float
+    reference: str
+    relation: str = "="
+
+    def __post_init__(self):
+        if self.relation not in THESIS_RELATIONS:
+            raise ValueError(f"ThesisValue.relation = {self.relation!r}: must be one of {THESIS_RELATIONS}")
+        if not self.reference:
+            raise ValueError("ThesisValue.reference = '': say where the thesis prints the value")
+
+    def __str__(self) -> str:
+        return f"{'' if self.relation == '=' else self.relation + ' '}{self.value:.6g} ({self.reference})"
+
+
+def thesis_values(analysis, section: str) -> typing.Dict[str, ThesisValue]:
+    """The values the thesis prints for ``analysis``' metrics in the experiment of thesis ``section``
+    (metric name -> :class:`ThesisValue`; empty for an analysis or section without any)."""
+    return dict(getattr(type(analysis), "THESIS_VALUES", {}).get(section, {}))
