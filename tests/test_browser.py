@@ -104,6 +104,7 @@ def test_chapter_report_renders_and_lists_every_metric(browser, tmp_path, name):
         assert row.count() == 1, key
         assert row.locator("code").inner_text() == key
     assert page.locator("#metrics tr").count() == len(metrics) + 1
+    assert page.locator("#metrics td.thesis").count() == len(metrics)   # the thesis' value, or an empty cell
     page.screenshot(path=str(tmp_path / f"{name}_report.png"))   # the top: description, metrics
     page.frame_locator("iframe").locator("canvas").first.wait_for(state="visible", timeout=60_000)
     drawn = _canvas_drawn(page.locator("iframe"), tmp_path / "replay_canvas.png")  # the embedded replay
@@ -149,7 +150,7 @@ def test_interact_page_answers_a_push(tmp_path):
     meshcat = StartMeshcat()
     session = InteractiveSession("quadrotor", meshcat=meshcat, realtime_rate=1.0)
     meshcat.SetSliderValue(POINT, 0.0)
-    meshcat.SetSliderValue(FORCE, 2.0)
+    meshcat.SetSliderValue(FORCE, 5.0)   # the issue's push
     result = {}
     person = threading.Thread(target=_press_push_in_browser, args=(meshcat.web_url(), tmp_path, result))
     person.start()
