@@ -11,9 +11,9 @@ the Meshcat controls, and a :class:`MeshcatGust` added beside it::
 The controls (Meshcat's control panel; keys in brackets):
 
 * ``push point [deg]``: where on the ring the hand presses (0 = s_1 at +x_B; the hexarotor's ring as well).
-* ``push force [N]``, ``push direction [deg]``: the force's magnitude and its direction in the horizontal
-  plane, measured from the inward normal (0 = towards the vehicle's axis) towards the tangent;
-  ``push vertical [N]`` an upward component.
+* ``push force [N]``, ``push direction [deg]``: the force's magnitude and its direction in the ring's plane
+  (x_B, y_B), measured from the inward normal (0 = towards the centre) towards the tangent;
+  ``push vertical [N]`` a component along z_B (up for the level vehicle).
 * ``twist torque [N m]`` (hexarotor only): a torque about z_B applied with the push; ``push height [m]``
   (hexarotor only) moves the point along z_B off the ring plane, to any point of the body's cylinder of
   the ring's radius (off the ring, no button closes: the splitter sees a disturbance).
