@@ -101,7 +101,8 @@ def report_html(result, *, scenario_yaml: str, metrics: typing.Mapping[str, typi
 <style>
 body {{ font: 15px/1.45 sans-serif; max-width: 1100px; margin: 1.5em auto; padding: 0 1em; color: #222; }}
 table {{ border-collapse: collapse; }} td, th {{ border-bottom: 1px solid #ddd; padding: 2px 10px; }}
-td.value {{ text-align: right; font-family: monospace; }} td.thesis {{ color: #555; }} pre {{ background: #f6f6f6; padding: 0.8em;
+td.value {{ text-align: right; font-family: monospace; }} td.thesis {{ color: #555; }}
+pre {{ background: #f6f6f6; padding: 0.8em;
 overflow: auto; max-height: 30em; }} figure {{ display: inline-block; margin: 0.5em; }} img {{ max-width: 100%; }}
 .warn {{ color: #a40; }} .diagram svg {{ max-width: 100%; height: auto; }}
 iframe {{ width: 100%; height: 600px; border: 1px solid #ccc; }}

@@ -3,7 +3,9 @@
 A scenario names its analysis by YAML tag (``analysis: !HoverDrift {}``); each analysis is a dataclass of
 settings with ``evaluate(run) -> {metric: float}`` and ``figures(run) -> {name: matplotlib Figure}``, where
 ``run`` is a :class:`~drake_hri.analysis.series.RunData` (the scenario, its loops and logs). They work on any
-run that logs the signals they read.
+run that logs the signals they read. An analysis states the values the thesis prints for its metrics in a class
+attribute ``THESIS_VALUES`` (thesis section -> metric -> :class:`~drake_hri.analysis.series.ThesisValue`),
+which ``report.html`` shows beside the computed ones.
 """
 
 import typing
