@@ -42,3 +42,16 @@ def test_notebook_executes(path, monkeypatch):
         assert match and float(match.group(1)) == pytest.approx(LIVE[path.stem]), printed
         moved = re.search(r"held 0.5 s, moved \[m\]: \[\s*(-?\d+\.\d+)", printed)
         assert moved and float(moved.group(1)) < 0, "the 5 N push at the ring's +x point moves it along -x"
+
+
+def test_notebook_view_is_an_iframe_of_the_server_with_the_tunnel_line():
+    from urllib.parse import urlsplit
+    from drake_hri.interact import notebook_view
+    from drake_hri.viz import StartMeshcat
+    meshcat = StartMeshcat()
+    page = notebook_view(meshcat, height_px=300).data
+    port = urlsplit(meshcat.web_url()).port
+    assert f'<iframe src="{meshcat.web_url()}" width="100%" height="300"' in page
+    assert f"ssh -L {port}:localhost:{port} " in page
+    with pytest.raises(ValueError, match="height_px = 0"):
+        notebook_view(meshcat, height_px=0)
