@@ -11,9 +11,9 @@ the Meshcat controls, and a :class:`MeshcatGust` added beside it::
 The controls (Meshcat's control panel; keys in brackets):
 
 * ``push point [deg]``: where on the ring the hand presses (0 = s_1 at +x_B; the hexarotor's ring as well).
-* ``push force [N]``, ``push direction [deg]``: the force's magnitude and its direction in the horizontal
-  plane, measured from the inward normal (0 = towards the vehicle's axis) towards the tangent;
-  ``push vertical [N]`` an upward component.
+* ``push force [N]``, ``push direction [deg]``: the force's magnitude and its direction in the ring's plane
+  (x_B, y_B), measured from the inward normal (0 = towards the centre) towards the tangent;
+  ``push vertical [N]`` a component along z_B (up for the level vehicle).
 * ``twist torque [N m]`` (hexarotor only): a torque about z_B applied with the push; ``push height [m]``
   (hexarotor only) moves the point along z_B off the ring plane, to any point of the body's cylinder of
   the ring's radius (off the ring, no button closes: the splitter sees a disturbance).
@@ -81,8 +81,12 @@ class MeshcatHand(HumanContact):
     Every ``period_s`` a discrete update reads the controls into the state ``[held, point a [deg],
     magnitude F [N], direction d [deg], vertical f_z [N], twist tau_z [N m], height h [m]]``; the outputs follow from the
     state only, so a run is a function of the control values at the update times. While held, the force
-    ``F (-cos d e_r(a) + sin d e_t(a)) + f_z e_z`` (in H, as :class:`~drake_hri.disturbances.RingPush`) acts
-    at the body point ``[L cos a, L sin a, h]_B`` (on the ring for h = 0), with the torque ``tau_z z_B``. Ports as ``HumanContact``
+    ``F (-cos d e_r(a) + sin d e_t(a)) + f_z e_z`` in B (a :class:`~drake_hri.disturbances.RingPush` with
+    ``frame="B"``: along the ring's own plane and its normal, whatever the tilt) acts at the body point
+    ``[L cos a, L sin a, h]_B`` (on the ring for h = 0), with the torque ``tau_z z_B``. A push toward the
+    centre (d = 0, f_z = 0, h = 0) therefore passes through the centre of mass and has no moment about it; in
+    H (horizontal) the same push on a vehicle pitched by theta would have the moment ``L F sin(theta)``
+    about y_B, which grows with the tilt the push itself causes. Ports as ``HumanContact``
     (``buttons_override`` is zero: the buttons follow from the ring model).
 
     Args:
@@ -114,8 +118,8 @@ class MeshcatHand(HumanContact):
                    m.GetSliderValue(HEIGHT) if self._twist else 0.0]
         discrete_state.get_mutable_vector(self._command).SetFromVector(command)
 
-    def push_H(self, command) -> typing.Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(point p_B [m], force f_H [N], torque tau_B [N m]) of a command (the state's layout)."""
+    def push_B(self, command) -> typing.Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(point p_B [m], force f_B [N], torque tau_B [N m]) of a command (the state's layout)."""
         _, a, F, d, f_z, tau_z, h = command
         a, d = np.deg2rad(a), np.deg2rad(d)
         e_r = np.array([np.cos(a), np.sin(a), 0.0])
@@ -127,10 +131,9 @@ class MeshcatHand(HumanContact):
         command = context.get_discrete_state(self._command).value()
         if command[0] < 0.5:
             return []
-        p_B, f_H, tau_B = self.push_H(command)
-        rpy = self.x_input.Eval(context)[RPY]
-        at = WrenchStep(frame="B", point_B_m=list(p_B))
-        return [(at, frame_rotation("H", rpy).multiply(f_H), frame_rotation("B", rpy).multiply(tau_B))]
+        p_B, f_B, tau_B = self.push_B(command)
+        R_WB = frame_rotation("B", self.x_input.Eval(context)[RPY])
+        return [(WrenchStep(frame="B", point_B_m=list(p_B)), R_WB.multiply(f_B), R_WB.multiply(tau_B))]
 
 
 class MeshcatGust(ExternalWrenchSchedule):
@@ -453,10 +456,14 @@ class InteractiveSession:
 
     def advance(self, duration_s: float) -> None:
         """Simulates ``duration_s`` more seconds, in chunks of ``chunk_s`` (reset and stiffness read between)."""
-        end = self.context.get_time() + duration_s
-        while self.context.get_time() < end - 1e-12:
+        self._advance_to(self.context.get_time() + duration_s)
+
+    def _advance_to(self, end_s: float) -> None:
+        """Simulates up to the absolute time ``end_s``: every chunk ends at ``min(end_s, t + chunk_s)``, so
+        the sum of the chunks cannot round short of ``end_s`` (the simulator lands on it exactly)."""
+        while self.context.get_time() < end_s:
             self._apply_session_controls()
-            self.simulator.AdvanceTo(min(end, self.context.get_time() + self.chunk_s))
+            self.simulator.AdvanceTo(min(end_s, self.context.get_time() + self.chunk_s))
 
     def _apply_session_controls(self) -> None:
         clicks = self.meshcat.GetButtonClicks(RESET)
@@ -484,21 +491,35 @@ class InteractiveSession:
         self.loop.systems["view"].clear_trail()
         self.simulator.Initialize()
 
-    def run(self, duration_s: float = math.inf, *, report_every_s: float = 1.0, out=sys.stderr) -> None:
-        """Advances until ``duration_s`` (or Ctrl-C), saying on ``out`` (and in the control panel) when the
-        simulation falls behind real time by more than 2 % over ``report_every_s``."""
-        start = self.context.get_time()
+    def run(self, duration_s: float = math.inf, *, report_every_s: float = 1.0, out=None) -> float:
+        """Advances ``duration_s`` simulated seconds (or until Ctrl-C, or the kernel's interrupt in a notebook),
+        saying on ``out`` (default: ``sys.stderr`` now) and in the control panel when the simulation falls
+        behind real time by more than 2 % over ``report_every_s``; returns simulated / wall time over the run.
+
+        The end is the absolute time ``start + duration_s`` and each report window ends at ``min(end, t +
+        report_every_s)``: no remainder of accumulated chunks can leave a window of zero length to spin on.
+        The Meshcat server answers the browser from its own thread, so the controls work while this blocks
+        (a notebook cell included)."""
+        out = sys.stderr if out is None else out
+        if not (math.isfinite(report_every_s) and report_every_s > 0):
+            raise ValueError(f"report_every_s = {report_every_s!r}: must be a finite time > 0 s")
+        if not duration_s >= 0:
+            raise ValueError(f"duration_s = {duration_s!r}: must be >= 0 s (math.inf: until Ctrl-C)")
+        start, wall_start = self.context.get_time(), time.perf_counter()
+        end = start + duration_s
         self.simulator.ResetStatistics()  # pace from now (building took wall time the clock must not count)
         try:
-            while self.context.get_time() - start < duration_s:
+            while self.context.get_time() < end:
                 t0, w0 = self.context.get_time(), time.perf_counter()
-                self.advance(min(report_every_s, duration_s - (self.context.get_time() - start)))
+                self._advance_to(min(end, t0 + report_every_s))
                 self.note_pacing((self.context.get_time() - t0) / max(time.perf_counter() - w0, 1e-9), out)
         except KeyboardInterrupt:
             print("drake-hri interact: stopped", file=out)
+        return (self.context.get_time() - start) / max(time.perf_counter() - wall_start, 1e-9)
 
-    def note_pacing(self, rate: float, out=sys.stderr) -> None:
+    def note_pacing(self, rate: float, out=None) -> None:
         """Shows ``rate`` (simulated / wall time) and, when the target is real time, warns if it is behind."""
+        out = sys.stderr if out is None else out
         behind = self.realtime_rate > 0 and rate < PACING_TOLERANCE * self.realtime_rate
         if behind != self.behind:
             label = f"behind real time ({rate:.2f}x)"
@@ -526,6 +547,21 @@ def _vehicle_twist(config) -> bool:
     from drake_hri.station.parts import make_reference
     params, _ = vehicle_params(config.vehicle, reference=make_reference(config.reference), steps=[], duration_s=0.0)
     return _fully_actuated(params)
+
+
+def notebook_view(meshcat, *, height_px: int = 500):
+    """The Meshcat view inline in a notebook: an IFrame of ``meshcat.web_url()`` (as Drake's own notebooks show
+    it), with the controls' panel, under one line saying how to open it from another machine (an ``ssh -L``
+    tunnel of the server's port: the server listens on localhost). Make it the last value of a cell."""
+    from urllib.parse import urlsplit
+    from IPython.display import HTML
+    if not (isinstance(height_px, int) and height_px > 0):
+        raise ValueError(f"notebook_view.height_px = {height_px!r}: must be a whole number of pixels > 0")
+    url = meshcat.web_url()
+    port = urlsplit(url).port
+    return HTML(f'<iframe src="{url}" width="100%" height="{height_px}" style="border: 1px solid #ccc"></iframe>'
+                f'<p>Meshcat at <a href="{url}" target="_blank">{url}</a>; from another machine run '
+                f'<code>ssh -L {port}:localhost:{port} USER@THIS_HOST</code> there first, then open that URL.</p>')
 
 
 def click(meshcat, button: str) -> None:

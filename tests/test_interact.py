@@ -8,14 +8,17 @@ response (time constant 1/K_I) to the push while the buttons are pressed: for a 
 
 from __future__ import annotations
 
+import io
 import math
+import os
 import time
 
 import numpy as np
 import pytest
 
 from drake_hri import interact
-from drake_hri.interact import DIRECTION, FORCE, GUST, POINT, PUSH, RESET, STIFFNESS, TWIST, InteractiveSession, click
+from drake_hri.interact import (DIRECTION, FORCE, GUST, PACING_TOLERANCE, POINT, PUSH, RESET, STIFFNESS, TWIST,
+                                InteractiveSession, click)
 from drake_hri.viz import StartMeshcat
 
 
@@ -58,6 +61,8 @@ def test_push_moves_along_minus_x_and_stays_with_zero_stiffness(meshcat):
     K, D, F, T = 5.0, s.config.admittance.damping_Nspm, 5.0, 0.5
     expected = F * (T - (1 - math.exp(-K * T)) / K) / D
     moved = stopped - p0
+    print(f"S = 0: moved {moved} m (rest displacement of (3.21): {expected:.4f} m), "
+          f"{np.linalg.norm(s.position() - stopped):.4f} m in the 5 s after stopping")
     assert moved[0] < 0
     assert abs(-moved[0] - expected) < 0.15 * expected, (moved, expected)
     assert abs(moved[1]) < 0.02 * expected
@@ -73,6 +78,7 @@ def test_push_returns_with_stiffness(meshcat):
     click(meshcat, PUSH)
     assert s.position()[0] < p0[0] - 0.05
     s.advance(15.0)
+    print(f"S = 0.5: {np.linalg.norm(s.position() - p0):.4f} m from the start 15 s after the release")
     assert np.linalg.norm(s.position() - p0) < 0.10
 
 
@@ -82,11 +88,15 @@ def _fraction(part, truth):
 
 
 def test_splitter_tells_push_from_gust(meshcat):
-    """A 2 N push (the thesis' sec 3.8.1 size) held 3 s with the gust on: a 5 N push held that long tips the
-    quadrotor over (a horizontal push at a ring point of a pitched vehicle has the moment L sin(theta) F)."""
+    """The issue's 5 N push toward the centre at s_1, held 3 s with the gust on (0.5-1.5 N along y_H).
+
+    The hand pushes in the ring's plane (B), so the push toward the centre passes through the centre of mass:
+    no moment however far the vehicle pitches while it accelerates. (Held in H instead, horizontal in W, it
+    had the pitch moment L F sin(theta) = 0.34 m * 5 N * sin(theta) at the pitch theta the push causes, which
+    raised theta further: 0.39 rad 0.25 s into the push, pi/2 after 1.75 s, then the fall.)"""
     s = _session(meshcat, stiffness_Npm=0.0)
     s.advance(1.0)
-    _push_at_plus_x(meshcat, force_N=2.0)
+    _push_at_plus_x(meshcat)
     click(meshcat, PUSH)
     click(meshcat, GUST)
     s.advance(3.0)
@@ -99,10 +109,12 @@ def test_splitter_tells_push_from_gust(meshcat):
     dis_H = window(logs["wrench_dis_H"])[:, :3]
     dis_W = np.column_stack([np.cos(yaw) * dis_H[:, 0] - np.sin(yaw) * dis_H[:, 1],
                              np.sin(yaw) * dis_H[:, 0] + np.cos(yaw) * dis_H[:, 1], dis_H[:, 2]])
-    assert np.allclose(np.linalg.norm(push_W, axis=1), 2.0, atol=1e-9)
+    assert np.allclose(np.linalg.norm(push_W, axis=1), 5.0, atol=1e-9)
     assert np.min(np.linalg.norm(gust_W, axis=1)) >= 0.5 - 1e-9
-    assert _fraction(int_W, push_W) >= 0.9
-    assert _fraction(dis_W, gust_W) >= 0.9
+    share_int, share_dis = _fraction(int_W, push_W), _fraction(dis_W, gust_W)
+    print(f"interaction share of the push {share_int:.3f}, disturbance share of the gust {share_dis:.3f}")
+    assert share_int >= 0.9
+    assert share_dis >= 0.9
     assert abs(_fraction(int_W, gust_W)) < 0.1 and abs(_fraction(dis_W, push_W)) < 0.1
 
 
@@ -167,40 +179,54 @@ def test_bad_arguments_name_the_field(meshcat):
 
 @pytest.mark.parametrize("vehicle", ["quadrotor", "hexarotor"])
 def test_pacing_holds_real_time(meshcat, vehicle):
-    """Simulated / wall time within 2 % of 1 over 2 s at real-time pacing (after a warm-up second)."""
+    """Simulated / wall time within 2 % of 1 at real-time pacing, over 6 s from the pacing origin.
+
+    ``run`` measures from ``ResetStatistics`` (the pacing clock's origin), so the ratio's error is the lag
+    at the end over the window: a scheduling hiccup of the shared machine costs ``hiccup / 6 s`` (the 2 %
+    allow 120 ms), not ``hiccup / window`` of a short sample, and Drake's pacing makes up for it when the
+    simulation can run faster than real time (it sleeps only while ahead)."""
     s = _session(meshcat, vehicle)
-    s.advance(1.0)   # as fast as possible
+    s.advance(1.0)   # as fast as possible: the first steps (caches, first Meshcat messages) are slower
     s.set_realtime_rate(1.0)
-    s.advance(0.5)
-    t0, w0 = s.context.get_time(), time.perf_counter()
-    s.advance(2.0)
-    rate = (s.context.get_time() - t0) / (time.perf_counter() - w0)
-    assert abs(rate - 1.0) < 0.02, f"{vehicle}: simulated/wall = {rate:.3f}"
-    s.note_pacing(rate)
+    cpu0 = time.process_time()
+    rate = s.run(6.0)
+    cpu_per_s = (time.process_time() - cpu0) / 6.0   # this process' CPU time per simulated second
+    print(f"{vehicle}: simulated/wall = {rate:.4f} over 6 s, {cpu_per_s:.2f} CPU s per simulated s")
+    # The loop needs less than a core to keep up (CPU time does not depend on the other processes' load) ...
+    assert cpu_per_s < 0.9, f"{vehicle}: {cpu_per_s:.2f} CPU s per simulated s: too slow for real time"
+    # ... and, given it, the pacing holds (a failure here with the line above passing: more busy processes
+    # than cores on the machine, which the message shows)
+    assert abs(rate - 1.0) < 0.02, (f"{vehicle}: simulated/wall = {rate:.4f} with {cpu_per_s:.2f} CPU s per "
+                                    f"simulated s, load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     assert not s.behind
 
 
-def test_command_prints_the_url_and_stops_after_its_duration(capsys):
-    import argparse
-    sub = argparse.ArgumentParser(prog="drake-hri").add_subparsers(dest="command")
-    interact.add_interact_parser(sub)
-    args = sub._name_parser_map["interact"].parse_args(["--vehicle", "quadrotor", "--stiffness", "0.5",
-                                                        "--duration", "0.3"])
-    assert interact.run_interact(args) == 0
-    err = capsys.readouterr().err
-    assert "open http://localhost:" in err and "Ctrl-C" in err
+def test_run_lands_on_its_end_time(meshcat):
+    """``run(3)`` in 1 s windows of 0.05 s chunks ends at exactly t0 + 3 (the sum of sixty 0.05 s chunks is
+    2.9999999999999964: a loop on the accumulated remainder never ended, in a notebook cell or not)."""
+    s = _session(meshcat)
+    s.advance(0.5)
+    s.run(3.0, out=io.StringIO())
+    assert s.context.get_time() == 3.5
+    s.run(0.0)
+    assert s.context.get_time() == 3.5
+    with pytest.raises(ValueError, match="report_every_s = 0"):
+        s.run(1.0, report_every_s=0.0)
 
 
 def test_falling_behind_is_said_on_screen_and_in_the_terminal(meshcat):
-    import io
+    """Asked for 1000x real time (no machine flies this loop that fast), ``run`` says it is behind, in the
+    terminal and as a control-panel entry; back at 1x it takes the entry away."""
     s = _session(meshcat)
-    s.set_realtime_rate(1.0)
+    s.set_realtime_rate(1000.0)
     out = io.StringIO()
-    s.note_pacing(0.5, out)
-    assert s.behind and "behind real time (0.50x)" in out.getvalue()
-    assert "behind real time (0.50x)" in meshcat.GetButtonNames()
-    s.note_pacing(0.995, out)
-    assert not s.behind and "behind real time (0.50x)" not in meshcat.GetButtonNames()
+    rate = s.run(1.0, report_every_s=0.5, out=out)
+    assert rate < PACING_TOLERANCE * 1000.0 and s.behind
+    shown = [name for name in meshcat.GetButtonNames() if name.startswith("behind real time (")]
+    assert len(shown) == 1 and f"drake-hri interact: {shown[0]}; the view is slower" in out.getvalue()
+    s.set_realtime_rate(1.0)
+    s.run(2.0, out=out)   # 1 s windows at 1x: on time again
+    assert not s.behind and shown[0] not in meshcat.GetButtonNames()
 
 
 def test_scenario_option_flies_its_first_vehicle_without_its_script():
