@@ -8,7 +8,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.common import RandomDistribution, RandomGenerator
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Adder, Gain, RandomSource
 
 from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
 
@@ -44,7 +46,60 @@ class MeasurementNoise:
         return std
 
 
-class StateMeasurement(LeafSystem):
+_SEED_RANGE = (0, 2**32 - 1)  # RandomGenerator's seed is a uint32
+
+
+def _check_seed(owner: str, seed) -> int:
+    if not (isinstance(seed, (int, np.integer)) and _SEED_RANGE[0] <= seed <= _SEED_RANGE[1]):
+        raise ValueError(f"{owner}.seed = {seed!r}: must be an integer in [0, 2**32 - 1]")
+    return int(seed)
+
+
+class _GaussianNoiseDiagram(Diagram):
+    """Base of the noisy measurements: ``n_k = std * w_k``, ``w_k`` ~ N(0, I) from Drake's RandomSource,
+    redrawn every ``period_s`` (its update at t = 0 included), added to a signal by an Adder. The
+    generator is state of the Context (two contexts of one diagram draw independently);
+    :meth:`seed_noise` seeds it."""
+
+    def _add_noise(self, builder: DiagramBuilder, std: np.ndarray, period_s: float, seed: int):
+        """Adds RandomSource -> Gain(std) -> Adder input 1; returns the Adder (input 0 is the signal)."""
+        self._seed = seed
+        self._source = builder.AddNamedSystem(
+            "gaussian", RandomSource(RandomDistribution.kGaussian, std.size, period_s))
+        scale = builder.AddNamedSystem("std", Gain(std))
+        adder = builder.AddNamedSystem("add_noise", Adder(2, std.size))
+        builder.Connect(self._source.get_output_port(), scale.get_input_port())
+        builder.Connect(scale.get_output_port(), adder.get_input_port(1))
+        return adder
+
+    def seed_noise(self, root_context) -> None:
+        """Restarts the noise stream in ``root_context`` from the constructor's ``seed``: the same seed gives
+        the same sequence in every diagram and process. Call it after any ``SetRandomContext`` of the root
+        (which reseeds every RandomSource from its generator) and before ``Simulator.Initialize``; a context
+        never seeded draws from the RandomSource's per-instance default seed."""
+        if self._source is None:
+            return
+        self._source.SetRandomContext(self._source.GetMyMutableContextFromRoot(root_context),
+                                      RandomGenerator(self._seed))
+
+
+class _SampleHold(LeafSystem):
+    """Latches ``u`` into its state at initialization and every ``period_s`` from t = 0; ``y`` is the state
+    (a zero-order hold that also samples at initialization, which Drake's ZeroOrderHold does not)."""
+
+    def __init__(self, period_s: float, size: int):
+        super().__init__()
+        self._u = self.DeclareVectorInputPort("u", size)
+        self._held = self.DeclareDiscreteState(size)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._latch)
+        self.DeclareInitializationDiscreteUpdateEvent(self._latch)
+        self.DeclareStateOutputPort("y", self._held)
+
+    def _latch(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._held).SetFromVector(self._u.Eval(context))
+
+
+class StateMeasurement(_GaussianNoiseDiagram):
     """Samples the thesis state every ``period_s`` and adds seeded Gaussian noise (zero-order hold).
 
     .. pydrake_system::
@@ -56,42 +111,41 @@ class StateMeasurement(LeafSystem):
         - x_measured
 
     ``x`` (12) thesis state; ``x_measured`` (12) the last sample plus noise, held between samples (no
-    direct feedthrough). The generator is re-seeded at initialization, so each simulation from the same
-    initial conditions sees the same noise sequence.
+    direct feedthrough). A sample is taken at initialization and every ``period_s`` from t = 0, so a
+    controller updating at the same instants reads at t_k the sample of t_{k-1} (at t = 0, the
+    initialization sample). Inside: RandomSource -> Gain(std) -> Adder(x, n) -> sample-and-hold (noise-free,
+    only the hold); the RandomSource redraws at the hold's instants, before it samples, so each sample
+    carries a fresh draw. Seed the noise of each context with :meth:`seed_noise`.
 
     Args:
         period_s: sampling period [s], > 0.
-        noise: MeasurementNoise (default noise-free).
+        noise: MeasurementNoise (default noise-free); its ``seed`` is the stream's seed, in [0, 2**32 - 1].
     """
 
     def __init__(self, period_s: float, noise: MeasurementNoise = None):
         super().__init__()
-        if not period_s > 0:
+        if not (np.isfinite(period_s) and period_s > 0):
             raise ValueError(f"StateMeasurement.period_s = {period_s!r}: must be > 0")
         self._noise = noise or MeasurementNoise()
-        self._std = self._noise.std_vector()
-        self._rng = np.random.default_rng(self._noise.seed)
+        std = self._noise.std_vector()
+        seed = _check_seed("StateMeasurement noise", self._noise.seed)
         self.period_s = period_s
-        self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
-        self._state = self.DeclareDiscreteState(STATE_SIZE)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._sample)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.x_measured_output = self.DeclareStateOutputPort("x_measured", self._state)
-
-    def _measure(self, context, discrete_state):
-        x = self.x_input.Eval(context)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            x + self._std * self._rng.standard_normal(STATE_SIZE))
-
-    def _initialize(self, context, discrete_state):
-        self._rng = np.random.default_rng(self._noise.seed)
-        self._measure(context, discrete_state)
-
-    def _sample(self, context, discrete_state):
-        self._measure(context, discrete_state)
+        builder = DiagramBuilder()
+        hold = builder.AddNamedSystem("hold", _SampleHold(period_s, STATE_SIZE))
+        self._source = None
+        if np.any(std > 0):
+            adder = self._add_noise(builder, std, period_s, seed)
+            builder.Connect(adder.get_output_port(), hold.get_input_port())
+            builder.ExportInput(adder.get_input_port(0), "x")
+        else:
+            builder.ExportInput(hold.get_input_port(), "x")
+        builder.ExportOutput(hold.get_output_port(), "x_measured")
+        builder.BuildInto(self)
+        self.x_input = self.get_input_port(0)
+        self.x_measured_output = self.get_output_port(0)
 
 
-class AdditiveNoise(LeafSystem):
+class AdditiveNoise(_GaussianNoiseDiagram):
     """Adds seeded Gaussian noise, redrawn every ``period_s``, to a signal: ``y(t) = u(t) + n_k``.
 
     .. pydrake_system::
@@ -102,17 +156,18 @@ class AdditiveNoise(LeafSystem):
         output_ports:
         - y
 
-    ``u`` and ``y`` have the size of ``std`` and the units and frame of the signal. ``n_k`` ~ N(0, diag(std^2))
-    is held in discrete state and redrawn every ``period_s`` (the generator is re-seeded at initialization,
-    so equal runs see equal noise, as in :class:`drake_hri.sensors.StateMeasurement`). Direct feedthrough
-    from ``u``: a discrete controller that samples ``y`` at t_k gets ``u(t_k)`` plus noise with no sample
-    of delay (StateMeasurement's zero-order hold delivers the sample of t_{k-1} to a controller updating at
-    the same instants; at 2-3 m/s that lag alone is a 2-3 mm tracking error).
+    ``u`` and ``y`` have the size of ``std`` and the units and frame of the signal. ``n_k = std * w_k`` with
+    ``w_k`` ~ N(0, I) from Drake's RandomSource, held between draws and redrawn every ``period_s`` from
+    t = 0 (Gain(std) and an Adder: no Python per evaluation). Direct feedthrough from ``u``: a discrete
+    controller that samples ``y`` at t_k gets ``u(t_k)`` plus noise with no sample of delay
+    (StateMeasurement's zero-order hold delivers the sample of t_{k-1} to a controller updating at the same
+    instants; at 2-3 m/s that lag alone is a 2-3 mm tracking error). Seed the noise of each context with
+    :meth:`seed_noise`.
 
     Args:
         std: per-entry standard deviations (>= 0), e.g. ``MeasurementNoise.std_vector()``.
         period_s: redraw period [s], > 0 (the controller's T_e).
-        seed: generator seed.
+        seed: the stream's seed, in [0, 2**32 - 1].
     """
 
     def __init__(self, std, period_s: float, seed: int = 0):
@@ -120,31 +175,16 @@ class AdditiveNoise(LeafSystem):
         std = np.asarray(std, dtype=float).reshape(-1)
         if std.size == 0 or not np.all(np.isfinite(std)) or np.any(std < 0):
             raise ValueError(f"AdditiveNoise.std = {std.tolist()}: needs >= 1 finite entries, each >= 0")
-        if not (math.isfinite(period_s) and period_s > 0):
+        if not (np.isfinite(period_s) and period_s > 0):
             raise ValueError(f"AdditiveNoise.period_s = {period_s!r}: must be > 0")
-        self._std = std
-        self._seed = seed
-        self._rng = np.random.default_rng(seed)
         self.period_s = period_s
-        self.u_input = self.DeclareVectorInputPort("u", std.size)
-        self._noise = self.DeclareDiscreteState(std.size)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._draw)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self.y_output = self.DeclareVectorOutputPort(
-            "y", std.size, self._calc_y,
-            prerequisites_of_calc={self.input_port_ticket(self.u_input.get_index()),
-                                   self.discrete_state_ticket(self._noise)})
-
-    def _draw(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._noise).SetFromVector(
-            self._std * self._rng.standard_normal(self._std.size))
-
-    def _initialize(self, context, discrete_state):
-        self._rng = np.random.default_rng(self._seed)
-        self._draw(context, discrete_state)
-
-    def _calc_y(self, context, output):
-        output.SetFromVector(self.u_input.Eval(context) + context.get_discrete_state(self._noise).value())
+        builder = DiagramBuilder()
+        adder = self._add_noise(builder, std, period_s, _check_seed("AdditiveNoise", seed))
+        builder.ExportInput(adder.get_input_port(0), "u")
+        builder.ExportOutput(adder.get_output_port(), "y")
+        builder.BuildInto(self)
+        self.u_input = self.get_input_port(0)
+        self.y_output = self.get_output_port(0)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -1,13 +1,15 @@
 """State measurement models: StateMeasurement (zero-order hold, one period of delay) and AdditiveNoise
-(no delay), against their defining sampling equations and Gaussian statistics."""
+(no delay), against their defining sampling equations, Gaussian statistics and Drake's own RandomSource
+seeded alike; the noise stream lives in the Context."""
 
 import math
 
 import numpy as np
 import pytest
+from pydrake.common import RandomDistribution, RandomGenerator
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Sine
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, RandomSource, Sine
 
 from drake_hri.plant import STATE_SIZE
 from drake_hri.sensors import AdditiveNoise, MeasurementNoise, StateMeasurement
@@ -22,8 +24,25 @@ def _noise_run(std, seed, n=2000, period=1e-3):
     log = LogVectorOutput(noise.y_output, builder, period)
     diagram = builder.Build()
     sim = Simulator(diagram)
+    noise.seed_noise(sim.get_mutable_context())
     sim.AdvanceTo((n - 0.5) * period)
     return log.FindLog(sim.get_context()).data().T - u, noise
+
+
+def _random_source_samples(size, period, seed, t):
+    """Drake's RandomSource seeded with RandomGenerator(seed) (the oracle): its initial output (before its
+    draw at t = 0), then its output at each time of ``t``."""
+    builder = DiagramBuilder()
+    source = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, size, period))
+    sim = Simulator(builder.Build())
+    source.SetRandomContext(source.GetMyMutableContextFromRoot(sim.get_mutable_context()), RandomGenerator(seed))
+    sim.Initialize()
+    out = []
+    for ti in [None, *t]:
+        if ti is not None:
+            sim.AdvanceTo(ti)
+        out.append(source.get_output_port().Eval(source.GetMyContextFromRoot(sim.get_context())).copy())
+    return np.array(out)
 
 
 def test_additive_noise_statistics_seed_and_feedthrough():
@@ -38,6 +57,48 @@ def test_additive_noise_statistics_seed_and_feedthrough():
     other, _ = _noise_run(std, seed=6)
     assert not np.array_equal(e, other)
     assert noise.HasDirectFeedthrough(0, 0)
+
+
+def test_additive_noise_is_std_times_a_seeded_random_source():
+    """y - u is std * w of a RandomSource seeded the same, draw for draw (the log at k T is published before
+    the draw at k T, which Drake's Simulator makes at the start of the next step)."""
+    std, period, seed = np.array([0.3, 0.0, 2.0]), 1e-3, 11
+    e, _ = _noise_run(std, seed=seed, n=50, period=period)
+    w = _random_source_samples(3, period, seed, (np.arange(49) + 0.5) * period)  # mid-interval
+    np.testing.assert_allclose(e, std * w, rtol=0, atol=1e-14)  # (u + n) - u: round-off of u ~ 2
+
+
+def test_noise_lives_in_the_context():
+    """Two contexts of one diagram draw independently; each seeded alike gives the same stream, and a root
+    SetRandomContext followed by seed_noise gives the same stream as seed_noise alone."""
+    builder = DiagramBuilder()
+    src = builder.AddSystem(ConstantVectorSource(np.zeros(2)))
+    noise = builder.AddSystem(AdditiveNoise([1.0, 1.0], 1e-3, seed=4))
+    builder.Connect(src.get_output_port(), noise.u_input)
+    diagram = builder.Build()
+
+    def stream(root_generator_seed):
+        sim = Simulator(diagram)
+        if root_generator_seed is not None:
+            diagram.SetRandomContext(sim.get_mutable_context(), RandomGenerator(root_generator_seed))
+        noise.seed_noise(sim.get_mutable_context())
+        sim.Initialize()
+        samples = []
+        for k in range(20):
+            sim.AdvanceTo((k + 0.5) * 1e-3)
+            samples.append(noise.y_output.Eval(noise.GetMyContextFromRoot(sim.get_context())).copy())
+        return np.array(samples)
+
+    a = stream(None)
+    np.testing.assert_array_equal(stream(None), a)
+    np.testing.assert_array_equal(stream(99), a)
+    sim_a, sim_b = Simulator(diagram), Simulator(diagram)
+    for sim, seed in ((sim_a, 1), (sim_b, 2)):
+        diagram.SetRandomContext(sim.get_mutable_context(), RandomGenerator(seed))
+        sim.Initialize()
+    sim_a.AdvanceTo(0.01)
+    y = [noise.y_output.Eval(noise.GetMyContextFromRoot(s.get_context())).copy() for s in (sim_a, sim_b)]
+    assert not np.array_equal(y[0], y[1])
 
 
 @pytest.mark.parametrize("std, period, message", [([-1.0], 1e-3, "std"), ([], 1e-3, "std"),
@@ -79,6 +140,7 @@ def test_state_measurement_noise_is_gaussian_per_block_and_seeded():
         builder.Connect(src.get_output_port(), meas.x_input)
         log = LogVectorOutput(meas.x_measured_output, builder, 1e-3)
         sim = Simulator(builder.Build())
+        meas.seed_noise(sim.get_mutable_context())
         sim.AdvanceTo(1.9995)
         return log.FindLog(sim.get_context()).data().T
 
@@ -89,8 +151,38 @@ def test_state_measurement_noise_is_gaussian_per_block_and_seeded():
     assert not np.array_equal(run(4), e)
 
 
+def test_state_measurement_noise_timing_matches_the_zero_order_hold():
+    """With noise, x_measured on [k T, (k+1) T) is x(k T) + std * w_k, w_k the draw a RandomSource seeded
+    alike makes at k T (its unrestricted update precedes the hold's discrete one), and before the first step
+    x(0) + std * w_init: the hold timing is the noise-free one (a controller updating at k T reads the sample
+    of (k-1) T, the initialization sample at t = 0)."""
+    period, seed, omega = 0.01, 8, 3.0
+    noise = MeasurementNoise(position_m=0.1, attitude_rad=0.2, velocity_mps=0.3, angular_velocity_radps=0.4,
+                             seed=seed)
+    builder = DiagramBuilder()
+    sine = builder.AddSystem(Sine(np.ones(STATE_SIZE), omega * np.ones(STATE_SIZE), np.zeros(STATE_SIZE),
+                                  STATE_SIZE))
+    meas = builder.AddSystem(StateMeasurement(period, noise))
+    builder.Connect(sine.get_output_port(0), meas.x_input)
+    sim = Simulator(builder.Build())
+    meas.seed_noise(sim.get_mutable_context())
+    sim.Initialize()
+    x_init = meas.x_measured_output.Eval(meas.GetMyContextFromRoot(sim.get_context())).copy()
+    k = np.arange(30)
+    w = _random_source_samples(STATE_SIZE, period, seed, (k + 0.5) * period)
+    np.testing.assert_array_equal(x_init, noise.std_vector() * w[0])  # sin(0) = 0
+    for ki, wi in zip(k, w[1:]):
+        sim.AdvanceTo((ki + 0.5) * period)
+        x = meas.x_measured_output.Eval(meas.GetMyContextFromRoot(sim.get_context()))
+        np.testing.assert_allclose(x, math.sin(omega * ki * period) + noise.std_vector() * wi, rtol=0, atol=1e-15)
+
+
 def test_measurement_noise_rejects_negative_std_and_period():
     with pytest.raises(ValueError, match="position_m"):
         MeasurementNoise(position_m=-1.0)
     with pytest.raises(ValueError, match="period_s"):
         StateMeasurement(0.0)
+    with pytest.raises(ValueError, match="seed"):
+        AdditiveNoise([1.0], 1e-3, seed=-1)
+    with pytest.raises(ValueError, match="seed"):
+        StateMeasurement(1e-3, MeasurementNoise(position_m=1.0, seed=2**32))

@@ -28,6 +28,7 @@ import time
 import typing
 
 import numpy as np
+from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 
@@ -137,12 +138,17 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
     SIGTERM (in the main thread) make the monitor end the run after the current step and keep what was
     simulated (``partial``, ``error = "interrupted by SIGINT"``; a second signal abandons the run with
     KeyboardInterrupt); an exception raised inside a system (a NaN refused by a controller, a solver failure)
-    ends it too, ``error`` then holds its type and message.
+    ends it too, ``error`` then holds its type and message. The context's random state comes from
+    ``SetRandomContext`` with ``RandomGenerator(random_seed)``, then each loop's initial state and noise seeds
+    (:meth:`VehicleLoop.set_initial_state`): the same seed gives a bit-identical run.
     """
     from pydrake.systems.framework import EventStatus
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
+    if not (isinstance(scenario.random_seed, (int, np.integer)) and 0 <= scenario.random_seed < 2**32):
+        raise ValueError(f"random_seed = {scenario.random_seed!r}: must be an integer in [0, 2**32 - 1]")
+    diagram.SetRandomContext(context, RandomGenerator(int(scenario.random_seed)))
     handles.initialize(context)
     visualizers = [loop.systems["visualizer"] for loop in handles.loops.values() if "visualizer" in loop.systems]
     for vis in visualizers:
