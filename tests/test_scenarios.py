@@ -110,6 +110,30 @@ def test_same_seed_same_run_other_seed_other_noise():
     assert np.abs(x_a - x_c).max() > 1e-5  # other noise (position noise std 0.5 mm)
 
 
+def test_loops_with_equal_noise_seeds_see_equal_noise():
+    """ch4_astc_vs_stc compares its controllers on equal noise: both loops configure noise seed 4, so their
+    measurement noise x_measured - x is one sequence (to the round-off of x + n - x), and another
+    random_seed gives both another one."""
+    short = "{duration_s: 0.2, analysis: !AstcAnalysis {transient_s: 0.1}}"
+    noise = {}
+    for seed in (0, 7):
+        r = scenarios.run("ch4_astc_vs_stc", overrides_yaml=short, random_seed=seed, progress=False)
+        astc, stc = (r.logs[f"{v}/x_measured"].values - r.logs[f"{v}/x"].values for v in ("astc", "stc"))
+        assert np.abs(astc[:, :3]).max() > 1e-4  # position noise std 0.2 mm
+        np.testing.assert_allclose(astc, stc, rtol=0, atol=1e-14)
+        noise[seed] = astc
+    assert np.abs(noise[0] - noise[7]).max() > 1e-4
+
+
+def test_random_seed_moves_nothing_but_noise():
+    """The run's SetRandomContext(RandomGenerator(random_seed)) leaves a noise-free, gust-free scenario's
+    state, parameters and therefore its logs bit for bit alone."""
+    short = "{duration_s: 0.5}"
+    a, b = (scenarios.run("hover", overrides_yaml=short, random_seed=seed, progress=False) for seed in (0, 12345))
+    for key in a.logs:
+        np.testing.assert_array_equal(a.logs[key].values, b.logs[key].values)
+
+
 def test_cli_run_and_list(tmp_path):
     cli = [sys.executable, "-m", "drake_hri.cli"]
     listing = subprocess.run(cli + ["list"], capture_output=True, text=True, check=True)
