@@ -158,7 +158,9 @@ class AdditiveNoise(_GaussianNoiseDiagram):
 
     ``u`` and ``y`` have the size of ``std`` and the units and frame of the signal. ``n_k = std * w_k`` with
     ``w_k`` ~ N(0, I) from Drake's RandomSource, held between draws and redrawn every ``period_s`` from
-    t = 0 (Gain(std) and an Adder: no Python per evaluation). Direct feedthrough from ``u``: a discrete
+    t = 0 (Gain(std) and an Adder: no Python per evaluation). The RandomSource redraws in an unrestricted
+    update, which Drake runs before the discrete updates of the same instant, so a controller updating at
+    t_k reads the draw of t_k. Direct feedthrough from ``u``: a discrete
     controller that samples ``y`` at t_k gets ``u(t_k)`` plus noise with no sample of delay
     (StateMeasurement's zero-order hold delivers the sample of t_{k-1} to a controller updating at the same
     instants; at 2-3 m/s that lag alone is a 2-3 mm tracking error). Seed the noise of each context with
