@@ -31,7 +31,7 @@ all updating together), the value read at update k was sampled one period earlie
 increment between the last two samples is paired with the rotor wrench read at the previous update.
 With ``0`` (x_measured sampled just before each update) it is paired with the wrench read now. The first
 two updates only fill the memory (a StateMeasurement publishes its initialization sample and its t = 0
-sample, both x(0)); the estimate starts at 2 T.
+sample, both of x(0), each with its own noise draw); the estimate starts at 2 T.
 """
 
 from __future__ import annotations
