@@ -58,6 +58,19 @@ def zoh_discretize(A, B, period_s: float) -> typing.Tuple[np.ndarray, np.ndarray
     return E[:n, :n], E[:n, n:]
 
 
+@kernel
+def zoh_step(Ad, x, Bd, u, out):
+    """``out = Ad x + Bd u`` (the update of :func:`zoh_discretize`'s system), compiled, sums in index order."""
+    for i in range(x.size):
+        free = 0.0
+        for j in range(x.size):
+            free += Ad[i, j] * x[j]
+        forced = 0.0
+        for k in range(u.size):
+            forced += Bd[i, k] * u[k]
+        out[i] = free + forced
+
+
 def _per_axis(value, size: int, name: str, *, allow_zero: bool) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy() if np.ndim(value) == 0 \
         else np.asarray(value, dtype=float)
@@ -313,11 +326,10 @@ class Admittance(LeafSystem):
     def _update(self, context, discrete_state):
         x = context.get_discrete_state(self._state).value()
         if self._limit is None:
-            discrete_state.get_mutable_vector(self._state).SetFromVector(
-                self._Ad @ x + self._Bd @ self.F_a_input.Eval(context))
+            zoh_step(self._Ad, x, self._Bd, self.F_a_input.Eval(context), discrete_state.get_mutable_value(self._state))
             return
         F_lim = self.limited_force(context)[:3]
-        discrete_state.get_mutable_vector(self._state).SetFromVector(self._Ad @ x + self._Bd @ F_lim)
+        zoh_step(self._Ad, x, self._Bd, F_lim, discrete_state.get_mutable_value(self._state))
         discrete_state.get_mutable_vector(self._limited_state).SetFromVector(F_lim)
 
     def limited_force(self, context) -> np.ndarray:
@@ -529,8 +541,8 @@ class OrientationAdmittance(LeafSystem):
         if not np.all(np.isfinite(tau)):
             raise ValueError(f"OrientationAdmittance.tau_a = {tau}: non-finite entry at t = "
                              f"{context.get_time()} s")
-        x = context.get_discrete_state(self._state).value()
-        discrete_state.get_mutable_vector(self._state).SetFromVector(self._Ad @ x + self._Bd @ tau)
+        zoh_step(self._Ad, context.get_discrete_state(self._state).value(), self._Bd, tau,
+                 discrete_state.get_mutable_value(self._state))
         if self._tilt_limit is not None:
             discrete_state.get_mutable_vector(self._limited_state).SetFromVector(tau)
 
