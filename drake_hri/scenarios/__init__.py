@@ -92,6 +92,7 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
             error += f"; the analysis failed on the partial logs: {type(e).__name__}: {e}"
     if sim is not None:
         metrics["real_time_factor"] = rtf
+        metrics["real_time_factor_cpu"] = sim.real_time_factor_cpu
     return ScenarioResult(name=name, metrics=metrics, logs=logs, figures=figures, meshcat=meshcat,
                           scenario=scenario, diagram=diagram, partial=bool(sim and sim.partial),
                           interrupted=bool(sim and sim.interrupted),

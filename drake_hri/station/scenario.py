@@ -110,7 +110,8 @@ class SimulationResult:
 
     Attributes:
         logs: ``<vehicle>/<signal>`` -> :class:`~drake_hri.analysis.TimeSeries`.
-        simulated_s: simulated time reached [s]; ``wall_time_s``: how long it took [s].
+        simulated_s: simulated time reached [s]; ``wall_time_s``: how long it took [s]; ``cpu_time_s``: the
+            process CPU time it took [s] (steadier than wall time on a shared machine).
         partial: True if the run stopped before ``duration_s`` (interrupted or failed).
         interrupted: True if SIGINT or SIGTERM stopped it.
         error: the failure's message, or "".
@@ -122,10 +123,15 @@ class SimulationResult:
     partial: bool = False
     error: str = ""
     interrupted: bool = False
+    cpu_time_s: float = math.nan
 
     @property
     def real_time_factor(self) -> float:
         return self.simulated_s / max(self.wall_time_s, 1e-9)
+
+    @property
+    def real_time_factor_cpu(self) -> float:
+        return self.simulated_s / max(self.cpu_time_s, 1e-9)
 
 
 def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress: typing.Optional[bool] = None,
@@ -167,14 +173,14 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
     simulator.set_monitor(monitor)
     previous = _install_signal_handlers(stop)
     error = ""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         simulator.Initialize()
         simulator.AdvanceTo(duration)
     except Exception as e:  # noqa: BLE001 - any failure inside a system ends the run with its logs kept
         error = f"{type(e).__name__}: {e}"
     finally:
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         _restore_signal_handlers(previous)
         if bar is not None:
             bar.close()
@@ -190,7 +196,7 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
                                                        labels=spec.labels, unit=spec.unit)
     if stop["signal"] is not None and not error:
         error = f"interrupted by {signal.Signals(stop['signal']).name}"
-    return SimulationResult(logs=logs, simulated_s=simulated, wall_time_s=wall,
+    return SimulationResult(logs=logs, simulated_s=simulated, wall_time_s=wall, cpu_time_s=cpu,
                             partial=bool(error or simulated < duration), error=error,
                             interrupted=stop["signal"] is not None)
 
