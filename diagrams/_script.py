@@ -60,6 +60,7 @@ def report(name: str, scenario, loops, sim, out) -> None:
     if scenario.analysis is not None:
         metrics, figures = scenario.analysis.evaluate(run), scenario.analysis.figures(run)
     metrics["real_time_factor"] = sim.real_time_factor
+    metrics["real_time_factor_cpu"] = sim.real_time_factor_cpu
     write_report(ScenarioResult(name=name, metrics=metrics, logs=sim.logs, figures=figures, scenario=scenario,
                                 partial=sim.partial, simulated_s=sim.simulated_s, error=sim.error), out)
 

@@ -201,7 +201,7 @@ def test_astc_chatters_at_most_a_third_of_the_stc(catalogue_run, hri):
     run itself: every one of its metrics equals that run's."""
     m = catalogue_run("ch6_astc_vs_stc").metrics
     astc = {k[:-len("_astc")]: v for k, v in m.items() if k.endswith("_astc") and not k.startswith("real_time")}
-    assert astc == {k: v for k, v in hri[0].items() if k != "real_time_factor"}
+    assert astc == {k: v for k, v in hri[0].items() if not k.startswith("real_time_factor")}
     assert m["chattering_index_astc"] <= m["chattering_index_stc"] / 3.0
     assert all(m[f"stc_alpha_{k}"] >= 0.1 for k in range(6))  # alpha_m of table 6.1
     assert m["stc_alpha_0"] == pytest.approx(max(catalogue_run("ch6_astc_vs_stc").logs["hexarotor/alpha_fast"]

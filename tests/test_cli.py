@@ -251,8 +251,7 @@ def test_good_run_prints_strict_json_and_progress_lines(tmp_path):
 
 def _metrics_without_timing(path):
     metrics = json.loads(pathlib.Path(path).read_text())
-    metrics.pop("real_time_factor")
-    return metrics
+    return {k: v for k, v in metrics.items() if not k.startswith("real_time_factor")}
 
 
 def test_terminal_and_pipe_give_identical_metrics(tmp_path):

@@ -120,8 +120,8 @@ def test_same_seed_same_run_other_seed_other_noise():
     c = scenarios.run("ch2_force_experiment", overrides_yaml=short, random_seed=7, progress=False)
     x_a, x_b, x_c = (r.logs["compensated/x_measured"].values for r in (a, b, c))
     np.testing.assert_array_equal(x_a, x_b)
-    assert {k: v for k, v in a.metrics.items() if k != "real_time_factor"} == \
-        {k: v for k, v in b.metrics.items() if k != "real_time_factor"}
+    assert {k: v for k, v in a.metrics.items() if not k.startswith("real_time_factor")} == \
+        {k: v for k, v in b.metrics.items() if not k.startswith("real_time_factor")}
     assert np.abs(x_a - x_c).max() > 1e-5  # other noise (position noise std 0.5 mm)
 
 
