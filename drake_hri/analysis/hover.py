@@ -26,11 +26,13 @@ def rotation_angle_between(rpy_a: np.ndarray, rpy_b: np.ndarray) -> np.ndarray:
 
 
 def _drifts(run: RunData, name: str):
-    x = run.logs[f"{name}/x"]
-    x0 = run.loops[name].x0
-    drift = np.linalg.norm(x.values[:, P_W] - x0[P_W], axis=1)
-    angle = rotation_angle_between(np.tile(x0[RPY], (len(x.t), 1)), x.values[:, RPY])
-    return x.t, drift, angle
+    def compute():
+        x = run.logs[f"{name}/x"]
+        x0 = run.loops[name].x0
+        drift = np.linalg.norm(x.values[:, P_W] - x0[P_W], axis=1)
+        angle = rotation_angle_between(np.tile(x0[RPY], (len(x.t), 1)), x.values[:, RPY])
+        return x.t, drift, angle
+    return run.derived(("hover_drift", name), compute)
 
 
 @dataclasses.dataclass

@@ -42,6 +42,15 @@ class RunData:
     loops: typing.Dict[str, typing.Any]
     logs: typing.Dict[str, TimeSeries]
     real_time_factor: float = float("nan")
+    _derived: typing.Dict[typing.Any, typing.Any] = dataclasses.field(default_factory=dict, repr=False,
+                                                                      compare=False)
+
+    def derived(self, key, compute: typing.Callable[[], typing.Any]):
+        """``compute()``, computed once per run and ``key``: what both an analysis' ``evaluate`` and its
+        ``figures`` read (an optimisation, a conversion of every sample)."""
+        if key not in self._derived:
+            self._derived[key] = compute()
+        return self._derived[key]
 
     def vehicle_logs(self, name: str) -> typing.Dict[str, TimeSeries]:
         """The logs of one vehicle, by signal name."""

@@ -84,11 +84,11 @@ class TiltDesignStudy:
         return np.linspace(0.0, math.radians(self.max_amplitude_deg), self.num_steps)
 
     def _study(self, run: RunData) -> _Study:
-        # evaluate() and figures() read the same study: computed once per run.
-        cached = getattr(self, "_cache", None)
-        if cached is not None and cached[0] is run:
-            return cached[1]
+        """The study's optimisations; evaluate() and figures() read the same one, computed once per run."""
         self.validate(run.scenario)
+        return run.derived("tilt_design_study", self._compute_study)
+
+    def _compute_study(self) -> _Study:
         from drake_hri.station.config import TiltedHexarotor
         from drake_hri.station.parts import physical_params
         base = physical_params(TiltedHexarotor(base=self.base))
@@ -110,10 +110,8 @@ class TiltDesignStudy:
         grid = np.linspace(design.TILT_MARGIN_RAD, math.pi / 2 - design.TILT_MARGIN_RAD, self.grid_size)
         det, cond = design.determinant_map(base, pattern_b, grid, grid)
         objective, feasible = design.objective_landscape(base, last, pattern_b, grid, grid)
-        study = _Study(ranking=ranking, ipopt_b=ipopt_b, amplitudes=amplitudes, stars=np.array(stars), grid=grid,
-                       det=det, cond=cond, objective=objective, feasible=feasible)
-        self._cache = (run, study)
-        return study
+        return _Study(ranking=ranking, ipopt_b=ipopt_b, amplitudes=amplitudes, stars=np.array(stars), grid=grid,
+                      det=det, cond=cond, objective=objective, feasible=feasible)
 
     def evaluate(self, run: RunData) -> dict:
         s = self._study(run)

@@ -63,7 +63,10 @@ def yaml_syntax_error(where: str, error: Exception) -> ValueError:
 
 @dataclasses.dataclass(frozen=True)
 class ScenarioEntry:
-    """A named scenario of a catalogue file: its raw YAML mapping (``_tag`` keys for tags)."""
+    """A named scenario of a catalogue file: its raw YAML mapping (``_tag`` keys for tags).
+
+    The entries of :func:`catalog` and :func:`entries_in` share the parsed file (read them, never change
+    them); :func:`find` returns an entry with a copy of its mapping, the caller's to change."""
 
     name: str
     path: pathlib.Path
@@ -94,7 +97,7 @@ _PARSED: typing.Dict[pathlib.Path, typing.Tuple[typing.Tuple[int, int], dict]] =
 
 
 def _read(path: pathlib.Path):
-    """The mapping of one scenario file (a fresh copy: callers may change it)."""
+    """The mapping of one scenario file, as parsed (shared: read it, never change it)."""
     if not path.is_file():
         what = "is a folder" if path.is_dir() else "no such scenario file"
         raise ValueError(f"{path}: {what}; give a .yaml file of scenarios, a scenario name or FILE.yaml:NAME")
@@ -104,7 +107,7 @@ def _read(path: pathlib.Path):
     cached = _PARSED.get(key)
     if cached is None or cached[0] != stamp:
         cached = _PARSED[key] = (stamp, _parse(path))
-    return copy.deepcopy(cached[1])
+    return cached[1]
 
 
 def _parse(path: pathlib.Path) -> dict:
@@ -139,8 +142,12 @@ def catalog() -> typing.Dict[str, ScenarioEntry]:
 
 
 def find(name_or_path: str) -> ScenarioEntry:
-    """A scenario by name, ``file.yaml`` (holding one scenario) or ``file.yaml:name``."""
-    text = str(name_or_path)
+    """A scenario by name, ``file.yaml`` (holding one scenario) or ``file.yaml:name`` (its own copy)."""
+    entry = _find_shared(str(name_or_path))
+    return dataclasses.replace(entry, raw=copy.deepcopy(entry.raw))
+
+
+def _find_shared(text: str) -> ScenarioEntry:
     path_part, _, child = text.rpartition(":") if ".yaml:" in text else (text, "", "")
     if path_part.endswith((".yaml", ".yml")):
         entries = entries_in(pathlib.Path(path_part))
