@@ -163,6 +163,4 @@ ch5_tilt_sweep:
     max_amplitude_deg: 22.5
     num_steps: 6
     sinusoid_period_s: 5.0
-    sweep_samples: 41
-    ranking_samples: 60
-    grid_size: 41
+    resolution: {sweep_samples: 41, ranking_samples: 60, grid_size: 41}

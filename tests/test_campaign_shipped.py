@@ -83,12 +83,12 @@ def test_ch5_tilt_design(tmp_path, client):
                     "analysis.sinusoid_period_s": [5.0]}
     path = tmp_path / "ch5_tilt_design.yaml"
     path.write_text(yaml_dump(spec))
-    fast = {"analysis": {"ranking_samples": 20, "sweep_samples": 11}}
+    fast = {"analysis": {"resolution": {"ranking_samples": 20, "sweep_samples": 11}}}
     run = run_campaign(path, tmp_path / "out", client=client, set_yaml=json.dumps(fast), wait_timeout_s=WAIT_S)
     df, notes = add_derived(run.campaign, run.results)
     assert len(df) == 2 and set(df["status"]) == {"ok"}
     base = physical_params(TiltedHexarotor(base="sec_5_5"))
-    t = np.linspace(0.0, 5.0, fast["analysis"]["sweep_samples"])
+    t = np.linspace(0.0, 5.0, fast["analysis"]["resolution"]["sweep_samples"])
     for _, row in df.iterrows():
         ref = design.RollPitchSinusoidReference(float(np.radians(row["analysis.max_amplitude_deg"])), 5.0)
         best = design.optimize_tilts(base, design.required_wrenches(base, ref, t),

@@ -133,7 +133,8 @@ def test_6dof_square_v4_full_6dof_only_with_tilts(square):
 
 def test_tilt_sweep():
     m = scenarios.run("ch5_tilt_sweep", progress=False,
-                      overrides_yaml="{analysis: {grid_size: 9, ranking_samples: 30, sweep_samples: 21}}").metrics
+                      overrides_yaml="{analysis: {resolution: {grid_size: 9, ranking_samples: 30, "
+                                    "sweep_samples: 21}}}").metrics
     alphas = [m[f"alpha_star_rad_step{k}"] for k in range(1, 7)]
     betas = [m[f"beta_star_rad_step{k}"] for k in range(1, 7)]
     assert m["amplitude_rad_step6"] == pytest.approx(math.radians(22.5))
@@ -164,9 +165,9 @@ def test_bad_config_raises():
     with pytest.raises(ValueError, match="analysis.vehicle = 'quad'"):
         scenarios.run("ch5_reorient_hover", duration_s=0.1, progress=False,
                       overrides_yaml="{analysis: {vehicle: quad}}")
-    for field, value in (("max_amplitude_deg", 95.0), ("grid_size", 3), ("base", "table_6_1")):
+    for field, value in (("max_amplitude_deg", "95.0"), ("resolution", "{grid_size: 3}"), ("base", "table_6_1")):
         study = loading.load("ch5_tilt_sweep", overrides_yaml=f"{{analysis: {{{field}: {value}}}}}")
-        with pytest.raises(ValueError, match=f"analysis.{field} = "):
+        with pytest.raises(ValueError, match=f"analysis.{field}(.grid_size)? = "):
             study.analysis.evaluate(RunData(scenario=study, loops={}, logs={}))
 
 

@@ -11,7 +11,7 @@
   (SNOPT, configuration (b));
 * Fig. 5.7: the optimal configuration-(b) tilts for roll = pitch sinusoids of ``num_steps`` amplitudes from
   0 to ``max_amplitude_deg``: ``amplitude_rad_step<k>``, ``alpha_star_rad_step<k>``, ``beta_star_rad_step<k>``;
-* Fig. 5.6 / 5.8: det Jbar and the objective over a ``grid_size`` x ``grid_size`` tilt grid for the largest
+* Fig. 5.6 / 5.8: det Jbar and the objective over a ``resolution.grid_size`` squared tilt grid for the largest
   amplitude: ``min_abs_det_on_grid``.
 """
 
@@ -43,6 +43,19 @@ class _Study:
 
 
 @dataclasses.dataclass
+class TiltDesignResolution:
+    """How finely :class:`TiltDesignStudy` samples (numerics, not the thesis' set-up).
+
+    Args:
+        resolution: the sampling of the objectives and maps (:class:`TiltDesignResolution`).
+    """
+
+    sweep_samples: int = 41
+    ranking_samples: int = 60
+    grid_size: int = 41
+
+
+@dataclasses.dataclass
 class TiltDesignStudy:
     """The sec 5.4.2 design study (module docstring).
 
@@ -52,18 +65,14 @@ class TiltDesignStudy:
         max_amplitude_deg: largest roll = pitch amplitude of the Fig. 5.7 sweep [deg], in (0, 90).
         num_steps: number of amplitudes from 0 (>= 2).
         sinusoid_period_s: period of the roll/pitch sinusoid [s] (not given by the thesis; > 0).
-        sweep_samples: time samples of one period in the objective (>= 5).
-        ranking_samples: time samples of the ranking trajectory (>= 5).
-        grid_size: points per axis of the maps (>= 5).
+        resolution: the sampling of the objectives and maps (:class:`TiltDesignResolution`).
     """
 
     base: str = "sec_5_5"
     max_amplitude_deg: float = 22.5
     num_steps: int = 6
     sinusoid_period_s: float = 5.0
-    sweep_samples: int = 41
-    ranking_samples: int = 60
-    grid_size: int = 41
+    resolution: TiltDesignResolution = dataclasses.field(default_factory=TiltDesignResolution)
 
     def validate(self, scenario) -> None:
         """ValueError naming the setting if one is out of range (checked before the scenario is built; the
@@ -75,9 +84,11 @@ class TiltDesignStudy:
             raise ValueError(f"analysis.max_amplitude_deg = {self.max_amplitude_deg!r}: must lie in (0, 90)")
         if not self.sinusoid_period_s > 0:
             raise ValueError(f"analysis.sinusoid_period_s = {self.sinusoid_period_s!r}: must be > 0")
-        for name, low in (("num_steps", 2), ("sweep_samples", 5), ("ranking_samples", 5), ("grid_size", 5)):
-            if not getattr(self, name) >= low:
-                raise ValueError(f"analysis.{name} = {getattr(self, name)!r}: must be >= {low}")
+        if not self.num_steps >= 2:
+            raise ValueError(f"analysis.num_steps = {self.num_steps!r}: must be >= 2")
+        for name in ("sweep_samples", "ranking_samples", "grid_size"):
+            if not getattr(self.resolution, name) >= 5:
+                raise ValueError(f"analysis.resolution.{name} = {getattr(self.resolution, name)!r}: must be >= 5")
 
     def amplitudes_rad(self) -> np.ndarray:
         """Fig. 5.7: amplitudes 0 .. max in ``num_steps`` equal steps [rad]."""
@@ -95,11 +106,11 @@ class TiltDesignStudy:
         pattern_b = design.SignPattern.configuration_b()
         reference = WaypointReference.thesis_sec_5_5_1()
         samples = design.required_wrenches(base, reference, np.linspace(0.0, reference.end_time,
-                                                                        self.ranking_samples))
+                                                                        self.resolution.ranking_samples))
         ranking = design.rank_sign_patterns(base, samples)
         ipopt_b = design.optimize_tilts(base, samples, pattern_b, solver="ipopt")
         amplitudes = self.amplitudes_rad()
-        t = np.linspace(0.0, self.sinusoid_period_s, self.sweep_samples)
+        t = np.linspace(0.0, self.sinusoid_period_s, self.resolution.sweep_samples)
         stars = []
         for A in amplitudes:
             ref = design.RollPitchSinusoidReference(float(A), self.sinusoid_period_s)
@@ -107,7 +118,7 @@ class TiltDesignStudy:
             stars.append((r.alpha_rad, r.beta_rad))
         last = design.required_wrenches(base, design.RollPitchSinusoidReference(float(amplitudes[-1]),
                                                                                self.sinusoid_period_s), t)
-        grid = np.linspace(design.TILT_MARGIN_RAD, math.pi / 2 - design.TILT_MARGIN_RAD, self.grid_size)
+        grid = np.linspace(design.TILT_MARGIN_RAD, math.pi / 2 - design.TILT_MARGIN_RAD, self.resolution.grid_size)
         det, cond = design.determinant_map(base, pattern_b, grid, grid)
         objective, feasible = design.objective_landscape(base, last, pattern_b, grid, grid)
         return _Study(ranking=ranking, ipopt_b=ipopt_b, amplitudes=amplitudes, stars=np.array(stars), grid=grid,

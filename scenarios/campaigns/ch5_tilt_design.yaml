@@ -12,7 +12,7 @@ description: >-
   (alpha, beta) per pattern and its effort.
 scenario: ch5_tilt_sweep
 set:
-  analysis: {num_steps: 2, grid_size: 5}
+  analysis: {num_steps: 2, resolution: {grid_size: 5}}
 seed: 505
 seed_path: null
 samples: 1
