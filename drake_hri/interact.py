@@ -17,6 +17,9 @@ The controls (Meshcat's control panel; keys in brackets):
 * ``twist torque [N m]`` (hexarotor only): a torque about z_B applied with the push; ``push height [m]``
   (hexarotor only) moves the point along z_B off the ring plane, to any point of the body's cylinder of
   the ring's radius (off the ring, no button closes: the splitter sees a disturbance).
+* On a fully actuated vehicle the hand pushes with at most what the rotors can resist while hovering level
+  (:class:`MeshcatHand`, ``resist``): the sliders reach far beyond it, and a held push that is scaled down
+  says so in the panel (``push scaled to N %``).
 * ``stiffness S [N/m]``: the admittance stiffness (3.21); a change rebuilds the loop with the state kept.
 * ``Push (hold)`` [Space]: Meshcat buttons report clicks, not holds, so the push is held from one click to
   the next. ``Gust`` [G]: the same for a wind gust at the centre of mass. ``Reset`` [R]: back to the start.
@@ -57,6 +60,10 @@ PUSH, GUST, RESET = "Push (hold)", "Gust", "Reset"
 _KEYS = {PUSH: "Space", GUST: "KeyG", RESET: "KeyR"}
 #: Below this simulated/wall ratio over the last second the session says it is behind real time.
 PACING_TOLERANCE = 0.98
+#: Fraction of each rotor's range u_max - u_min kept free at both ends for the feedback when a fully
+#: actuated vehicle's hand is scaled into its rotor box (:class:`MeshcatHand`): the controller meets the step
+#: of a push before the admittance yields to it.
+RESIST_MARGIN = 0.2
 
 
 def _held(meshcat, button: str) -> bool:
@@ -79,8 +86,13 @@ class MeshcatHand(HumanContact):
         - buttons_override
 
     Every ``period_s`` a discrete update reads the controls into the state ``[held, point a [deg],
-    magnitude F [N], direction d [deg], vertical f_z [N], twist tau_z [N m], height h [m]]``; the outputs follow from the
-    state only, so a run is a function of the control values at the update times. While held, the force
+    magnitude F [N], direction d [deg], vertical f_z [N], twist tau_z [N m], height h [m], scale s]``; the
+    outputs follow from the state only, so a run is a function of the control values at the update times.
+    With a ``resist`` set (a fully actuated vehicle), the hand pushes with ``s`` times the wrench ``w`` of the
+    controls, ``s`` in [0, 1] the largest with the level hover need ``[m g e3 - s f_B; -s tau_B]`` inside
+    the set (:meth:`~drake_hri.wrench_set.RotorWrenchSet.ray_fraction`): a push the rotors cannot resist
+    while hovering (the sliders offer far more) is scaled down to the most they can, instead of saturating
+    the rotors and tumbling the vehicle (docs/deviations.md). Without one, ``s = 1``. While held, the force
     ``F (-cos d e_r(a) + sin d e_t(a)) + f_z e_z`` in B (a :class:`~drake_hri.disturbances.RingPush` with
     ``frame="B"``: along the ring's own plane and its normal, whatever the tilt) acts at the body point
     ``[L cos a, L sin a, h]_B`` (on the ring for h = 0), with the torque ``tau_z z_B``. A push toward the
@@ -96,17 +108,19 @@ class MeshcatHand(HumanContact):
         num_sensors: the ring's buttons.
         period_s: how often the controls are read [s].
         twist: read the twist-torque and push-height sliders (the fully actuated vehicle).
+        resist: the wrench set :class:`~drake_hri.wrench_set.RotorWrenchSet` the push is scaled into, or none.
     """
 
     def __init__(self, body_index, *, meshcat, ring_radius_m: float, num_sensors: int = 8,
-                 period_s: float = 0.02, twist: bool = False):
+                 period_s: float = 0.02, twist: bool = False, resist=None):
         super().__init__(body_index, ring_radius_m=ring_radius_m, num_sensors=num_sensors)
         if not (math.isfinite(period_s) and period_s > 0):
             raise ValueError(f"MeshcatHand.period_s = {period_s!r}: must be a finite period > 0 s")
         self._meshcat = meshcat
         self._radius = float(ring_radius_m)
         self._twist = twist
-        self._command = self.DeclareDiscreteState(7)
+        self._resist = resist
+        self._command = self.DeclareDiscreteState(8)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._read_controls)
         self.DeclareInitializationDiscreteUpdateEvent(self._read_controls)
 
@@ -115,17 +129,26 @@ class MeshcatHand(HumanContact):
         command = [float(_held(m, PUSH)), m.GetSliderValue(POINT), m.GetSliderValue(FORCE),
                    m.GetSliderValue(DIRECTION), m.GetSliderValue(VERTICAL),
                    m.GetSliderValue(TWIST) if self._twist else 0.0,
-                   m.GetSliderValue(HEIGHT) if self._twist else 0.0]
+                   m.GetSliderValue(HEIGHT) if self._twist else 0.0, 1.0]
+        command[7] = self.scale(command)
         discrete_state.get_mutable_vector(self._command).SetFromVector(command)
 
     def push_B(self, command) -> typing.Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(point p_B [m], force f_B [N], torque tau_B [N m]) of a command (the state's layout)."""
-        _, a, F, d, f_z, tau_z, h = command
+        """(point p_B [m], force f_B [N], torque tau_B [N m]) of a command (the state's layout), unscaled."""
+        _, a, F, d, f_z, tau_z, h = command[:7]
         a, d = np.deg2rad(a), np.deg2rad(d)
         e_r = np.array([np.cos(a), np.sin(a), 0.0])
         e_t = np.array([-np.sin(a), np.cos(a), 0.0])
         f = F * (-np.cos(d) * e_r + np.sin(d) * e_t) + np.array([0.0, 0.0, f_z])
         return self._radius * e_r + np.array([0.0, 0.0, h]), f, np.array([0.0, 0.0, tau_z])
+
+    def scale(self, command) -> float:
+        """s of a command (class doc): 1 without a ``resist`` set."""
+        if self._resist is None:
+            return 1.0
+        p_B, f_B, tau_B = self.push_B(command)
+        hover = np.array([0.0, 0.0, self._resist.mass_kg * self._resist.gravity_mps2, 0.0, 0.0, 0.0])
+        return self._resist.ray_fraction(hover, hover - np.concatenate([f_B, np.cross(p_B, f_B) + tau_B]))
 
     def _world_components(self, context):
         command = context.get_discrete_state(self._command).value()
@@ -133,7 +156,12 @@ class MeshcatHand(HumanContact):
             return []
         p_B, f_B, tau_B = self.push_B(command)
         R_WB = frame_rotation("B", self.x_input.Eval(context)[RPY])
-        return [(WrenchStep(frame="B", point_B_m=list(p_B)), R_WB.multiply(f_B), R_WB.multiply(tau_B))]
+        s = command[7]
+        return [(WrenchStep(frame="B", point_B_m=list(p_B)), R_WB.multiply(s * f_B), R_WB.multiply(s * tau_B))]
+
+    def command(self, context) -> np.ndarray:
+        """The state (class doc) in ``context`` (this system's)."""
+        return context.get_discrete_state(self._command).value().copy()
 
 
 class MeshcatGust(ExternalWrenchSchedule):
@@ -279,7 +307,9 @@ def add_controls(meshcat, *, stiffness_Npm: float, twist: bool) -> None:
 def loop_config(vehicle: str = "quadrotor", *, scenario: typing.Optional[str] = None,
                 stiffness_Npm: typing.Optional[float] = None):
     """(loop config without scripted disturbances, simulator config) of ``vehicle`` (``VEHICLES``) or of the
-    first vehicle of catalogue ``scenario`` (which must have a ring and an admittance)."""
+    first vehicle of catalogue ``scenario`` (which must have a ring and an admittance). A fully actuated
+    vehicle flies the torque-priority allocation (:class:`~drake_hri.wrench_set.TorquePriorityAllocation`):
+    a request the rotors cannot make in a push's first instants gives up force, not the attitude."""
     from drake_hri import scenarios
     if scenario is None:
         if vehicle not in VEHICLES:
@@ -301,18 +331,23 @@ def loop_config(vehicle: str = "quadrotor", *, scenario: typing.Optional[str] = 
             raise ValueError(f"--stiffness {stiffness_Npm!r}: must be a finite stiffness >= 0 N/m")
         admittance = dataclasses.replace(admittance, stiffness_Npm=float(stiffness_Npm))
     config = dataclasses.replace(config, disturbances=[], admittance=admittance)
+    if _vehicle_twist(config):
+        config = dataclasses.replace(config, allocation="torque_priority")
     return config, loaded.simulator_config
 
 
 def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = "vehicle",
-                       gust: WindGustConfig = None, control_period_s: float = 0.02, log_period_s: float = 0.01):
+                       gust: WindGustConfig = None, control_period_s: float = 0.02, log_period_s: float = 0.01,
+                       resist_margin: float = RESIST_MARGIN):
     """The loop of ``config`` (AddVehicleLoop, drawn in ``meshcat``) pushed by a :class:`MeshcatHand` and blown
     by a :class:`MeshcatGust` instead of its scripted human; returns its :class:`~drake_hri.station.VehicleLoop`
     (``systems["hand"]``, ``["gust"]``, ``["view"]`` added; ``signals["applied_true"]``: the sum of both
-    ``[f_W; tau_B]``). The controls must exist (:func:`add_controls`)."""
+    ``[f_W; tau_B]``). The controls must exist (:func:`add_controls`). A fully actuated vehicle's hand is
+    scaled into its rotor box shrunk by ``resist_margin`` (:class:`MeshcatHand`)."""
     from pydrake.systems.primitives import Adder, LogVectorOutput
     from drake_hri.station import AddVehicleLoop
     from drake_hri.station.loop import WRENCH_LABELS, LogSpec
+    from drake_hri.wrench_set import RotorWrenchSet
     loop = AddVehicleLoop(builder, dataclasses.replace(config, disturbances=[]), name=name, meshcat=meshcat,
                           log_period_s=log_period_s)
     human = loop.systems.pop("human")
@@ -323,7 +358,9 @@ def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = 
     add = loop_adder(builder, loop)
     hand = add("hand", MeshcatHand(body, meshcat=meshcat, ring_radius_m=loop.params.ring_radius_m,
                                    num_sensors=config.ring.num_sensors, period_s=control_period_s,
-                                   twist=_fully_actuated(loop.params)))
+                                   twist=_fully_actuated(loop.params),
+                                   resist=RotorWrenchSet(loop.params, resist_margin)
+                                   if _fully_actuated(loop.params) else None))
     wind = add("gust", MeshcatGust(body, meshcat=meshcat, gust=gust or default_gust(), period_s=control_period_s))
     mux = add("applied_forces", ExternallyAppliedSpatialForceMultiplexer(2))
     ring = loop.systems["ring"]
@@ -409,6 +446,7 @@ class InteractiveSession:
         self._resets = 0
         self.behind = False
         self._behind_label = ""
+        self._scale_label = ""
         self.rebuilds = 0
         self.simulator.Initialize()
 
@@ -465,7 +503,26 @@ class InteractiveSession:
             self._apply_session_controls()
             self.simulator.AdvanceTo(min(end_s, self.context.get_time() + self.chunk_s))
 
+    def push_scale(self) -> float:
+        """The hand's scale s of the controls now (:class:`MeshcatHand`: 1 unless the push they set exceeds
+        what the rotors resist), held or not."""
+        hand = self.loop.systems["hand"]
+        return float(hand.command(hand.GetMyContextFromRoot(self.context))[7])
+
+    def _note_push_scale(self) -> None:
+        """Says in the control panel, while a held push is scaled down, to how much (whole per cent)."""
+        hand = self.loop.systems["hand"]
+        held, s = hand.command(hand.GetMyContextFromRoot(self.context))[[0, 7]]
+        label = f"push scaled to {math.floor(100 * s)} %: the most the rotors resist" if held and s < 1 else ""
+        if label != self._scale_label:
+            if self._scale_label:
+                self.meshcat.DeleteButton(self._scale_label, strict=False)
+            if label:
+                self.meshcat.AddButton(label)
+            self._scale_label = label
+
     def _apply_session_controls(self) -> None:
+        self._note_push_scale()
         clicks = self.meshcat.GetButtonClicks(RESET)
         if clicks != self._resets:
             self.reset()

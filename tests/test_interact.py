@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from drake_hri import interact
-from drake_hri.interact import (DIRECTION, FORCE, GUST, PACING_TOLERANCE, POINT, PUSH, RESET, STIFFNESS, TWIST,
-                                InteractiveSession, click)
+from drake_hri.interact import (DIRECTION, FORCE, GUST, HEIGHT, PACING_TOLERANCE, POINT, PUSH, RESET, STIFFNESS,
+                                TWIST, VERTICAL, InteractiveSession, click)
 from drake_hri.viz import StartMeshcat
 
 
@@ -252,7 +252,6 @@ def test_hexarotor_push_off_the_ring(meshcat):
     """At p_B = [L, 0, h] the hand's force has the moment p_B x f_B about the centre of mass (what it reports,
     in B; ~[0, -h F, 0] for the level vehicle), and no button closes (the point is off the ring)."""
     from pydrake.math import RollPitchYaw
-    from drake_hri.interact import HEIGHT
     s = _session(meshcat, "hexarotor")
     _push_at_plus_x(meshcat, force_N=2.0)
     meshcat.SetSliderValue(HEIGHT, 0.1)
@@ -269,3 +268,84 @@ def test_hexarotor_push_off_the_ring(meshcat):
         np.testing.assert_allclose(wrench[3:], np.cross(p_B, R_WB.T @ wrench[:3]), atol=1e-3)
     np.testing.assert_allclose(held[:, 4], -0.1 * 2.0, atol=0.02)   # ~ -h F: the vehicle stays nearly level
     assert np.all(logs["buttons"].values == 0.0)
+
+
+def _hold_corner(meshcat, s, corner, hold_s=2.0, after_s=4.0):
+    """Presses ``corner`` (slider name -> value, each at an end of its range) for ``hold_s`` after 1 s of
+    hover, then lets go for ``after_s``; returns the logs and the hand's scale while held."""
+    s.advance(1.0)
+    for name, value in corner.items():
+        meshcat.SetSliderValue(name, value)
+    click(meshcat, PUSH)
+    s.advance(hold_s)
+    scale = s.push_scale()
+    shown = [n for n in meshcat.GetButtonNames() if n.startswith("push scaled to ")]
+    click(meshcat, PUSH)
+    s.advance(after_s)
+    return s.logs(), scale, shown
+
+
+def _slider_ends(meshcat, name):
+    """(min, max) of a slider as the panel clamps it (SetSliderValue clamps to the range)."""
+    ends = []
+    for value in (-1e9, 1e9):
+        meshcat.SetSliderValue(name, value)
+        ends.append(meshcat.GetSliderValue(name))
+    return ends
+
+
+# The largest push and twist the hexarotor's sliders allow: every push slider at an end of its range, the
+# direction along the ring's tangent (the largest moment about z_B) or the inward normal.
+_HEXAROTOR_CORNERS = [
+    {POINT: 0.0, DIRECTION: 0.0, FORCE: "max", VERTICAL: "max", TWIST: "max", HEIGHT: "min"},
+    {POINT: 45.0, DIRECTION: -90.0, FORCE: "max", VERTICAL: "min", TWIST: "min", HEIGHT: "min"},
+]
+
+
+@pytest.mark.parametrize("corner", _HEXAROTOR_CORNERS, ids=["inward", "tangent"])
+def test_hexarotor_survives_the_largest_push_and_twist_the_sliders_allow(meshcat, corner):
+    """Held 2 s, the controls' wrench is scaled into the rotor box kept for the push (MeshcatHand): its need
+    ``[m g e3 - s f_B; -s tau_B]`` lies inside, so the rotor commands never leave [u_min, u_max] (no
+    saturation: the request itself stays inside) and the attitude stays level. (Unscaled, a 2 N push with
+    2 N m twist clipped rotors 2 and 5 at 0 within 20 ms and the vehicle turned over in 0.5 s.) The bound
+    0.1 rad on roll and pitch is below the tilt at which merely hovering needs rotor commands outside that
+    box (RotorWrenchSet.max_hover_tilt_rad at the same margin), so the vehicle keeps room to level off."""
+    from drake_hri.interact import RESIST_MARGIN
+    from drake_hri.wrench_set import RotorWrenchSet
+    corner = dict(corner)
+    s = _session(meshcat, "hexarotor")
+    for name, value in corner.items():
+        if isinstance(value, str):
+            corner[name] = _slider_ends(meshcat, name)[value == "max"]
+    assert (corner[FORCE], abs(corner[TWIST]), abs(corner[VERTICAL]), abs(corner[HEIGHT])) == (10.0, 2.0, 5.0, 0.2)
+    params = s.loop.params
+    box = RotorWrenchSet(params, RESIST_MARGIN)
+    assert box.max_hover_tilt_rad() > 0.1
+    logs, scale, shown = _hold_corner(meshcat, s, corner)
+    hand = s.loop.systems["hand"]
+    command = np.array([1.0, corner[POINT], corner[FORCE], corner[DIRECTION], corner[VERTICAL], corner[TWIST],
+                        corner[HEIGHT]])
+    p_B, f_B, tau_B = hand.push_B(command)
+    w = np.concatenate([f_B, np.cross(p_B, f_B) + tau_B])
+    hover = np.array([0.0, 0.0, params.mass_kg * params.gravity_mps2, 0.0, 0.0, 0.0])
+    # The sliders ask for more than the rotors resist; the scaled push sits on the box's boundary.
+    assert not box.contains(hover - w) and 0.0 < scale < 1.0
+    u_scaled = box.rotor_commands(hover - scale * w)
+    assert np.min(np.minimum(u_scaled - box.u_lo, box.u_hi - u_scaled)) == pytest.approx(0.0, abs=1e-6 * box.u_hi.max())
+    assert shown == [f"push scaled to {math.floor(100 * scale)} %: the most the rotors resist"]
+    truth = logs["human_true"]
+    held = truth.values[(truth.t > 1.1) & (truth.t < 2.9)]
+    np.testing.assert_allclose(held[:, 5], scale * w[5], atol=0.02 * abs(w[5]))   # tau_z in B, the vehicle ~level
+    np.testing.assert_allclose(np.linalg.norm(held[:, :3], axis=1), scale * np.linalg.norm(f_B), rtol=1e-9)
+    x, u, sat = logs["x"], logs["rotor_command"].values, logs["saturation"].values
+    tilt = np.abs(x.values[:, 3:5])
+    print(f"hexarotor {corner}: s = {scale:.3f}, max |roll|, |pitch| = {tilt.max():.4f} rad, "
+          f"u in [{u.min():.0f}, {u.max():.0f}] of [{params.u_min.min():.0f}, {params.u_max.max():.0f}]")
+    assert tilt.max() < 0.1
+    assert np.all(sat == 0.0)
+    assert np.all(u >= params.u_min - 1e-9) and np.all(u <= params.u_max + 1e-9)
+    # After the release: level and at rest again (S = 0: where the admittance left it).
+    after = x.t > x.t[-1] - 1.0
+    assert np.max(tilt[after]) < 1e-3
+    assert np.max(np.linalg.norm(x.values[after][:, 6:12], axis=1)) < 0.05
+    assert not [n for n in meshcat.GetButtonNames() if n.startswith("push scaled to ")]
