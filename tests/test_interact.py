@@ -156,13 +156,15 @@ def test_hexarotor_twist_torque(meshcat):
     s = _session(meshcat, "hexarotor")
     assert s.fully_actuated
     _push_at_plus_x(meshcat, force_N=2.0)
-    meshcat.SetSliderValue(TWIST, 1.0)
+    meshcat.SetSliderValue(TWIST, 0.3)   # with the 2 N push, inside what the rotors resist: not scaled
     click(meshcat, PUSH)
     s.advance(0.3)
+    assert s.push_scale() == 1.0
+    assert not [n for n in meshcat.GetButtonNames() if n.startswith("push scaled to ")]
     truth = s.logs()["human_true"]
     held = truth.values[truth.t > 0.1]
     # [f_W; tau_B]: the force at +x_B along -x_H has no moment about the centre of mass; the twist is tau_z.
-    assert np.allclose(held[:, 5], 1.0, atol=0.02)
+    assert np.allclose(held[:, 5], 0.3, atol=0.006)
     assert np.allclose(np.linalg.norm(held[:, :3], axis=1), 2.0, atol=1e-9)
 
 
