@@ -308,8 +308,9 @@ _HEXAROTOR_CORNERS = [
 def test_hexarotor_survives_the_largest_push_and_twist_the_sliders_allow(meshcat, corner):
     """Held 2 s, the controls' wrench is scaled into the rotor box kept for the push (MeshcatHand): its need
     ``[m g e3 - s f_B; -s tau_B]`` lies inside, so the rotor commands never leave [u_min, u_max] (no
-    saturation: the request itself stays inside) and the attitude stays level. (Unscaled, a 2 N push with
-    2 N m twist clipped rotors 2 and 5 at 0 within 20 ms and the vehicle turned over in 0.5 s.) The bound
+    saturation: the request itself stays inside) and the attitude stays level. (Unscaled, a 5 N push with a
+    0.2 N m twist drove rotors 2 and 5 to u = 0 within 20 ms, roll reached 0.27 rad at 0.3 s and the vehicle
+    turned over; 2 N with 2 N m did the same.) The bound
     0.1 rad on roll and pitch is below the tilt at which merely hovering needs rotor commands outside that
     box (RotorWrenchSet.max_hover_tilt_rad at the same margin), so the vehicle keeps room to level off."""
     from drake_hri.interact import RESIST_MARGIN
