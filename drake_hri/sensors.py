@@ -10,7 +10,7 @@ import dataclasses
 import numpy as np
 from pydrake.common import RandomDistribution, RandomGenerator
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Adder, Gain, RandomSource
+from pydrake.systems.primitives import Adder, Gain, RandomSource, ZeroOrderHold
 
 from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
 
@@ -83,22 +83,6 @@ class _GaussianNoiseDiagram(Diagram):
                                       RandomGenerator(self._seed))
 
 
-class _SampleHold(LeafSystem):
-    """Latches ``u`` into its state at initialization and every ``period_s`` from t = 0; ``y`` is the state
-    (a zero-order hold that also samples at initialization, which Drake's ZeroOrderHold does not)."""
-
-    def __init__(self, period_s: float, size: int):
-        super().__init__()
-        self._u = self.DeclareVectorInputPort("u", size)
-        self._held = self.DeclareDiscreteState(size)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._latch)
-        self.DeclareInitializationDiscreteUpdateEvent(self._latch)
-        self.DeclareStateOutputPort("y", self._held)
-
-    def _latch(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._held).SetFromVector(self._u.Eval(context))
-
-
 class StateMeasurement(_GaussianNoiseDiagram):
     """Samples the thesis state every ``period_s`` and adds seeded Gaussian noise (zero-order hold).
 
@@ -113,9 +97,20 @@ class StateMeasurement(_GaussianNoiseDiagram):
     ``x`` (12) thesis state; ``x_measured`` (12) the last sample plus noise, held between samples (no
     direct feedthrough). A sample is taken at initialization and every ``period_s`` from t = 0, so a
     controller updating at the same instants reads at t_k the sample of t_{k-1} (at t = 0, the
-    initialization sample). Inside: RandomSource -> Gain(std) -> Adder(x, n) -> sample-and-hold (noise-free,
-    only the hold); the RandomSource redraws at the hold's instants, before it samples, so each sample
-    carries a fresh draw. Seed the noise of each context with :meth:`seed_noise`.
+    initialization sample). Inside: RandomSource -> Gain(std) -> Adder(x, n) -> Drake's ZeroOrderHold
+    (noise-free, only the hold); the RandomSource redraws at the hold's instants, before it samples, so
+    each sample carries a fresh draw.
+
+    Drake's ZeroOrderHold does not sample at initialization: the initialization sample is
+    :meth:`latch_initial_sample`, which whoever sets up a context must call once the state upstream of
+    ``x`` (the plant) and the noise (:meth:`seed_noise`) are set and before ``Simulator.Initialize``
+    (``VehicleLoop.set_initial_state`` does, for the station's measurements). A standalone user calls::
+
+        set_thesis_state(...); meas.seed_noise(root_context)  # if noisy
+        meas.latch_initial_sample(root_context)
+        simulator.Initialize()
+
+    Without it the hold starts at zero and a controller reads x_measured = 0 at t = 0.
 
     Args:
         period_s: sampling period [s], > 0.
@@ -131,7 +126,8 @@ class StateMeasurement(_GaussianNoiseDiagram):
         seed = _check_seed("StateMeasurement noise", self._noise.seed)
         self.period_s = period_s
         builder = DiagramBuilder()
-        hold = builder.AddNamedSystem("hold", _SampleHold(period_s, STATE_SIZE))
+        hold = builder.AddNamedSystem("hold", ZeroOrderHold(period_s, STATE_SIZE))
+        self._hold = hold
         self._source = None
         if np.any(std > 0):
             adder = self._add_noise(builder, std, period_s, seed)
@@ -143,6 +139,13 @@ class StateMeasurement(_GaussianNoiseDiagram):
         builder.BuildInto(self)
         self.x_input = self.get_input_port(0)
         self.x_measured_output = self.get_output_port(0)
+
+    def latch_initial_sample(self, root_context) -> None:
+        """Sets the hold in ``root_context`` to its input, ``x`` plus the current noise draw: the
+        initialization sample (class doc). Call it after setting the plant's state and :meth:`seed_noise`
+        (and after any ``SetRandomContext`` of the root), before ``Simulator.Initialize``."""
+        context = self._hold.GetMyMutableContextFromRoot(root_context)
+        self._hold.SetVectorState(context, self._hold.get_input_port().Eval(context))
 
 
 class AdditiveNoise(_GaussianNoiseDiagram):

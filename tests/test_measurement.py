@@ -127,6 +127,24 @@ def test_state_measurement_is_a_zero_order_hold_of_the_samples():
         np.testing.assert_allclose(x, math.sin(omega * t_sample), atol=1e-12)
 
 
+def test_the_initialization_sample_is_latched_by_latch_initial_sample_only():
+    """Drake's ZeroOrderHold starts at zero; latch_initial_sample sets it to x(0), which a controller updating
+    at t = 0 then reads, and the t = 0 update samples x(0) again."""
+    x0 = np.linspace(-1.0, 2.0, STATE_SIZE)
+    builder = DiagramBuilder()
+    src = builder.AddSystem(ConstantVectorSource(x0))
+    meas = builder.AddSystem(StateMeasurement(0.01))
+    builder.Connect(src.get_output_port(), meas.x_input)
+    sim = Simulator(builder.Build())
+    output = lambda: meas.x_measured_output.Eval(meas.GetMyContextFromRoot(sim.get_context()))  # noqa: E731
+    sim.Initialize()
+    np.testing.assert_array_equal(output(), 0.0)
+    meas.latch_initial_sample(sim.get_mutable_context())
+    np.testing.assert_array_equal(output(), x0)
+    sim.AdvanceTo(0.005)
+    np.testing.assert_array_equal(output(), x0)
+
+
 def test_state_measurement_noise_is_gaussian_per_block_and_seeded():
     noise = MeasurementNoise(position_m=0.01, attitude_rad=0.002, velocity_mps=0.05,
                              angular_velocity_radps=0.0, seed=3)
@@ -166,6 +184,7 @@ def test_state_measurement_noise_timing_matches_the_zero_order_hold():
     builder.Connect(sine.get_output_port(0), meas.x_input)
     sim = Simulator(builder.Build())
     meas.seed_noise(sim.get_mutable_context())
+    meas.latch_initial_sample(sim.get_mutable_context())
     sim.Initialize()
     x_init = meas.x_measured_output.Eval(meas.GetMyContextFromRoot(sim.get_context())).copy()
     k = np.arange(30)

@@ -62,6 +62,7 @@ def run_open_loop(*, wrench_cmd, steps=(), x0=HOVER, observer=None, duration_s=1
     sim = Simulator(diagram)
     ApplySimulatorConfig(default_simulator_config(accuracy=1e-10), sim)
     m.set_thesis_state(sim.get_mutable_context(), x0)
+    meas.latch_initial_sample(sim.get_mutable_context())
     sim.Initialize()
     sim.AdvanceTo(duration_s)
     data = [log.FindLog(sim.get_context()) for log in logs]

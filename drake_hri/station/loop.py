@@ -90,14 +90,18 @@ class VehicleLoop:
     tilt_optimization: typing.Any = None
 
     def set_initial_state(self, root_context) -> None:
-        """Puts the vehicle at ``x0`` (and its motors, if lagged, at the hover command) and restarts each
+        """Puts the vehicle at ``x0`` (and its motors, if lagged, at the hover command), restarts each
         measurement-noise stream from its seed (the configured seed plus the scenario's ``random_seed``):
-        loops configured with equal noise seeds see equal noise."""
+        loops configured with equal noise seeds see equal noise; then latches each StateMeasurement's
+        initialization sample (of x0 and its first draw)."""
         self.multirotor.set_thesis_state(root_context, self.x0)
         self.multirotor.set_rotor_output(root_context, hover_command(self.params))
         for system in self.systems.values():
             if isinstance(system, (StateMeasurement, AdditiveNoise)):
                 system.seed_noise(root_context)
+        for system in self.systems.values():
+            if isinstance(system, StateMeasurement):
+                system.latch_initial_sample(root_context)
 
 
 def _seeded(noise, random_seed: int):
