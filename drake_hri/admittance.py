@@ -300,20 +300,14 @@ class Admittance(LeafSystem):
                 self.tau_a_input = self.DeclareVectorInputPort("tau_a", 3)
             self._limited_state = self.DeclareDiscreteState(3)
             limited_ticket = {self.discrete_state_ticket(self._limited_state)}
-            self.F_a_limited_output = self.DeclareVectorOutputPort(
-                "F_a_limited", 3, lambda context, out: out.SetFromVector(
-                    context.get_discrete_state(self._limited_state).value()),
-                prerequisites_of_calc=limited_ticket)
+            self.F_a_limited_output = self.DeclareStateOutputPort("F_a_limited", self._limited_state)
             self._force = self.F_a_limited_output.Eval
             reference_prerequisites = {self.discrete_state_ticket(self._state), *limited_ticket,
                                        self.position_reference_input.ticket()}
         self.admittance_reference_output = self.DeclareVectorOutputPort(
             "admittance_reference", POSITION_REFERENCE_SIZE, self._calc_reference,
             prerequisites_of_calc=reference_prerequisites)
-        self.deviation_output = self.DeclareVectorOutputPort(
-            "deviation", 6, lambda context, out: out.SetFromVector(
-                context.get_discrete_state(self._state).value()),
-            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
+        self.deviation_output = self.DeclareStateOutputPort("deviation", self._state)
 
     @property
     def admittance_params(self) -> AdmittanceParams:
@@ -508,20 +502,14 @@ class OrientationAdmittance(LeafSystem):
         if tilt_limit is not None:
             self._limited_state = self.DeclareDiscreteState(3)
             limited_ticket = {self.discrete_state_ticket(self._limited_state)}
-            self.tau_a_limited_output = self.DeclareVectorOutputPort(
-                "tau_a_limited", 3, lambda context, out: out.SetFromVector(
-                    context.get_discrete_state(self._limited_state).value()),
-                prerequisites_of_calc=limited_ticket)
+            self.tau_a_limited_output = self.DeclareStateOutputPort("tau_a_limited", self._limited_state)
             self._torque = self.tau_a_limited_output.Eval
             reference_prerequisites = {self.discrete_state_ticket(self._state), *limited_ticket,
                                        self.attitude_reference_input.ticket()}
         self.admittance_attitude_reference_output = self.DeclareVectorOutputPort(
             "admittance_attitude_reference", ATTITUDE_REFERENCE_SIZE, self._calc_reference,
             prerequisites_of_calc=reference_prerequisites)
-        self.deviation_output = self.DeclareVectorOutputPort(
-            "deviation", 6, lambda context, out: out.SetFromVector(
-                context.get_discrete_state(self._state).value()),
-            prerequisites_of_calc={self.discrete_state_ticket(self._state)})
+        self.deviation_output = self.DeclareStateOutputPort("deviation", self._state)
 
     @property
     def admittance_params(self) -> OrientationAdmittanceParams:

@@ -153,6 +153,7 @@ def _hold_hover_under_wind(compensate, duration_s=6.0):
     ApplySimulatorConfig(default_simulator_config(max_step_s=0.008, accuracy=1e-6), sim)
     x0 = hover_state()
     m.set_thesis_state(sim.get_mutable_context(), x0)
+    meas.latch_initial_sample(sim.get_mutable_context())
     sim.Initialize()
     sim.AdvanceTo(duration_s)
     return log.FindLog(sim.get_context()).data().T

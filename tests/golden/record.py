@@ -5,7 +5,8 @@
 
 The golden files pin the metrics of the code that wrote them; tests/test_golden.py compares every later
 run with them (1e-9 relative, or the reason recorded in docs/deviations.md). Rerun it only on purpose,
-with the reason in the commit message.
+with the reason in the commit message. Re-recording an existing file keeps its ``wall_time_s``: that is the
+wall time before the station redesign, the baseline benchmarks/bench_all.py compares every scenario with.
 """
 
 import json
@@ -35,7 +36,10 @@ def main(names):
     names = names or sorted(scenarios.catalog())
     for name in names:
         data = record(name)
-        (HERE / f"{name}.json").write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+        path = HERE / f"{name}.json"
+        if path.exists():
+            data["wall_time_s"] = json.loads(path.read_text())["wall_time_s"]
+        path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
         print(f"{name}: {len(data['metrics'])} metrics, {data['wall_time_s']:.1f} s", flush=True)
 
 
