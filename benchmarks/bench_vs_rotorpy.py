@@ -144,7 +144,7 @@ def main(argv=None):
               f"{d['build_s']:.2f} s, {d['integrator']} {d['steps']} steps, last-second error {d['error_m']:.3f} m)")
         print(f"    RotorPy:   RTF {r['rtf']:6.2f} (CPU {r['cpu_rtf']:6.2f}; {r['sim_s']:6.2f} s wall, build "
               f"{r['build_s']:.2f} s, {r['steps']} RK45 intervals, last-second error {r['error_m']:.3f} m, "
-              f"{r['exit']})")
+              f"RotorPy exit status {r['exit']}: {'reached t_final' if r['exit'] == 'TIMEOUT' else 'stopped early'})")
         print(f"    ratio drake_hri / RotorPy: {ratios[-1]:.1f}x (CPU {cpu_ratios[-1]:.1f}x)")
     print(f"ratio over {args.repeats} alternations: {min(ratios):.1f}-{max(ratios):.1f}x "
           f"(median {float(np.median(ratios)):.1f}x; CPU {min(cpu_ratios):.1f}-{max(cpu_ratios):.1f}x)")
