@@ -283,7 +283,7 @@ def test_twenty_variants_give_the_same_rows_on_1_and_2_workers_and_a_real_cluste
             assert row[k] == v, k
     # The parquet columns: one per parameter and per metric, named as they are.
     assert {"campaign", "random_seed", "status", GAINS, NOISE, ALTITUDE} | set(direct) <= \
-        set(ref.columns) | {"real_time_factor"}
+        set(ref.columns) | {"real_time_factor", "real_time_factor_cpu"}
 
 
 def test_bad_values_and_timeouts_are_rows_and_the_others_finish(tmp_path, external_pair):
