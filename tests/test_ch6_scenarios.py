@@ -323,3 +323,10 @@ def test_limited_admittances_are_wired_as_the_wrench_set_needs():
             assert sources[(adm.get_name(), "attitude_reference")] == port(ori.admittance_attitude_reference_output)
             assert sources[(adm.get_name(), "tau_a")] == port(obs.tau_ext_B_output)
             assert adm.limit.margin == loop.config.admittance_limit.margin
+
+
+def test_the_stc_run_follows_the_runs_progress_setting(capfd):
+    """!AstcVsStcAnalysis simulates the STC itself: with progress=False (the CLI's --quiet) it prints nothing,
+    as the ASTC run does not."""
+    scenarios.run("ch6_astc_vs_stc", duration_s=2.0, progress=False)
+    assert capfd.readouterr().err == ""

@@ -36,12 +36,14 @@ class RunData:
         loops: each vehicle's :class:`~drake_hri.station.VehicleLoop` (params, reference, config), by name.
         logs: ``<vehicle>/<signal>`` -> :class:`TimeSeries`.
         real_time_factor: simulated over wall-clock time of the run.
+        progress: the run's progress setting (``Simulate``'s), for an analysis that simulates again.
     """
 
     scenario: typing.Any
     loops: typing.Dict[str, typing.Any]
     logs: typing.Dict[str, TimeSeries]
     real_time_factor: float = float("nan")
+    progress: typing.Optional[bool] = None
     _derived: typing.Dict[typing.Any, typing.Any] = dataclasses.field(default_factory=dict, repr=False,
                                                                       compare=False)
 

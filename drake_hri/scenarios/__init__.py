@@ -79,7 +79,7 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
     analysed = scenario
     if sim is not None and sim.partial:  # the analysis sees the run that was simulated, as a shorter scenario
         analysed = dataclasses.replace(scenario, duration_s=sim.simulated_s)
-    data = RunData(scenario=analysed, loops=handles.loops, logs=logs, real_time_factor=rtf)
+    data = RunData(scenario=analysed, loops=handles.loops, logs=logs, real_time_factor=rtf, progress=progress)
     metrics, figures = {}, {}
     error = sim.error if sim else ""
     if scenario.analysis is not None:
