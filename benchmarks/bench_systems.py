@@ -183,22 +183,9 @@ def uncompile():
 CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
 
 
-def measure(system, context, calls: int, repeats: int, clock=time.thread_time) -> float:
-    """Median over ``repeats`` of the mean microseconds per update over ``calls`` updates."""
-    t = context.get_time()
-    samples = []
-    for _ in range(repeats):
-        t0 = clock()
-        for _ in range(calls):
-            t += 1e-3
-            context.SetTime(t)  # a new time invalidates the cached update, so the next Eval recomputes it
-            system.EvalUniquePeriodicDiscreteUpdate(context)
-        samples.append((clock() - t0) / calls * 1e6)
-    return float(np.median(samples))
-
-
-def measure_output(port, context, fixed, calls: int, repeats: int, clock=time.thread_time) -> float:
-    """Median over ``repeats`` of the mean microseconds per output ``Eval`` over ``calls`` evaluations."""
+def _timed(call, context, calls: int, repeats: int, clock) -> float:
+    """Median over ``repeats`` of the mean microseconds per ``call(context)`` over ``calls`` calls, each at a
+    new time (which invalidates what Drake cached for the previous one)."""
     t = context.get_time()
     samples = []
     for _ in range(repeats):
@@ -206,11 +193,24 @@ def measure_output(port, context, fixed, calls: int, repeats: int, clock=time.th
         for _ in range(calls):
             t += 1e-3
             context.SetTime(t)
-            for value in fixed:
-                value.GetMutableData()  # marks the input changed: outputs of the input only go stale too
-            port.Eval(context)
+            call(context)
         samples.append((clock() - t0) / calls * 1e6)
     return float(np.median(samples))
+
+
+def measure(system, context, calls: int, repeats: int, clock=time.thread_time) -> float:
+    """Microseconds per periodic discrete update (:func:`_timed`)."""
+    return _timed(system.EvalUniquePeriodicDiscreteUpdate, context, calls, repeats, clock)
+
+
+def measure_output(port, context, fixed, calls: int, repeats: int, clock=time.thread_time) -> float:
+    """Microseconds per output ``Eval`` (:func:`_timed`); ``fixed`` are the input values, marked changed before
+    every call so that outputs of the inputs only go stale too."""
+    def call(context):
+        for value in fixed:
+            value.GetMutableData()
+        port.Eval(context)
+    return _timed(call, context, calls, repeats, clock)
 
 
 def main(argv=None):

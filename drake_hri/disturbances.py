@@ -21,6 +21,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem
 
 from drake_hri.plant import STATE_SIZE
+from drake_hri.so3 import rotation_zyx_into
 from drake_hri.systems_util import kernel
 
 FRAMES = ("W", "H", "B")
@@ -76,7 +77,8 @@ _FRAME_CODE = {"W": 0, "H": 1, "B": 2}
 @kernel
 def _rotation_WF(code, rpy, R):
     """Writes R_WF (3x3) of frame ``code`` (0 W, 1 H = Rz(psi), 2 B = Rz Ry Rx) at ``rpy`` into R: the
-    entries of Drake's RotationMatrix.MakeZRotation and RollPitchYaw.ToRotationMatrix."""
+    entries of Drake's RotationMatrix.MakeZRotation and RollPitchYaw.ToRotationMatrix
+    (:func:`drake_hri.so3.rotation_zyx_into`)."""
     for i in range(3):
         for j in range(3):
             R[i, j] = 1.0 if i == j else 0.0
@@ -84,12 +86,7 @@ def _rotation_WF(code, rpy, R):
         c, s = math.cos(rpy[2]), math.sin(rpy[2])
         R[0, 0], R[0, 1], R[1, 0], R[1, 1] = c, -s, s, c
     elif code == 2:
-        c0, c1, c2 = math.cos(rpy[0]), math.cos(rpy[1]), math.cos(rpy[2])
-        s0, s1, s2 = math.sin(rpy[0]), math.sin(rpy[1]), math.sin(rpy[2])
-        c2_s1, s2_s1 = c2 * s1, s2 * s1
-        R[0, 0], R[0, 1], R[0, 2] = c2 * c1, c2_s1 * s0 - s2 * c0, c2_s1 * c0 + s2 * s0
-        R[1, 0], R[1, 1], R[1, 2] = s2 * c1, s2_s1 * s0 + c2 * c0, s2_s1 * c0 - c2 * s0
-        R[2, 0], R[2, 1], R[2, 2] = -s1, c1 * s0, c1 * c0
+        rotation_zyx_into(rpy, R)
 
 
 @kernel

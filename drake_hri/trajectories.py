@@ -52,12 +52,10 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_hri.so3 import (
     PITCH_SINGULARITY_MARGIN,
     as_vector,
-    body_rates_from_euler,
     body_rates_into,
     check_euler_order,
     elementary_rotation,
     euler_axes,
-    euler_matrix,
     euler_rates_from_angular_velocity,
     matmul3,
     matvec3,
@@ -340,14 +338,13 @@ class Reference(abc.ABC):
         For a non-ZYX ``euler_order`` the ZYX rates need T(rpy) (2.9): ValueError if R_d reaches
         |pitch| >= pi/2 - PITCH_SINGULARITY_MARGIN.
         """
-        q, q_dot, q_ddot = self.euler_angles(t)
-        w, w_dot = body_rates_from_euler(q, q_dot, q_ddot, self.euler_order)
-        if self.euler_order == "ZYX":
-            # Keep the defining angles as given (no wrapping of yaw into (-pi, pi]).
-            out = np.empty((5, 3))
-            out[0], out[1], out[2], out[3], out[4] = q, q_dot, q_ddot, w, w_dot
-            return out
-        return attitude_reference_from_rotation(euler_matrix(q, self.euler_order), w, w_dot)
+        check_euler_order(self.euler_order, "euler_order")
+        out = np.empty(_BLOCK_SIZE)
+        out[_E0:] = np.asarray(self.euler_angles(t), dtype=float).reshape(-1)
+        if not _attitude_from_euler(euler_axes(self.euler_order), out):
+            raise ValueError(f"{type(self).__name__} at t = {t} s: R_d is at the ZYX pitch singularity "
+                             f"(|pitch| must stay below pi/2 - {PITCH_SINGULARITY_MARGIN})")
+        return out[_A0:_E0].reshape(5, 3)
 
     def rotation(self, t):
         """Desired attitude R_WD(t) as a RotationMatrix."""

@@ -54,24 +54,6 @@ def test_zero_outside_its_window():
     assert np.any(g.force(3.0) != 0.0)
 
 
-def test_H_frame_force_reaches_the_plant_rotated_by_yaw():
-    g = gust(seed=1, frame="H")
-    context = g.CreateDefaultContext()
-    context.SetTime(7.3)
-    x = np.zeros(12)
-    x[3:6] = [0.1, -0.2, 0.9]
-    g.x_input.FixValue(context, x)
-    f_H = g.force(7.3)
-    f_W = RollPitchYaw(0, 0, 0.9).ToRotationMatrix().multiply(f_H)
-    forces = g.spatial_forces_output.Eval(context)
-    assert len(forces) == 1 and forces[0].body_index == BodyIndex(1)
-    np.testing.assert_allclose(forces[0].F_Bq_W.translational(), f_W, rtol=1e-14)
-    np.testing.assert_allclose(forces[0].F_Bq_W.rotational(), 0.0, atol=0)
-    np.testing.assert_allclose(forces[0].p_BoBq_B, 0.0, atol=0)
-    np.testing.assert_allclose(g.wrench_true_output.Eval(context), np.concatenate([f_W, np.zeros(3)]),
-                               rtol=1e-14, atol=1e-15)
-
-
 def test_force_is_the_documented_sum_of_sinusoids():
     """force(t) against WindGustConfig's formula in numpy: lo + (hi - lo) (1 + sum_k c_k sin(2 pi nu_k
     (t - t_start) + phi_k)) / 2, with the weights, frequencies and phases drawn from the seed in the
@@ -90,16 +72,24 @@ def test_force_is_the_documented_sum_of_sinusoids():
         np.testing.assert_allclose(g.force(t), expected, rtol=1e-13, atol=1e-15)
 
 
-def test_B_frame_force_reaches_the_plant_rotated_by_the_attitude():
-    g = gust(seed=2, frame="B")
+@pytest.mark.parametrize("frame, seed, t, rpy", [("H", 1, 7.3, [0.1, -0.2, 0.9]),
+                                                   ("B", 2, 3.1, [0.25, -0.3, 0.7])])
+def test_force_reaches_the_plant_rotated_into_W(frame, seed, t, rpy):
+    """An H-frame gust is rotated by the yaw only, a B-frame one by the whole attitude (Drake's RollPitchYaw),
+    applied at the body origin with no torque; outside the window the plant gets no force at all."""
+    g = gust(seed=seed, frame=frame)
     context = g.CreateDefaultContext()
-    context.SetTime(3.1)
+    context.SetTime(t)
     x = np.zeros(12)
-    x[3:6] = [0.25, -0.3, 0.7]
+    x[3:6] = rpy
     g.x_input.FixValue(context, x)
-    f_W = RollPitchYaw(x[3:6]).ToRotationMatrix().multiply(g.force(3.1))
+    rotation = RollPitchYaw(0, 0, rpy[2]) if frame == "H" else RollPitchYaw(rpy)
+    f_W = rotation.ToRotationMatrix().multiply(g.force(t))
     forces = g.spatial_forces_output.Eval(context)
+    assert len(forces) == 1 and forces[0].body_index == BodyIndex(1)
     np.testing.assert_allclose(forces[0].F_Bq_W.translational(), f_W, rtol=1e-14)
+    np.testing.assert_allclose(forces[0].F_Bq_W.rotational(), 0.0, atol=0)
+    np.testing.assert_allclose(forces[0].p_BoBq_B, 0.0, atol=0)
     np.testing.assert_allclose(g.wrench_true_output.Eval(context), np.concatenate([f_W, np.zeros(3)]),
                                rtol=1e-14, atol=1e-15)
     context.SetTime(-1.0)
