@@ -60,7 +60,11 @@ def zoh_discretize(A, B, period_s: float) -> typing.Tuple[np.ndarray, np.ndarray
 
 @kernel
 def zoh_step(Ad, x, Bd, u, out):
-    """``out = Ad x + Bd u`` (the update of :func:`zoh_discretize`'s system), compiled, sums in index order."""
+    """``out = Ad x + Bd u`` (the update of :func:`zoh_discretize`'s system), compiled, sums in index order;
+    returns whether every entry of u is finite."""
+    total = 0.0
+    for k in range(u.size):
+        total += u[k]
     for i in range(x.size):
         free = 0.0
         for j in range(x.size):
@@ -69,6 +73,7 @@ def zoh_step(Ad, x, Bd, u, out):
         for k in range(u.size):
             forced += Bd[i, k] * u[k]
         out[i] = free + forced
+    return math.isfinite(total)
 
 
 def _per_axis(value, size: int, name: str, *, allow_zero: bool) -> np.ndarray:
@@ -319,12 +324,12 @@ class Admittance(LeafSystem):
 
     def _update(self, context, discrete_state):
         x = context.get_discrete_state(self._state).value()
-        if self._limit is None:
-            zoh_step(self._Ad, x, self._Bd, self.F_a_input.Eval(context), discrete_state.get_mutable_value(self._state))
-            return
-        F_lim = self.limited_force(context)[:3]
-        zoh_step(self._Ad, x, self._Bd, F_lim, discrete_state.get_mutable_value(self._state))
-        discrete_state.get_mutable_vector(self._limited_state).SetFromVector(F_lim)
+        F = self.F_a_input.Eval(context) if self._limit is None else self.limited_force(context)[:3]
+        if not zoh_step(self._Ad, x, self._Bd, F, discrete_state.get_mutable_value(self._state)):
+            raise ValueError(f"Admittance.F_a = {self.F_a_input.Eval(context)}: non-finite entry at t = "
+                             f"{context.get_time()} s")
+        if self._limit is not None:
+            discrete_state.get_mutable_vector(self._limited_state).SetFromVector(F)
 
     def limited_force(self, context) -> np.ndarray:
         """``[F_lim (3), s]`` of the wrench-set limit (class doc) from the state and inputs in ``context``."""
@@ -341,27 +346,26 @@ class Admittance(LeafSystem):
     def _calc_reference(self, context, output):
         rates = (self.F_a_derivatives_input.Eval(context)
                  if self._limit is None and self.F_a_derivatives_input.HasValue(context) else self._no_rates)
-        out = output.get_mutable_value()
-        out[:] = self.position_reference_input.Eval(context)
         p = self._params
-        _add_deviation(context.get_discrete_state(self._state).value(), self._force(context), rates, p.mass,
-                       p.damping, p.stiffness, out)
+        _add_deviation(self.position_reference_input.Eval(context), context.get_discrete_state(self._state).value(),
+                       self._force(context), rates, p.mass, p.damping, p.stiffness, output.get_mutable_value())
 
 
 @kernel
-def _add_deviation(x, F_a, rates, M, D, S, out):
-    """Adds e and its derivatives 1..4 to ``out`` (15, the position reference layout) per axis, from the
-    state x = [e, e'] and M e'' + D e' + S e = F_a differentiated twice with ``rates`` = [F_a', F_a'']."""
+def _add_deviation(reference, x, F_a, rates, M, D, S, out):
+    """``out`` (15, the position reference layout) = ``reference`` plus e and its derivatives 1..4 per axis,
+    from the state x = [e, e'] and M e'' + D e' + S e = F_a differentiated twice with ``rates`` =
+    [F_a', F_a'']."""
     for i in range(3):
         e, edot = x[i], x[3 + i]
         eddot = (F_a[i] - D[i] * edot - S[i] * e) / M[i]
         e3 = (rates[i] - D[i] * eddot - S[i] * edot) / M[i]
         e4 = (rates[3 + i] - D[i] * e3 - S[i] * eddot) / M[i]
-        out[i] += e
-        out[3 + i] += edot
-        out[6 + i] += eddot
-        out[9 + i] += e3
-        out[12 + i] += e4
+        out[i] = reference[i] + e
+        out[3 + i] = reference[3 + i] + edot
+        out[6 + i] = reference[6 + i] + eddot
+        out[9 + i] = reference[9 + i] + e3
+        out[12 + i] = reference[12 + i] + e4
 
 
 # --------------------------------------------------------------------------------------------------
@@ -526,11 +530,10 @@ class OrientationAdmittance(LeafSystem):
 
     def _update(self, context, discrete_state):
         tau = self.tau_a_input.Eval(context) if self._tilt_limit is None else self.limited_torque(context)
-        if not np.all(np.isfinite(tau)):
-            raise ValueError(f"OrientationAdmittance.tau_a = {tau}: non-finite entry at t = "
-                             f"{context.get_time()} s")
-        zoh_step(self._Ad, context.get_discrete_state(self._state).value(), self._Bd, tau,
-                 discrete_state.get_mutable_value(self._state))
+        if not zoh_step(self._Ad, context.get_discrete_state(self._state).value(), self._Bd, tau,
+                        discrete_state.get_mutable_value(self._state)):
+            raise ValueError(f"OrientationAdmittance.tau_a = {self.tau_a_input.Eval(context)}: non-finite entry "
+                             f"at t = {context.get_time()} s")
         if self._tilt_limit is not None:
             discrete_state.get_mutable_vector(self._limited_state).SetFromVector(tau)
 

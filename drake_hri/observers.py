@@ -203,6 +203,7 @@ class MomentumObserver(LeafSystem):
         - wrench_ext_B
         - F_ext_W
         - tau_ext_B
+        - published_state
 
     Implements (2.17)-(2.22) (= (6.9)-(6.13)) with the discretisation of the module docstring.
 

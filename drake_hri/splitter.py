@@ -308,6 +308,7 @@ class WrenchSplitter(LeafSystem):
         - wrench_int_W
         - wrench_int_H
         - solver_failures
+        - published_state
 
     Input ports:
 

@@ -3,15 +3,21 @@ compiled per-tick kernels.
 
 Every controller, observer and splitter of the thesis runs its law in one periodic discrete update and
 publishes blocks of that discrete state as outputs (no direct feedthrough): :func:`declare_published_state`
-declares both. The arithmetic of each 1 kHz update is a ``numba`` kernel (:func:`kernel`), compiled once
-and cached on disk (``__pycache__``), so a tick pays neither Python's per-operation cost on 3-vectors nor
-the allocation of small numpy arrays; benchmarks/README.md gives the numbers behind that choice.
+declares both, and also the whole group as the C++ output ``published_state``, from which
+:func:`published_selector` reads the blocks through a Drake ``Selector`` with no Python callback (what the
+station wires, for the signals read at every tick). The arithmetic of each 1 kHz update is a ``numba``
+kernel (:func:`kernel`), compiled once and cached on disk (``__pycache__``), so a tick pays neither
+Python's per-operation cost on 3-vectors nor the allocation of small numpy arrays; benchmarks/README.md
+gives the numbers behind that choice.
 """
 
 from __future__ import annotations
 
+import typing
+
 import numba
 from pydrake.systems.framework import BasicVector
+from pydrake.systems.primitives import Selector, SelectorParams
 
 
 def kernel(function):
@@ -23,8 +29,9 @@ def kernel(function):
 
 def declare_published_state(system, initial, period_s: float, update, **blocks):
     """Declares one discrete state group, initialised to ``initial`` and updated every ``period_s`` by
-    ``update(context, discrete_state)``, and one output port per keyword ``name=slice`` that copies that
-    block of it (prerequisite: the state only, so no direct feedthrough).
+    ``update(context, discrete_state)``, one output port per keyword ``name=slice`` that copies that
+    block of it (prerequisite: the state only, so no direct feedthrough), and the output
+    ``published_state``: the whole group, copied by Drake (``DeclareStateOutputPort``).
 
     Returns (state index, output ports in ``blocks`` order)."""
     index = system.DeclareDiscreteState(initial)
@@ -38,7 +45,25 @@ def declare_published_state(system, initial, period_s: float, update, **blocks):
             lambda context, out, block=block: out.SetFromVector(
                 context.get_discrete_state(index).value()[block]),
             prerequisites_of_calc=ticket))
+    system.published_state_output = system.DeclareStateOutputPort("published_state", index)
+    system.published_blocks = {name: range(size)[block] for name, block in blocks.items()}
     return index, ports
+
+
+def published_selector(builder, system) -> typing.Dict[str, typing.Any]:
+    """Every block of ``system``'s published state (:func:`declare_published_state`) as an output of one Drake
+    ``Selector`` added to ``builder`` (named ``<system>/published``) on its ``published_state``, by block name:
+    the same values as ``system.GetOutputPort(name)``, copied without a Python callback, and like them
+    recomputed only when the state changes (a ``Demultiplexer``'s outputs also depend on time)."""
+    blocks = system.published_blocks
+    P = SelectorParams
+    params = P(inputs=[P.InputPortParams(name="published_state", size=system.published_state_output.size())],
+               outputs=[P.OutputPortParams(name=name, selections=[
+                   P.OutputSelection(input_port_index=0, input_offset=k) for k in block])
+                   for name, block in blocks.items()])
+    selector = builder.AddNamedSystem(f"{system.get_name()}/published", Selector(params))
+    builder.Connect(system.published_state_output, selector.get_input_port())
+    return {name: selector.GetOutputPort(name) for name in blocks}
 
 
 @kernel

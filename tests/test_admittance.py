@@ -94,6 +94,12 @@ def test_admittance_follows_the_desired_trajectory_without_force():
     np.testing.assert_array_equal(adm.admittance_reference_output.Eval(context), ref)
 
 
+def test_non_finite_force_is_refused():
+    adm = Admittance()
+    with pytest.raises(ValueError, match=r"Admittance\.F_a = \[ *0\. +nan +0\.\]: non-finite"):
+        run(adm, fix_admittance(adm, np.array([0.0, math.nan, 0.0]), np.zeros(15)), 0.01)
+
+
 def test_bad_input():
     with pytest.raises(ValueError, match="mass_kg"):
         AdmittanceParams(mass_kg=0.0)

@@ -319,7 +319,7 @@ def test_controller_ports_and_no_direct_feedthrough():
                for i in range(ctrl.num_output_ports())}
     assert inputs == {"x_measured": 12, "pddot_measured_W": 3, "position_reference": 15,
                       "attitude_reference": 15}
-    assert outputs == {"wrench_cmd": 4, "sigma": 4, "alpha": 4, "u_ff": 4, "u_sm": 4}
+    assert outputs == {"wrench_cmd": 4, "sigma": 4, "alpha": 4, "u_ff": 4, "u_sm": 4, "published_state": 25}
     for i in range(ctrl.num_input_ports()):
         for j in range(ctrl.num_output_ports()):
             assert not ctrl.HasDirectFeedthrough(i, j)

@@ -305,7 +305,9 @@ def test_limited_admittances_are_wired_as_the_wrench_set_needs():
     limited force / torque), and the rotor-box limit reads the attitude reference the controller follows and
     the observer's tau_ext_B."""
     def port(p):
-        return p.get_system().get_name(), p.get_name()
+        """(system, port); a block the station reads through the system's published-state Selector
+        (``<system>/published``, one output per block, named for it) counts as the system's own port."""
+        return p.get_system().get_name().removesuffix("/published"), p.get_name()
 
     for name, limited in (("ch6_hri_fully_actuated", False), ("ch6_hri_fully_actuated_bounded", True)):
         diagram, handles = BuildScenario(scenarios.load(name))
@@ -318,7 +320,7 @@ def test_limited_admittances_are_wired_as_the_wrench_set_needs():
                                                           else obs.tau_ext_B_output)
         assert (adm.limit is not None) == limited
         if limited:
-            sources = {(s.get_name(), s.get_input_port(i).get_name()): (o.get_name(), o.get_output_port(j).get_name())
+            sources = {(s.get_name(), s.get_input_port(i).get_name()): port(o.get_output_port(j))
                        for (s, i), (o, j) in diagram.connection_map().items()}
             assert sources[(adm.get_name(), "attitude_reference")] == port(ori.admittance_attitude_reference_output)
             assert sources[(adm.get_name(), "tau_a")] == port(obs.tau_ext_B_output)

@@ -52,7 +52,8 @@ def test_ports_and_no_direct_feedthrough():
     assert [c.get_input_port(i).get_name() for i in range(c.num_input_ports())] == [
         "x_measured", "position_reference", "attitude_reference", "wrench_ext_H"]
     assert [(c.get_output_port(i).get_name(), c.get_output_port(i).size())
-            for i in range(c.num_output_ports())] == [("wrench_cmd", 4), ("attitude_desired", 3)]
+            for i in range(c.num_output_ports())] == [("wrench_cmd", 4), ("attitude_desired", 3),
+                                                    ("published_state", 7)]
     for i in range(c.num_input_ports()):
         for o in range(c.num_output_ports()):
             assert not c.HasDirectFeedthrough(i, o)

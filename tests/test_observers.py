@@ -121,7 +121,7 @@ def test_ports_and_no_direct_feedthrough():
         "x_measured", "produced_wrench_B"]
     assert [(obs.get_output_port(i).get_name(), obs.get_output_port(i).size())
             for i in range(obs.num_output_ports())] == [
-        ("wrench_ext_H", 6), ("wrench_ext_B", 6), ("F_ext_W", 3), ("tau_ext_B", 3)]
+        ("wrench_ext_H", 6), ("wrench_ext_B", 6), ("F_ext_W", 3), ("tau_ext_B", 3), ("published_state", 15)]
     for i in range(obs.num_input_ports()):
         for o in range(obs.num_output_ports()):
             assert not obs.HasDirectFeedthrough(i, o)

@@ -176,7 +176,7 @@ def test_system_outputs_and_frames():
     splitter = WrenchSplitter(LAYOUT)
     assert [splitter.get_output_port(i).get_name() for i in range(splitter.num_output_ports())] == [
         "wrench_dis_B", "wrench_dis_H", "wrench_int_sensors_B", "wrench_int_W", "wrench_int_H",
-        "solver_failures"]
+        "solver_failures", "published_state"]
     assert splitter.wrench_int_sensors_B_output.size() == 48
     for i in range(splitter.num_input_ports()):
         for o in range(splitter.num_output_ports()):

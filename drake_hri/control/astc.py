@@ -319,6 +319,7 @@ class AdaptiveSuperTwistingController(LeafSystem):
         - alpha
         - u_ff
         - u_sm
+        - published_state
 
     Inputs:
 

@@ -244,6 +244,7 @@ class FullyActuatedAstcController(LeafSystem):
         - alpha
         - u_ff
         - u_sm
+        - published_state
 
     Inputs:
 

@@ -152,6 +152,7 @@ class FeedbackLinearizationController(LeafSystem):
         output_ports:
         - wrench_cmd
         - tracking_error
+        - published_state
 
     Ports:
 

@@ -244,6 +244,7 @@ class GeometricController(LeafSystem):
         - wrench_cmd
         - rpy_d
         - F_cmd_W
+        - published_state
 
     Input ports:
 

@@ -169,6 +169,7 @@ class NearHoverController(LeafSystem):
         output_ports:
         - wrench_cmd
         - attitude_desired
+        - published_state
 
     Input ports:
 

@@ -41,6 +41,7 @@ from drake_hri.splitter import WrenchSplitter
 from drake_hri.station import config as cfg
 from drake_hri.station.parts import make_reference, physical_params, vehicle_params
 from drake_hri.station.model_acceleration import ModelAcceleration
+from drake_hri.systems_util import published_selector
 from drake_hri.trajectories import ReferenceSource
 from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, TorquePriorityAllocation
 
@@ -116,10 +117,20 @@ class _Wiring:
         self.name = name
         self.systems: typing.Dict[str, typing.Any] = {}
         self.signals: typing.Dict[str, typing.Any] = {}
+        self._published: typing.Dict[int, typing.Dict[str, typing.Any]] = {}
 
     def add(self, role: str, system):
         self.systems[role] = self.builder.AddNamedSystem(f"{self.name}/{role}", system)
         return self.systems[role]
+
+    def port(self, system, name: str):
+        """``system``'s output ``name``; a block of its published state is read in C++, through one Selector
+        per system (:func:`~drake_hri.systems_util.published_selector`)."""
+        if name not in getattr(system, "published_blocks", {}):
+            return system.GetOutputPort(name)
+        if id(system) not in self._published:
+            self._published[id(system)] = published_selector(self.builder, system)
+        return self._published[id(system)][name]
 
     def connect(self, output, input_port) -> None:
         self.builder.Connect(output, input_port)
@@ -247,8 +258,8 @@ def _add_observer(w: _Wiring, config, params, x_est, allocation):
     observer = w.add("observer", MomentumObserver(params, config.observer))
     w.connect(x_est, observer.x_measured_input)
     w.connect(allocation.produced_wrench_output, observer.produced_wrench_input)
-    w.signals.update(wrench_ext_H=observer.wrench_ext_H_output, wrench_ext_B=observer.wrench_ext_B_output,
-                     F_ext_W=observer.F_ext_W_output)
+    w.signals.update(wrench_ext_H=w.port(observer, "wrench_ext_H"), wrench_ext_B=w.port(observer, "wrench_ext_B"),
+                     F_ext_W=w.port(observer, "F_ext_W"))
     return observer
 
 
@@ -306,14 +317,14 @@ def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human
         raise ValueError("splitter: needs an observer (it splits the observer's external wrench)")
     fully_actuated = allocation_properties(params).fully_actuated
     splitter = w.add("splitter", WrenchSplitter(layout, config.splitter, fully_actuated=fully_actuated))
-    w.connect(observer.wrench_ext_B_output, splitter.wrench_ext_input)
+    w.connect(w.port(observer, "wrench_ext_B"), splitter.wrench_ext_input)
     w.connect(ring.buttons_output, splitter.buttons_input)
     w.connect(x_est, splitter.x_measured_input)
-    w.signals.update(wrench_dis_B=splitter.wrench_dis_B_output, wrench_dis_H=splitter.wrench_dis_H_output,
-                     wrench_int_H=splitter.wrench_int_H_output, wrench_int_W=splitter.wrench_int_W_output,
-                     solver_failures=splitter.solver_failures_output)
+    w.signals.update(wrench_dis_B=w.port(splitter, "wrench_dis_B"), wrench_dis_H=w.port(splitter, "wrench_dis_H"),
+                     wrench_int_H=w.port(splitter, "wrench_int_H"), wrench_int_W=w.port(splitter, "wrench_int_W"),
+                     solver_failures=w.port(splitter, "solver_failures"))
     split = w.add("interaction_force_torque", Demultiplexer([3, 3]))
-    w.connect(splitter.wrench_int_W_output, split.get_input_port())
+    w.connect(w.port(splitter, "wrench_int_W"), split.get_input_port())
     w.signals["F_int_W"] = split.get_output_port(0)
     if config.interaction_filter is None:
         return splitter, (split.get_output_port(0), None)
@@ -348,7 +359,7 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
         if F_a is None:
             if observer is None:
                 raise ValueError("admittance: needs an observer or a splitter (its input is the interaction force)")
-            F_a = (observer.F_ext_W_output, None)   # (6.14): F_a = R_WB F_int_B, the whole estimate
+            F_a = (w.port(observer, "F_ext_W"), None)   # (6.14): F_a = R_WB F_int_B, the whole estimate
         limit = _admittance_limit(config.admittance_limit, params)
         if limit is not None and limit.needs_attitude and observer is None:
             raise ValueError("admittance_limit: !RotorBoxLimit needs an observer (it reads tau_ext_B)")
@@ -370,13 +381,13 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
         orientation = w.add("orientation_admittance", OrientationAdmittance(config.orientation_admittance,
                                                                             tilt_limit=tilt))
         w.connect(attitude, orientation.attitude_reference_input)
-        w.connect(observer.tau_ext_B_output, orientation.tau_a_input)
+        w.connect(w.port(observer, "tau_ext_B"), orientation.tau_a_input)
         w.signals["attitude_deviation"] = orientation.deviation_output
-        w.signals["torque_input"] = orientation.tau_a_limited_output if tilt is not None else observer.tau_ext_B_output
+        w.signals["torque_input"] = orientation.tau_a_limited_output if tilt is not None else w.port(observer, "tau_ext_B")
         attitude = orientation.admittance_attitude_reference_output
     if admittance is not None and admittance.limit is not None and admittance.limit.needs_attitude:
         w.connect(attitude, admittance.attitude_reference_input)   # the attitude the controller follows
-        w.connect(observer.tau_ext_B_output, admittance.tau_a_input)
+        w.connect(w.port(observer, "tau_ext_B"), admittance.tau_a_input)
     w.signals["position_reference"] = position
     w.signals["attitude_reference"] = attitude
     return position, attitude
@@ -394,21 +405,21 @@ def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, split
         if c.compensate and observer is None:
             raise ValueError("controller: !NearHover {compensate: true} needs an observer")
         controller = w.add("controller", NearHoverController(params, c.gains, compensate=c.compensate))
-        wrench_ext = observer.wrench_ext_H_output if observer is not None else w.zeros("no_wrench_ext", 6)
+        wrench_ext = w.port(observer, "wrench_ext_H") if observer is not None else w.zeros("no_wrench_ext", 6)
         w.connect(x_meas, controller.x_measured_input)
         w.connect(wrench_ext, controller.wrench_ext_H_input)
-        w.signals["attitude_desired"] = controller.GetOutputPort("attitude_desired")
+        w.signals["attitude_desired"] = w.port(controller, "attitude_desired")
     elif isinstance(c, cfg.Geometric):
         controller = w.add("controller", GeometricController(params, c.gains))
         if splitter is not None:
-            wrench_dis = splitter.wrench_dis_B_output
+            wrench_dis = w.port(splitter, "wrench_dis_B")
         elif observer is not None:
-            wrench_dis = observer.wrench_ext_B_output
+            wrench_dis = w.port(observer, "wrench_ext_B")
         else:
             wrench_dis = w.zeros("no_wrench_dis", 6)
         w.connect(x_meas, controller.x_measured_input)
         w.connect(wrench_dis, controller.wrench_dis_input)
-        w.signals["rpy_d"] = controller.rpy_d_output
+        w.signals["rpy_d"] = w.port(controller, "rpy_d")
     elif isinstance(c, cfg.Astc):
         controller = _add_astc(w, config, c, params, vehicle, x_meas, observer, allocation, random_seed)
     elif isinstance(c, cfg.FeedbackLinearization):
@@ -424,12 +435,12 @@ def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, split
             astc_params = dataclasses.replace(c.params, super_twisting=st)
         controller = w.add("controller", FullyActuatedAstcController(params, astc_params))
         w.connect(x_meas, controller.x_measured_input)
-        w.signals.update(sigma=controller.sigma_output, alpha=controller.alpha_output)
+        w.signals.update(sigma=w.port(controller, "sigma"), alpha=w.port(controller, "alpha"))
     w.connect(position_reference, controller.position_reference_input)
     w.connect(attitude_reference, controller.attitude_reference_input)
-    w.connect(controller.wrench_cmd_output, allocation.wrench_cmd_input)
+    w.connect(w.port(controller, "wrench_cmd"), allocation.wrench_cmd_input)
     w.connect(allocation.rotor_command_output, vehicle.rotor_command_input)
-    w.signals["wrench_cmd"] = controller.wrench_cmd_output
+    w.signals["wrench_cmd"] = w.port(controller, "wrench_cmd")
 
 
 def _model_params(params: MultirotorParams, c: cfg.Astc) -> MultirotorParams:
@@ -460,7 +471,7 @@ def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer
         model = w.add("model_acceleration", ModelAcceleration(params.mass_kg, params.gravity_mps2))
         w.connect(w.signals.get("x_measured", x_meas), model.x_input)
         w.connect(allocation.produced_wrench_output, model.produced_wrench_input)
-        w.connect(observer.F_ext_W_output, model.F_ext_W_input)
+        w.connect(w.port(observer, "F_ext_W"), model.F_ext_W_input)
         w.connect(model.pddot_output, controller.pddot_input)
     elif c.acceleration == "accelerometer":
         select_a_W = w.add("select_a_W", MatrixGain(np.hstack([np.zeros((3, 3)), np.eye(3)])))
@@ -475,7 +486,7 @@ def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer
         w.connect(pddot, controller.pddot_input)
     else:
         raise ValueError(f"controller.acceleration = {c.acceleration!r}: must be 'accelerometer' or 'observer'")
-    w.signals.update(sigma=controller.sigma_output, alpha=controller.alpha_output, u_ff=controller.u_ff_output)
+    w.signals.update(sigma=w.port(controller, "sigma"), alpha=w.port(controller, "alpha"), u_ff=w.port(controller, "u_ff"))
     return controller
 
 

@@ -1,0 +1,67 @@
+"""The published state read in C++: every Selector output equals the system's own block port, and is
+recomputed only when the state changes (not at each new time, as a Demultiplexer's outputs would be)."""
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+
+from drake_hri.control.astc import FullyActuatedAstcController
+from drake_hri.observers import MomentumObserver
+from drake_hri.params import MultirotorParams
+from drake_hri.systems_util import published_selector
+
+
+class _Counter(LeafSystem):
+    """Copies its input; counts how often its output is computed (prerequisite: the input only)."""
+
+    def __init__(self, size):
+        super().__init__()
+        self.calls = 0
+        self.u = self.DeclareVectorInputPort("u", size)
+        self.DeclareVectorOutputPort("y", BasicVector(size), self._calc, prerequisites_of_calc={self.u.ticket()})
+
+    def _calc(self, context, output):
+        self.calls += 1
+        output.SetFromVector(self.u.Eval(context))
+
+
+def _systems():
+    hexarotor = MultirotorParams.thesis_table_5_2().with_tilts(0.3, 0.2)
+    return [MomentumObserver(MultirotorParams.thesis_table_3_1()), FullyActuatedAstcController(hexarotor)]
+
+
+def test_every_selector_output_is_its_block():
+    rng = np.random.default_rng(3)
+    for system in _systems():
+        builder = DiagramBuilder()
+        builder.AddNamedSystem("s", system)
+        ports = published_selector(builder, system)
+        assert set(ports) == set(system.published_blocks)
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        sub = system.GetMyContextFromRoot(context)
+        state = sub.get_mutable_discrete_state(0).get_mutable_value()
+        state[:] = rng.normal(size=state.size)
+        for name, port in ports.items():
+            block = system.GetOutputPort(name).Eval(sub)
+            np.testing.assert_array_equal(port.Eval(port.get_system().GetMyContextFromRoot(context)), block)
+            np.testing.assert_array_equal(block, state[system.published_blocks[name].start:
+                                                        system.published_blocks[name].stop])
+
+
+def test_a_selector_output_is_not_recomputed_when_only_time_moves():
+    system = _systems()[0]
+    builder = DiagramBuilder()
+    builder.AddNamedSystem("s", system)
+    port = published_selector(builder, system)["F_ext_W"]
+    counter = builder.AddSystem(_Counter(3))
+    builder.Connect(port, counter.u)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    sub = counter.GetMyContextFromRoot(context)
+    for t in (0.1, 0.2, 0.3):
+        context.SetTime(t)
+        counter.get_output_port().Eval(sub)
+    assert counter.calls == 1
+    system.GetMyContextFromRoot(context).get_mutable_discrete_state(0).get_mutable_value()[12] = 1.0
+    np.testing.assert_array_equal(counter.get_output_port().Eval(sub), [1.0, 0.0, 0.0])
+    assert counter.calls == 2
