@@ -161,3 +161,27 @@ def test_cli_run_and_list(tmp_path):
     assert (out / "replay.html").exists()
     bad = subprocess.run(cli + ["run", "no_such_scenario"], capture_output=True, text=True)
     assert bad.returncode == 2 and "unknown scenario" in bad.stderr
+
+
+def test_sigint_without_a_progress_bar_ends_the_run_and_keeps_it():
+    """With ``progress=False`` no monitor runs after each step; SIGINT installs the one that ends the run after
+    the current step, and what was simulated is kept (``partial``, ``interrupted``, logs up to the stop)."""
+    import os
+    import signal
+    import threading
+
+    from drake_hri.station import Simulate
+    scenario = scenarios.load("ch5_6dof_square")
+    diagram, handles = BuildScenario(scenario)
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        result = Simulate(scenario, diagram, handles, progress=False)
+    finally:
+        timer.cancel()
+    assert result.interrupted and result.partial
+    assert result.error == "interrupted by SIGINT"
+    assert 0.0 < result.simulated_s < scenario.duration_s
+    x = result.logs["hexarotor/x"]
+    assert 0.0 < x.t[-1] <= result.simulated_s and np.all(np.isfinite(x.values))
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handlers are restored

@@ -170,8 +170,10 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
             return EventStatus.ReachedTermination(diagram, f"interrupted by {signal.Signals(stop['signal']).name}")
         return EventStatus.DidNothing()
 
-    simulator.set_monitor(monitor)
-    previous = _install_signal_handlers(stop)
+    if bar is not None:
+        simulator.set_monitor(monitor)
+    # Without a bar the monitor (a Python call after every step) is installed only once a signal arrives.
+    previous = _install_signal_handlers(stop, lambda: simulator.set_monitor(monitor))
     error = ""
     t0, c0 = time.perf_counter(), time.process_time()
     try:
@@ -201,13 +203,15 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
                             interrupted=stop["signal"] is not None)
 
 
-def _install_signal_handlers(stop):
-    """SIGINT/SIGTERM set ``stop["signal"]`` (the monitor ends the run); a second one, if the run does not
-    reach its next step, raises KeyboardInterrupt (the run is abandoned)."""
+def _install_signal_handlers(stop, on_signal):
+    """SIGINT/SIGTERM set ``stop["signal"]`` and call ``on_signal()`` (which installs the monitor that ends the
+    run after the current step); a second one, if the run does not reach its next step, raises
+    KeyboardInterrupt (the run is abandoned)."""
     def handler(signum, frame):
         if stop["signal"] is not None:
             raise KeyboardInterrupt
         stop["signal"] = signum
+        on_signal()
     previous = {}
     try:
         for s in (signal.SIGINT, signal.SIGTERM):
