@@ -84,11 +84,48 @@ def test_singular_layout_is_refused_with_its_rank():
 
 
 def test_nan_command_is_an_error_naming_the_port():
+    """The saturation flags refuse a non-finite command (the C++ rotor_command passes it through: every
+    controller below refuses to publish one)."""
     system = RotorAllocation(MultirotorParams.thesis_table_5_2())
     context = system.CreateDefaultContext()
     system.wrench_cmd_input.FixValue(context, [np.nan, 0, 0, 0, 0, 0])
-    with pytest.raises(ValueError, match="wrench_cmd"):
-        system.rotor_command_output.Eval(context)
+    with pytest.raises(ValueError, match=r"RotorAllocation\(.*\)\.wrench_cmd: non-finite"):
+        system.saturation_output.Eval(context)
+
+
+def _controllers():
+    """(controller, its fixed inputs) of every controller of the library, at a hover sample."""
+    from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuatedAstcController
+    from drake_hri.control.feedback_linearization import FeedbackLinearizationController
+    from drake_hri.control.geometric import GeometricController
+    from drake_hri.control.near_hover import NearHoverController
+    quad, hexa = MultirotorParams.thesis_table_3_1(), MultirotorParams.thesis_table_5_2()
+    position = np.zeros(15)
+    position[2] = 1.0
+    attitude = np.zeros(15)
+    common = {"position_reference": position, "attitude_reference": attitude}
+    return [(GeometricController(quad), dict(common, wrench_dis_B=np.zeros(6))),
+            (NearHoverController(quad), dict(common, wrench_ext_H=np.zeros(6))),
+            (AdaptiveSuperTwistingController(quad), dict(common, pddot_measured_W=np.zeros(3))),
+            (FullyActuatedAstcController(hexa), common),
+            (FeedbackLinearizationController(hexa, period_s=1e-3), common)]
+
+
+@pytest.mark.parametrize("index", range(5), ids=["geometric", "near_hover", "astc", "astc_fully_actuated",
+                                                 "feedback_linearization"])
+def test_no_controller_publishes_a_non_finite_command(index):
+    """A position error of 1e308 m is finite, but the gains take the command past the largest double: the
+    update refuses it, naming the inputs, instead of handing inf or NaN to the allocation."""
+    controller, inputs = _controllers()[index]
+    context = controller.CreateDefaultContext()
+    x = np.zeros(12)
+    x[0] = 1e308
+    x_port = "x" if controller.HasInputPort("x") else "x_measured"
+    controller.GetInputPort(x_port).FixValue(context, x)
+    for name, value in inputs.items():
+        controller.GetInputPort(name).FixValue(context, value)
+    with pytest.raises(ValueError, match=r"the command computed .*is non-finite, from the finite inputs"):
+        controller.EvalUniquePeriodicDiscreteUpdate(context)
 
 
 def test_more_rotors_than_rank_uses_the_least_norm_solution():
@@ -120,7 +157,3 @@ def test_each_output_alone_is_the_clipped_least_norm_allocation():
         context = system.CreateDefaultContext()
         system.wrench_cmd_input.FixValue(context, request)
         np.testing.assert_allclose(port.Eval(context), expected, rtol=1e-12, atol=1e-9)
-        bad = system.CreateDefaultContext()
-        system.wrench_cmd_input.FixValue(bad, [0, 0, np.inf, 0, 0, 0])
-        with pytest.raises(ValueError, match="wrench_cmd"):
-            port.Eval(bad)

@@ -21,10 +21,16 @@ Inputs and outputs (body frame B, about the centre of mass):
   be fed this, never the request, or saturation appears as a fake external wrench.
 * ``saturation`` (n): +1 where a rotor was clipped at u_max, -1 at u_min, 0 otherwise.
 
-At its limits: per-rotor clipping (no re-allocation), reported on ``saturation``; a non-finite command
-raises a ValueError naming the port. A layout whose allocation is neither full rank 6 nor rank 4 with
-parallel axes is refused at construction with its rank. All outputs have direct feedthrough; each is
-computed from the command by one compiled kernel, once per new command.
+At its limits: per-rotor clipping (no re-allocation), reported on ``saturation``. A layout whose
+allocation is neither full rank 6 nor rank 4 with parallel axes is refused at construction with its rank.
+
+The allocation is linear with clipping, so it is Drake's C++ primitives (no Python runs when the plant
+reads the command at each integrator stage): a ``MatrixGain`` A^+, a ``Saturation`` to the rotor bounds and
+a ``MatrixGain`` Jbar; only the ``saturation`` flags (read by the logs) are a Python system, which also
+refuses a non-finite command with a ValueError naming the port. Every controller of this library refuses
+to publish a non-finite command (``systems_util.non_finite_error``), so none reaches the rotors; a
+command from elsewhere is passed through as it is. All outputs have direct feedthrough and depend on the
+command only.
 """
 
 from __future__ import annotations
@@ -32,45 +38,46 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import MatrixGain, Saturation
 
 from drake_hri.geometry import allocation_matrix, allocation_properties
 from drake_hri.params import MultirotorParams
 from drake_hri.systems_util import kernel
 
 
-#: The blocks of :func:`_allocate`'s output.
-ROTOR_COMMAND, PRODUCED_WRENCH, SATURATION = 0, 1, 2
-
-
 @kernel
-def _allocate(w, A_pinv, J, u_min, u_max, block, out):
-    """Writes one block of the allocation of w into ``out``: ``ROTOR_COMMAND`` u = clip(A^+ w) (n),
-    ``PRODUCED_WRENCH`` Jbar u (6) or ``SATURATION`` (n); False (writing nothing) for a non-finite w."""
+def _saturation_flags(raw, u_min, u_max, out):
+    """``out`` = +1 where raw > u_max, -1 where raw < u_min, else 0; False (writing nothing) for a
+    non-finite raw."""
     total = 0.0
-    for j in range(w.shape[0]):
-        total += w[j]
+    for i in range(raw.shape[0]):
+        total += raw[i]
     if not math.isfinite(total):
         return False
-    if block == PRODUCED_WRENCH:
-        for k in range(6):
-            out[k] = 0.0
-    for i in range(A_pinv.shape[0]):
-        raw = 0.0
-        for j in range(w.shape[0]):
-            raw += A_pinv[i, j] * w[j]
-        if block == ROTOR_COMMAND:
-            out[i] = min(max(raw, u_min[i]), u_max[i])
-        elif block == SATURATION:
-            out[i] = (1.0 if raw > u_max[i] else 0.0) - (1.0 if raw < u_min[i] else 0.0)
-        else:
-            u = min(max(raw, u_min[i]), u_max[i])
-            for k in range(6):
-                out[k] += J[k, i] * u
+    for i in range(raw.shape[0]):
+        out[i] = (1.0 if raw[i] > u_max[i] else 0.0) - (1.0 if raw[i] < u_min[i] else 0.0)
     return True
 
 
-class RotorAllocation(LeafSystem):
+class _SaturationFlags(LeafSystem):
+    """``saturation`` (n) of the unclipped command ``raw`` (n) = A^+ w (see the module docstring)."""
+
+    def __init__(self, u_min, u_max, name: str):
+        super().__init__()
+        self._u_min, self._u_max, self._name = u_min, u_max, name
+        n = len(u_min)
+        self.raw_input = self.DeclareVectorInputPort("raw", n)
+        self.DeclareVectorOutputPort("saturation", BasicVector(n), self._calc,
+                                     prerequisites_of_calc={self.raw_input.ticket()})
+
+    def _calc(self, context, output):
+        if not _saturation_flags(self.raw_input.Eval(context), self._u_min, self._u_max, output.get_mutable_value()):
+            raise ValueError(f"RotorAllocation({self._name}).wrench_cmd: non-finite entry (A^+ w = "
+                             f"{self.raw_input.Eval(context)})")
+
+
+class RotorAllocation(Diagram):
     """Maps a body-wrench command to clipped rotor commands (see the module docstring for the ports).
 
     Args:
@@ -82,7 +89,6 @@ class RotorAllocation(LeafSystem):
         self._params = params
         J = allocation_matrix(params)
         props = allocation_properties(params)
-        n = params.num_rotors
         if props.rank == 6:
             rows = slice(0, 6)
         elif props.rank == 4 and np.allclose(J[:2], 0.0, atol=1e-12 * np.abs(J).max()):
@@ -92,31 +98,28 @@ class RotorAllocation(LeafSystem):
                 f"{params.name}: allocation matrix Jbar has rank {props.rank}; RotorAllocation needs "
                 "rank 6 (fully actuated) or rank 4 with all rotor axes parallel to z_B")
         A = J[rows]
-        self._J = np.ascontiguousarray(J)
-        self._A_pinv = np.ascontiguousarray(np.linalg.pinv(A))
-        self._u_min = np.asarray(params.u_min, dtype=float)
-        self._u_max = np.asarray(params.u_max, dtype=float)
+        self._A_pinv = np.linalg.pinv(A)
         self.wrench_size = A.shape[0]
         self.fully_actuated = props.rank == 6
-        self.wrench_cmd_input = self.DeclareVectorInputPort("wrench_cmd", self.wrench_size)
-        # Outputs depend on the command only (not on time or state): with a discrete controller upstream
-        # each is computed once per controller update, not at every integrator stage.
-        depends = {self.wrench_cmd_input.ticket()}
-
-        def output(name, size, block):
-            return self.DeclareVectorOutputPort(
-                name, size, lambda context, out: self._calc(context, block, out.get_mutable_value()),
-                prerequisites_of_calc=depends)
-
-        self.rotor_command_output = output("rotor_command", n, ROTOR_COMMAND)
-        self.produced_wrench_output = output("produced_wrench_B", 6, PRODUCED_WRENCH)
-        self.saturation_output = output("saturation", n, SATURATION)
+        u_min, u_max = np.asarray(params.u_min, dtype=float), np.asarray(params.u_max, dtype=float)
+        builder = DiagramBuilder()
+        unclipped = builder.AddNamedSystem("unclipped", MatrixGain(self._A_pinv))
+        clip = builder.AddNamedSystem("clip", Saturation(u_min, u_max))
+        produced = builder.AddNamedSystem("produced", MatrixGain(J))
+        flags = builder.AddNamedSystem("flags", _SaturationFlags(u_min, u_max, params.name))
+        builder.Connect(unclipped.get_output_port(), clip.get_input_port())
+        builder.Connect(clip.get_output_port(), produced.get_input_port())
+        builder.Connect(unclipped.get_output_port(), flags.raw_input)
+        builder.ExportInput(unclipped.get_input_port(), "wrench_cmd")
+        builder.ExportOutput(clip.get_output_port(), "rotor_command")
+        builder.ExportOutput(produced.get_output_port(), "produced_wrench_B")
+        builder.ExportOutput(flags.get_output_port(), "saturation")
+        builder.BuildInto(self)
+        self.wrench_cmd_input = self.GetInputPort("wrench_cmd")
+        self.rotor_command_output = self.GetOutputPort("rotor_command")
+        self.produced_wrench_output = self.GetOutputPort("produced_wrench_B")
+        self.saturation_output = self.GetOutputPort("saturation")
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """A^+ w before clipping (for analysis and tests)."""
         return self._A_pinv @ np.asarray(wrench_cmd, dtype=float)
-
-    def _calc(self, context, block, out):
-        w = self.wrench_cmd_input.Eval(context)
-        if not _allocate(w, self._A_pinv, self._J, self._u_min, self._u_max, block, out):
-            raise ValueError(f"RotorAllocation({self._params.name}).wrench_cmd = {w}: non-finite entry")

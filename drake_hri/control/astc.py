@@ -35,7 +35,7 @@ from drake_hri.control.super_twisting import (SuperTwistingLaw, SuperTwistingPar
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import PITCH_SINGULARITY_MARGIN
-from drake_hri.systems_util import declare_published_state, kernel, lu_solve
+from drake_hri.systems_util import declare_published_state, kernel, lu_solve, non_finite_error
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDDOT_D, YAWDOT_D
 from drake_hri.validation import finite_tuple, rigid_body_model
 
@@ -140,8 +140,9 @@ _STATE_SIZE = 25
 
 @kernel
 def _astc_step(x, pddot, ref, att, s, model, gains, law, work, out):
-    """One sample of the controller (class docstring) into ``out`` (the state layout); returns a status.
-    ``work`` is a (4, 10) scratch: b, a, sigma, nu, the two right-hand sides, the jerk."""
+    """One sample of the controller (class docstring) into ``out`` (the state layout); returns a status
+    (``_NON_FINITE`` for a non-finite input or command). ``work`` is a (4, 10) scratch: b, a, sigma, nu, the
+    two right-hand sides, the jerk."""
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -171,7 +172,7 @@ def _astc_step(x, pddot, ref, att, s, model, gains, law, work, out):
     for i in range(3):
         out[1 + i] = rhs[1 + i, 0] + rhs[1 + i, 1]
     out[_ZETA] = zeta + T_e * u0
-    return _OK
+    return _OK if math.isfinite(out[0] + out[1] + out[2] + out[3]) else _NON_FINITE
 
 
 def _raise_for(status, rpy, rho):
@@ -409,8 +410,8 @@ class AdaptiveSuperTwistingController(LeafSystem):
         status = _astc_step(x, pddot, ref, att, s, self.regular_form.model, self._gains, self.law.coefficients,
                             self._work, discrete_state.get_mutable_value(self._state_index))
         if status == _NON_FINITE:
-            raise ValueError(f"AdaptiveSuperTwistingController: non-finite input x_measured = {x}, "
-                             f"pddot_measured_W = {pddot}, position_reference = {ref}, attitude_reference = {att}")
+            raise non_finite_error("AdaptiveSuperTwistingController", context.get_time(), x_measured=x,
+                                   pddot_measured_W=pddot, position_reference=ref, attitude_reference=att)
         _raise_for(status, x[3:6], s[_RHO])
 
 

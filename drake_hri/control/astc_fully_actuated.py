@@ -22,7 +22,7 @@ from drake_hri.geometry import allocation_properties
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, rotation_zyx_into
-from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.systems_util import declare_published_state, kernel, non_finite_error
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE
 from drake_hri.validation import all_positive, finite_tuple, rigid_body_model
 
@@ -79,8 +79,8 @@ def _sliding(x, ref, att, model, gains, work):
 
 @kernel
 def _fa_step(x, ref, att, s, model, gains, law, work, out):
-    """One sample of the controller into ``out`` (the state layout); False (writing nothing) when an input
-    has a non-finite entry."""
+    """One sample of the controller into ``out`` (the state layout); False when an input has a non-finite
+    entry (writing nothing) or the wrench command came out non-finite."""
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -101,9 +101,11 @@ def _fa_step(x, ref, att, s, model, gains, law, work, out):
         sm_t = I[3 * i] * w[3] + I[3 * i + 1] * w[4] + I[3 * i + 2] * w[5]
         out[24 + i], out[27 + i], out[30 + i], out[33 + i] = ff_f, ff_t, sm_f, sm_t
         out[i], out[3 + i] = ff_f + sm_f, ff_t + sm_t
+    total = 0.0
     for i in range(6):
         out[18 + i] = sigma[i]
-    return True
+        total += out[i]
+    return math.isfinite(total)
 
 
 class FullyActuatedRegularForm:
@@ -337,5 +339,5 @@ class FullyActuatedAstcController(LeafSystem):
         if not _fa_step(x, ref, att, context.get_discrete_state(self._state_index).value(),
                         self.regular_form.model, self._gains, self.law.coefficients, self._work,
                         discrete_state.get_mutable_value(self._state_index)):
-            raise ValueError(f"FullyActuatedAstcController: non-finite input x_measured = {x}, "
-                             f"position_reference = {ref}, attitude_reference = {att}")
+            raise non_finite_error("FullyActuatedAstcController", context.get_time(), x_measured=x,
+                                   position_reference=ref, attitude_reference=att)

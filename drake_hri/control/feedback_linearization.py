@@ -28,7 +28,7 @@ from drake_hri.design import check_invertible
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import rotation_zyx_into
-from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.systems_util import declare_published_state, kernel, non_finite_error
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE
 
 #: Layout of the ``tracking_error`` output.
@@ -92,8 +92,9 @@ _PARAMS_SIZE = 29
 
 @kernel
 def _law(x, pos, att, integral, k, work, out):
-    """(5.18)-(5.23): writes [wrench_B (6), tracking_error (12)] into out[0:18]; False (writing nothing) when
-    an input has a non-finite entry. ``work`` is a (3, 8) scratch: R, R_d, v_p, v_R."""
+    """(5.18)-(5.23): writes [wrench_B (6), tracking_error (12)] into out[0:18]; False when an input has a
+    non-finite entry (writing nothing) or the wrench came out non-finite. ``work`` is a (3, 8) scratch: R,
+    R_d, v_p, v_R."""
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -136,7 +137,7 @@ def _law(x, pos, att, integral, k, work, out):
     for i in range(3):
         out[i] = (m * R[0, i]) * v_p[0] + (m * R[1, i]) * v_p[1] + (m * R[2, i]) * v_p[2]      # m R^T (v_p + g e3)
         out[3 + i] = I[3 * i] * v_R[0] + I[3 * i + 1] * v_R[1] + I[3 * i + 2] * v_R[2] + gyro[i]  # I v_R + w x I w
-    return True
+    return math.isfinite(out[0] + out[1] + out[2] + out[3] + out[4] + out[5])
 
 
 class FeedbackLinearizationController(LeafSystem):
@@ -221,8 +222,8 @@ class FeedbackLinearizationController(LeafSystem):
         if not _law(np.asarray(x, dtype=float), np.asarray(position_reference, dtype=float),
                     np.asarray(attitude_reference, dtype=float), np.asarray(integral, dtype=float), self._k,
                     self._work, out):
-            raise ValueError(f"FeedbackLinearizationController: non-finite input x = {x}, position_reference = "
-                             f"{position_reference}, attitude_reference = {attitude_reference}")
+            raise non_finite_error("FeedbackLinearizationController", None, x=x,
+                                   position_reference=position_reference, attitude_reference=attitude_reference)
         return out
 
     def _evaluate_ports(self, context, integral, out):

@@ -33,7 +33,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
-from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.systems_util import declare_published_state, kernel, non_finite_error
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDDOT_D, YAWDOT_D
 from drake_hri.validation import positive
 
@@ -164,7 +164,7 @@ def _force_axis(i, x, ref, s, k, started, dis_W_i, out):
 @kernel
 def _step(x, ref, att, dis, s, k, out):
     """One period of (3.22)-(3.27): writes the next state (the layout above) into ``out``; returns False
-    (and writes nothing) when x, ref or dis has a non-finite entry."""
+    when x, ref or dis has a non-finite entry (writing nothing) or the wrench command came out non-finite."""
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -226,7 +226,7 @@ def _step(x, ref, att, dis, s, k, out):
     out[5] = math.atan2(-b1[2], math.hypot(b1[0], b1[1]))
     out[6] = math.atan2(b1[1], b1[0])
     out[_STARTED] = 1.0
-    return True
+    return math.isfinite(out[0] + out[1] + out[2] + out[3])
 
 
 class GeometricController(LeafSystem):
@@ -306,5 +306,5 @@ class GeometricController(LeafSystem):
         if not _step(x, ref, self.attitude_reference_input.Eval(context), dis,
                      context.get_discrete_state(self._state).value(), self._k,
                      discrete_state.get_mutable_value(self._state)):
-            raise ValueError(f"GeometricController: non-finite input x_measured = {x}, reference = {ref}, "
-                             f"wrench_dis_B = {dis}")
+            raise non_finite_error("GeometricController", context.get_time(), x_measured=x, position_reference=ref,
+                                   attitude_reference=self.attitude_reference_input.Eval(context), wrench_dis_B=dis)

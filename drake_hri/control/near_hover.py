@@ -40,7 +40,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import RPY, STATE_SIZE
 from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, euler_rate_matrix
-from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.systems_util import declare_published_state, kernel, non_finite_error
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDOT_D
 
 #: Largest commanded roll / pitch [rad] (keeps (2.26) and T(Theta) away from their singularities).
@@ -106,7 +106,7 @@ def _clip(value, low, high):
 @kernel
 def _control(x, ref, att, wrench, k, out):
     """The control law into out[0:7] (``NearHoverController.control``); returns 0, 1 for a non-finite x,
-    2 for an attitude at the Euler singularity of T(Theta) (2.9)."""
+    2 for an attitude at the Euler singularity of T(Theta) (2.9), 3 for a non-finite command."""
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -152,7 +152,7 @@ def _control(x, ref, att, wrench, k, out):
     for i in range(3):
         out[1 + i] = tau[i] - wrench[3 + i] if compensate else tau[i]                              # (2.31), (2.32)
     out[4], out[5], out[6] = phi_d, theta_d, psi_d
-    return 0
+    return 0 if math.isfinite(out[0] + out[1] + out[2] + out[3]) else 3
 
 
 class NearHoverController(LeafSystem):
@@ -228,6 +228,10 @@ class NearHoverController(LeafSystem):
             raise ValueError(f"NearHoverController({self._name}).x_measured = {x}: non-finite entry")
         if status == 2:
             euler_rate_matrix(x[RPY])  # raises the singularity's ValueError
+        if status == 3:
+            raise non_finite_error(f"NearHoverController({self._name})", None, x_measured=x,
+                                   position_reference=position_reference, attitude_reference=attitude_reference,
+                                   wrench_ext_H=wrench_ext_H)
 
     def _update(self, context, discrete_state):
         self._control_into(self.x_measured_input.Eval(context), self.position_reference_input.Eval(context),
