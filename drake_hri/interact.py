@@ -370,7 +370,7 @@ def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = 
     builder.Connect(mux.get_output_port(), loop.multirotor.external_force_inputs[-1])
     builder.Connect(hand.spatial_forces_output, ring.contact_forces_input)
     builder.Connect(hand.buttons_override_output, ring.buttons_override_input)
-    builder.Connect(hand.wrench_true_output, loop.logs["human_true"].sink.get_input_port())
+    builder.Connect(hand.wrench_true_output, loop.logs["human_true"].input_port)
     applied = add("applied_truth", Adder(2, 6))
     builder.Connect(hand.wrench_true_output, applied.get_input_port(0))
     builder.Connect(wind.wrench_true_output, applied.get_input_port(1))
@@ -590,13 +590,7 @@ class InteractiveSession:
 
     def logs(self):
         """Every logged signal so far: name -> :class:`~drake_hri.analysis.TimeSeries`."""
-        from drake_hri.analysis import TimeSeries
-        out = {}
-        for name, spec in self.loop.logs.items():
-            log = spec.sink.FindLog(self.context)
-            out[name] = TimeSeries(t=log.sample_times().copy(), values=log.data().T.copy(), labels=spec.labels,
-                                   unit=spec.unit)
-        return out
+        return {name: spec.read(self.context) for name, spec in self.loop.logs.items()}
 
 
 def _vehicle_twist(config) -> bool:

@@ -23,7 +23,8 @@ import typing
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, MatrixGain
+from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, MatrixGain,
+                                        Multiplexer)
 
 from drake_hri.admittance import Admittance, InteractionLowPass, OrientationAdmittance, TiltLimit
 from drake_hri.control.allocation import RotorAllocation
@@ -54,11 +55,22 @@ ATTITUDE_REFERENCE_LABELS = tuple(f"{d}{a}" for d in ("", "rate_", "acc_", "w_",
 
 @dataclasses.dataclass
 class LogSpec:
-    """A logged port: its sink, column labels and unit."""
+    """A logged signal: the sink that samples it, its column labels and unit; in the station's logs the
+    sink samples every signal of the loop logged at the same period side by side (one ``Multiplexer``, one
+    ``VectorLogSink``, one publish event), this signal being its rows ``columns``, fed by ``input_port``."""
 
     sink: typing.Any
     labels: typing.Tuple[str, ...]
     unit: str
+    columns: slice = dataclasses.field(default_factory=lambda: slice(None))
+    input_port: typing.Any = None
+
+    def read(self, context):
+        """The samples logged so far in ``context``, as a :class:`~drake_hri.analysis.TimeSeries`."""
+        from drake_hri.analysis import TimeSeries
+        log = self.sink.FindLog(context)
+        return TimeSeries(t=log.sample_times().copy(), values=log.data()[self.columns].T.copy(), labels=self.labels,
+                          unit=self.unit)
 
 
 @dataclasses.dataclass
@@ -526,13 +538,21 @@ def _add_logs(w: _Wiring, params, log_period_s: float, log_periods_s: dict, fast
         if unknown:
             raise ValueError(f"{field}: no signal {sorted(unknown)} in this loop; its signals: "
                              f"{', '.join(sorted(w.signals))}")
+    by_period: typing.Dict[float, list] = {}
+    for signal in w.signals:
+        by_period.setdefault(log_periods_s.get(signal, log_period_s), []).append((signal, signal))
+    for signal in fast_logs:
+        by_period.setdefault(fast_log_period_s, []).append((f"{signal}_fast", signal))
     logs = {}
-    sinks = [(signal, signal, log_periods_s.get(signal, log_period_s)) for signal in w.signals]
-    sinks += [(f"{signal}_fast", signal, fast_log_period_s) for signal in fast_logs]
-    for log_name, signal, period in sinks:
-        port = w.signals[signal]
-        sink = LogVectorOutput(port, w.builder, period)
-        sink.set_name(f"{w.name}/log/{log_name}")
-        logs[log_name] = LogSpec(sink=sink, labels=_labels(signal, port.size(), params),
-                                 unit=_UNITS.get(signal, "-"))
+    for period, members in by_period.items():
+        ports = [w.signals[signal] for _, signal in members]
+        mux = w.builder.AddNamedSystem(f"{w.name}/log/every_{period:g}_s", Multiplexer([p.size() for p in ports]))
+        sink = LogVectorOutput(mux.get_output_port(), w.builder, period)
+        sink.set_name(f"{w.name}/log/every_{period:g}_s/sink")
+        start = 0
+        for k, ((log_name, signal), port) in enumerate(zip(members, ports)):
+            w.connect(port, mux.get_input_port(k))
+            logs[log_name] = LogSpec(sink=sink, labels=_labels(signal, port.size(), params), unit=_UNITS.get(signal, "-"),
+                                     columns=slice(start, start + port.size()), input_port=mux.get_input_port(k))
+            start += port.size()
     return logs

@@ -193,9 +193,7 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
     logs = {}
     for name, loop in handles.loops.items():
         for signal_name, spec in loop.logs.items():
-            log = spec.sink.FindLog(context)
-            logs[f"{name}/{signal_name}"] = TimeSeries(t=log.sample_times().copy(), values=log.data().T.copy(),
-                                                       labels=spec.labels, unit=spec.unit)
+            logs[f"{name}/{signal_name}"] = spec.read(context)
     if stop["signal"] is not None and not error:
         error = f"interrupted by {signal.Signals(stop['signal']).name}"
     return SimulationResult(logs=logs, simulated_s=simulated, wall_time_s=wall, cpu_time_s=cpu,
