@@ -1,5 +1,20 @@
-"""Shared test set-up: headless matplotlib, no figure outlives the test that made it, and one run of each
-catalogue scenario per session (the chapter tests and the golden comparison read the same run)."""
+"""Shared test set-up: headless matplotlib, no figure outlives the test that made it, one run of each
+catalogue scenario per session (the chapter tests and the golden comparison read the same run), and what
+running on several pytest-xdist workers (``-n 2 --dist loadgroup``) needs:
+
+- every test that reads a catalogue run, and every other test of its module, is in the ``xdist_group`` of
+  its scenario family (the catalogue file, e.g. ``ch5``), so each scenario is still simulated once per
+  session: ``test_golden.py`` by its scenario parameter, ``test_ch5_*.py`` by its module's name;
+- the tests of a module with a module-scoped fixture of its own (a browser, a Dask cluster, a wheel, a
+  Meshcat server) are one group, so the fixture is made once, not once per worker;
+- a test marked ``serial`` (it times itself against the wall clock or needs every core) runs with no other
+  test running: every test holds a machine lock shared, a serial test holds it exclusively (below).
+"""
+
+import contextlib
+import fcntl
+import pathlib
+import re
 
 import matplotlib
 
@@ -9,6 +24,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
 _RUNS = {}
+#: The chapter test files whose tests read catalogue runs: module name -> scenario family (catalogue file).
+_FAMILY_MODULE = re.compile(r"test_(ch\d|composed)_")
 
 
 @pytest.fixture(autouse=True)
@@ -27,3 +44,82 @@ def catalogue_run():
             _RUNS[name] = scenarios.run(name, progress=False)
         return _RUNS[name]
     return get
+
+
+# --------------------------------------------------------------------------------------------------
+# xdist groups
+# --------------------------------------------------------------------------------------------------
+def _group(item, families) -> str | None:
+    """The ``xdist_group`` of ``item``: its scenario family, else its module when the module has a
+    module-scoped fixture the test uses, else none (the test goes to whichever worker is free)."""
+    module = item.module.__name__
+    if module == "test_golden":
+        return families[item.callspec.params["name"]]
+    match = _FAMILY_MODULE.match(module)
+    if match:
+        return match.group(1)
+    module_file = item.nodeid.split("::")[0]
+    for defs in item._fixtureinfo.name2fixturedefs.values():
+        if defs and defs[-1].scope != "function" and defs[-1].baseid == module_file:
+            return module
+    return None
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    from drake_hri import scenarios
+    families = {name: entry.path.stem for name, entry in scenarios.catalog().items()}
+    for item in items:
+        group = _group(item, families)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
+
+
+# --------------------------------------------------------------------------------------------------
+# The machine lock: serial tests alone, the others side by side
+# --------------------------------------------------------------------------------------------------
+class _MachineLock:
+    """A reader-writer lock across the xdist workers (``flock`` on two files in the run's shared temporary
+    folder) with writer preference: a serial test takes the gate exclusively, then the lock; an ordinary
+    test passes the gate (shared, briefly), then holds the lock shared. A serial test waiting at the lock
+    holds the gate, so no new test starts beside it until it has run."""
+
+    def __init__(self, folder: pathlib.Path):
+        self._gate = open(folder / "machine_lock.gate", "a")
+        self._lock = open(folder / "machine_lock", "a")
+
+    @contextlib.contextmanager
+    def held(self, exclusive: bool):
+        if exclusive:
+            fcntl.flock(self._gate, fcntl.LOCK_EX)
+            fcntl.flock(self._lock, fcntl.LOCK_EX)
+        else:
+            fcntl.flock(self._gate, fcntl.LOCK_SH)
+            fcntl.flock(self._lock, fcntl.LOCK_SH)
+            fcntl.flock(self._gate, fcntl.LOCK_UN)
+        try:
+            yield
+        finally:
+            fcntl.flock(self._lock, fcntl.LOCK_UN)
+            if exclusive:
+                fcntl.flock(self._gate, fcntl.LOCK_UN)
+
+
+def pytest_configure(config):
+    # On an xdist worker basetemp is <the controller's basetemp>/<worker id>: the parent is the run's own
+    # folder, shared by its workers. Without xdist there is no one to share the machine with.
+    if hasattr(config, "workerinput"):
+        config._drake_hri_machine_lock = _MachineLock(pathlib.Path(config.option.basetemp).parent)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """Holds the machine lock over the whole test: setup (module fixtures that simulate included),
+    call and teardown."""
+    lock = getattr(item.config, "_drake_hri_machine_lock", None)
+    if lock is None:
+        return (yield)
+    with lock.held(exclusive=item.get_closest_marker("serial") is not None):
+        return (yield)

@@ -179,6 +179,7 @@ def test_bad_arguments_name_the_field(meshcat):
         InteractiveSession(meshcat=meshcat, realtime_rate=-1.0)
 
 
+@pytest.mark.serial   # the wall clock is the measurement: no other test may take a core meanwhile
 @pytest.mark.parametrize("vehicle", ["quadrotor", "hexarotor"])
 def test_pacing_holds_real_time(meshcat, vehicle):
     """Simulated / wall time within 2 % of 1 at real-time pacing, over 6 s from the pacing origin.
@@ -216,6 +217,7 @@ def test_run_lands_on_its_end_time(meshcat):
         s.run(1.0, report_every_s=0.0)
 
 
+@pytest.mark.serial   # back at 1x it must keep up with the wall clock
 def test_falling_behind_is_said_on_screen_and_in_the_terminal(meshcat):
     """Asked for 1000x real time (no machine flies this loop that fast), ``run`` says it is behind, in the
     terminal and as a control-panel entry; back at 1x it takes the entry away."""
