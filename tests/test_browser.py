@@ -16,6 +16,7 @@ import pathlib
 import shutil
 import tempfile
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -67,9 +68,16 @@ def _drawn_fraction(png: bytes) -> float:
     return float(np.mean(np.any(np.abs(pixels - background) > 8, axis=2)))
 
 
-def _canvas_drawn(canvas, path: pathlib.Path) -> float:
-    canvas.wait_for(state="visible", timeout=60_000)
-    return _drawn_fraction(canvas.screenshot(path=str(path)))
+def _canvas_drawn(canvas, path: pathlib.Path, timeout_s: float = 60.0) -> float:
+    """The drawn fraction of ``canvas`` once it is drawn (screenshots every 0.25 s until it is, or until
+    ``timeout_s``: the last one's fraction, saved to ``path``)."""
+    canvas.wait_for(state="visible", timeout=timeout_s * 1000)
+    deadline = time.monotonic() + timeout_s
+    while True:
+        drawn = _drawn_fraction(canvas.screenshot(path=str(path)))
+        if drawn > MIN_DRAWN_FRACTION or time.monotonic() > deadline:
+            return drawn
+        canvas.page.wait_for_timeout(250)
 
 
 def _keep(path: pathlib.Path, name: str) -> None:
@@ -82,7 +90,6 @@ def test_hover_replay_renders(browser, tmp_path):
     from drake_hri import scenarios
     scenarios.run("hover", tmp_path, overrides_yaml="{duration_s: 2.0}", progress=False)
     page, errors = _open(browser, (tmp_path / "replay.html").as_uri())
-    page.wait_for_timeout(2000)
     drawn = _canvas_drawn(page.locator("canvas").first, tmp_path / "hover_replay.png")
     page.screenshot(path=str(tmp_path / "hover_replay_page.png"))
     assert errors == []
@@ -98,16 +105,15 @@ def test_chapter_report_renders_and_lists_every_metric(browser, tmp_path, name):
     write_report(result, tmp_path)
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     page, errors = _open(browser, (tmp_path / "report.html").as_uri())
-    page.wait_for_timeout(3000)
     for key in metrics:
         row = page.locator(f'[id="metric-{key}"]')
         assert row.count() == 1, key
         assert row.locator("code").inner_text() == key
     assert page.locator("#metrics tr").count() == len(metrics) + 1
     assert page.locator("#metrics td.thesis").count() == len(metrics)   # the thesis' value, or an empty cell
-    page.screenshot(path=str(tmp_path / f"{name}_report.png"))   # the top: description, metrics
     page.frame_locator("iframe").locator("canvas").first.wait_for(state="visible", timeout=60_000)
     drawn = _canvas_drawn(page.locator("iframe"), tmp_path / "replay_canvas.png")  # the embedded replay
+    page.screenshot(path=str(tmp_path / f"{name}_report.png"))   # the top: description, metrics
     _keep(tmp_path / f"{name}_report.png", f"{name}_report.png")
     assert errors == []
     assert drawn > MIN_DRAWN_FRACTION
