@@ -141,6 +141,17 @@ BAD_INPUTS = [
 ]
 
 
+@pytest.fixture(scope="module")
+def compiled():
+    """Every catalogue scenario the bad inputs name, run for 0.5 s once before the timed checks: the numba
+    kernels its systems use are then compiled (in a clean clone, at their first use; run serially, an earlier
+    test module has done it, but on an xdist worker this module may be the first) or read from the cache,
+    so the 5 s limit times the checks themselves, as the module-level import does for the imports."""
+    from drake_hri import scenarios
+    for name in sorted({args[0] for args, _ in BAD_INPUTS} & set(scenarios.catalog())):
+        scenarios.run(name, overrides_yaml="{duration_s: 0.5}", progress=False)
+
+
 @pytest.fixture
 def no_simulation(monkeypatch):
     """Any Simulator made is a failed test (the command ends with a traceback, exit 1); the station's
@@ -166,7 +177,8 @@ def test_at_least_forty_bad_inputs():
 
 
 @pytest.mark.parametrize("args, fragment", BAD_INPUTS, ids=[" ".join(a)[:60] for a, _ in BAD_INPUTS])
-def test_bad_input_is_one_error_line_exit_2_before_simulating(args, fragment, files, tmp_path, no_simulation):
+def test_bad_input_is_one_error_line_exit_2_before_simulating(args, fragment, files, compiled, tmp_path,
+                                                             no_simulation):
     argv = ["run", *[a.replace("{d}", str(files)) for a in args], "--no-replay", "--quiet"]
     if "--out" not in argv:
         argv += ["--out", str(tmp_path / "out")]
