@@ -53,8 +53,9 @@ def _group(item, families) -> str | None:
     """The ``xdist_group`` of ``item``: its scenario family, else its module when the module has a
     module-scoped fixture the test uses, else none (the test goes to whichever worker is free)."""
     module = item.module.__name__
-    if module == "test_golden":
-        return families[item.callspec.params["name"]]
+    scenario = getattr(getattr(item, "callspec", None), "params", {}).get("name")
+    if module == "test_golden" and scenario in families:
+        return families[scenario]
     match = _FAMILY_MODULE.match(module)
     if match:
         return match.group(1)
