@@ -1,15 +1,15 @@
 """The catalogue ships with the package: a plain (non-editable) wheel installed into a fresh virtual
 environment, run from another folder, lists every scenario and runs one.
 
-The fresh environment borrows the test environment's dependencies (drake, numpy, ...) through a .pth entry,
-so nothing is downloaded; that entry adds the folder to sys.path without running the editable install's own
-.pth hook, so drake_hri itself can only come from the wheel."""
+The fresh environment borrows the test environment's dependencies (drake, numpy, ...) through a .pth file
+naming every site-packages folder the test interpreter reads, so nothing is downloaded; it adds the folders
+to sys.path without running the .pth hooks in them (the editable install's among them), so drake_hri itself
+can only come from the wheel."""
 
 import os
 import pathlib
 import subprocess
 import sys
-import sysconfig
 import venv
 
 import pytest
@@ -30,7 +30,9 @@ def wheel_env(tmp_path_factory):
     python = env_dir / "bin" / "python"
     site = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                           check=True, capture_output=True, text=True).stdout.strip()
-    pathlib.Path(site, "borrowed_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    # every site-packages folder this interpreter reads (a venv's own, and one a .pth of it chains to)
+    borrowed = [p for p in sys.path if pathlib.Path(p).name in ("site-packages", "dist-packages")]
+    pathlib.Path(site, "borrowed_dependencies.pth").write_text("".join(f"{p}\n" for p in borrowed))
     subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "-q",
                     str(wheel)], check=True, capture_output=True, text=True)
     return env_dir, tmp
