@@ -311,7 +311,13 @@ class ThrustTiltSet:
 
 @kernel
 def _torque_first_command(J, J_inv, u_min, u_max, w_center, wrench, u):
-    """u (n) of TorquePriorityAllocation (class doc); returns 1.0 if the request was scaled, else 0.0."""
+    """u (n) of TorquePriorityAllocation (class doc); returns 1.0 if the request was scaled, 0.0 if not,
+    -1.0 (writing nothing) for a non-finite request."""
+    total = 0.0
+    for j in range(6):
+        total += wrench[j]
+    if not math.isfinite(total):
+        return -1.0
     n = J_inv.shape[0]
     inside = True
     for k in range(n):
@@ -397,11 +403,11 @@ class TorquePriorityAllocation(LeafSystem):
         self.wrench_cmd_input = self.DeclareVectorInputPort("wrench_cmd", 6)
         depends = {self.wrench_cmd_input.ticket()}
         n = params.num_rotors
-        command = lambda c: self.rotor_commands(self.wrench_cmd_input.Eval(c))  # noqa: E731
         self.rotor_command_output = self.DeclareVectorOutputPort(
-            "rotor_command", n, lambda c, o: o.SetFromVector(command(c)), prerequisites_of_calc=depends)
+            "rotor_command", n, self._calc_rotor_command, prerequisites_of_calc=depends)
+        # Jbar u of the rotor command (cached: the allocation runs once per command).
         self.produced_wrench_output = self.DeclareVectorOutputPort(
-            "produced_wrench_B", 6, lambda c, o: o.SetFromVector(self._J @ command(c)),
+            "produced_wrench_B", 6, lambda c, o: o.SetFromVector(self._J @ self.rotor_command_output.Eval(c)),
             prerequisites_of_calc=depends)
         self.saturation_output = self.DeclareVectorOutputPort(
             "saturation", n, self._calc_saturation, prerequisites_of_calc=depends)
@@ -412,12 +418,16 @@ class TorquePriorityAllocation(LeafSystem):
 
     def rotor_commands(self, wrench_cmd) -> np.ndarray:
         """The saturated rotor command of one wrench request (class doc)."""
-        w = np.asarray(wrench_cmd, dtype=float)
-        if not np.all(np.isfinite(w)):
-            raise ValueError(f"TorquePriorityAllocation({self._name}).wrench_cmd = {w}: non-finite entry")
         u = np.empty(6)
-        _torque_first_command(self._J, self._J_inv, self._u_min, self._u_max, self._w_center, w, u)
+        self._allocate(np.asarray(wrench_cmd, dtype=float), u)
         return u
+
+    def _allocate(self, w, u):
+        if _torque_first_command(self._J, self._J_inv, self._u_min, self._u_max, self._w_center, w, u) < 0.0:
+            raise ValueError(f"TorquePriorityAllocation({self._name}).wrench_cmd = {w}: non-finite entry")
+
+    def _calc_rotor_command(self, context, output):
+        self._allocate(self.wrench_cmd_input.Eval(context), output.get_mutable_value())
 
     def _calc_saturation(self, context, output):
         u = self.unclipped_command(self.wrench_cmd_input.Eval(context))
