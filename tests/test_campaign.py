@@ -308,7 +308,9 @@ grid:
 
 
 def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones(tmp_path, external_pair):
-    path = write_campaign(tmp_path, "samples: 12\n")
+    # 6 s runs: long enough that the sweep is still running when SIGINT follows the third row (1.5 s runs
+    # now finish all twelve within the poll's reach).
+    path = write_campaign(tmp_path, "samples: 12\ngrid:\n  duration_s: [6.0]\n")
     out = tmp_path / "out"
     cmd = [PYTHON, "-m", "drake_hri.campaign", "sweep", str(path), "--out", str(out), "--scheduler",
            external_pair.address, "--no-progress"]
