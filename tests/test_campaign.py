@@ -308,9 +308,9 @@ grid:
 
 
 def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones(tmp_path, external_pair):
-    # 6 s runs: long enough that the sweep is still running when SIGINT follows the third row (1.5 s runs
-    # now finish all twelve within the poll's reach).
-    path = write_campaign(tmp_path, "samples: 12\ngrid:\n  duration_s: [6.0]\n")
+    # Six 1.5 s runs and six 30 s ones: when SIGINT follows the third row, 30 s runs are still pending however
+    # fast the short ones finish (twelve 1.5 s runs could all be done before the poll saw three).
+    path = write_campaign(tmp_path, "samples: 6\ngrid:\n  duration_s: [1.5, 30.0]\n")
     out = tmp_path / "out"
     cmd = [PYTHON, "-m", "drake_hri.campaign", "sweep", str(path), "--out", str(out), "--scheduler",
            external_pair.address, "--no-progress"]
