@@ -308,13 +308,14 @@ grid:
 
 
 def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones(tmp_path, external_pair):
-    # Six 1.5 s runs and six 30 s ones: when SIGINT follows the third row, 30 s runs are still pending however
-    # fast the short ones finish (twelve 1.5 s runs could all be done before the poll saw three).
-    path = write_campaign(tmp_path, "samples: 6\ngrid:\n  duration_s: [1.5, 30.0]\n")
+    path = write_campaign(tmp_path, "samples: 12\n")
     out = tmp_path / "out"
     cmd = [PYTHON, "-m", "drake_hri.campaign", "sweep", str(path), "--out", str(out), "--scheduler",
            external_pair.address, "--no-progress"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # The sweep gets Ctrl-C as a user's terminal would deliver it: under a shell that started the tests in the
+    # background, SIGINT is ignored and a child would inherit that (Python then installs no KeyboardInterrupt).
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + WAIT_S
     while time.monotonic() < deadline and proc.poll() is None:
         if (out / "results.parquet").exists() and len(pd.read_parquet(out / "results.parquet")) >= 3:
