@@ -16,7 +16,6 @@ from __future__ import annotations
 import typing
 
 import numba
-import numpy as np
 from pydrake.systems.framework import BasicVector
 from pydrake.systems.primitives import Selector, SelectorParams
 
@@ -65,18 +64,6 @@ def published_selector(builder, system) -> typing.Dict[str, typing.Any]:
     selector = builder.AddNamedSystem(f"{system.get_name()}/published", Selector(params))
     builder.Connect(system.published_state_output, selector.get_input_port())
     return {name: selector.GetOutputPort(name) for name in blocks}
-
-
-def non_finite_error(system: str, t, **inputs) -> ValueError:
-    """The error of a tick (at time ``t``, or None outside a simulation) whose kernel met a non-finite number:
-    naming the inputs that hold one, or, when every input is finite, saying that the command computed from
-    them is not (it never reaches the rotors)."""
-    at = "" if t is None else f" at t = {t} s"
-    bad = [f"{name} = {np.asarray(value)}" for name, value in inputs.items() if not np.all(np.isfinite(value))]
-    if bad:
-        return ValueError(f"{system}: non-finite input {', '.join(bad)}{at}")
-    given = ", ".join(f"{name} = {np.asarray(value)}" for name, value in inputs.items())
-    return ValueError(f"{system}: the command computed{at} is non-finite, from the finite inputs {given}")
 
 
 @kernel

@@ -70,3 +70,15 @@ def rigid_body_model(owner: str, mass_kg: float, inertia_matrix, gravity_mps2: f
     if not (math.isfinite(gravity_mps2) and gravity_mps2 > 0):
         raise ValueError(f"{owner}.gravity_mps2 = {gravity_mps2!r}: must be > 0")
     return float(mass_kg), I, float(gravity_mps2)
+
+
+def non_finite_error(system: str, t, **inputs) -> ValueError:
+    """The error of a tick (at time ``t``, or None outside a simulation) whose kernel met a non-finite number:
+    naming the inputs that hold one, or, when every input is finite, saying that the command computed from
+    them is not (it never reaches the rotors)."""
+    at = "" if t is None else f" at t = {t} s"
+    bad = [f"{name} = {np.asarray(value)}" for name, value in inputs.items() if not np.all(np.isfinite(value))]
+    if bad:
+        return ValueError(f"{system}: non-finite input {', '.join(bad)}{at}")
+    given = ", ".join(f"{name} = {np.asarray(value)}" for name, value in inputs.items())
+    return ValueError(f"{system}: the command computed{at} is non-finite, from the finite inputs {given}")

@@ -37,6 +37,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_hri.control.allocation import saturation_flags
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
 from drake_hri.systems_util import kernel
@@ -430,5 +431,5 @@ class TorquePriorityAllocation(LeafSystem):
         self._allocate(self.wrench_cmd_input.Eval(context), output.get_mutable_value())
 
     def _calc_saturation(self, context, output):
-        u = self.unclipped_command(self.wrench_cmd_input.Eval(context))
-        output.SetFromVector((u > self._u_max).astype(float) - (u < self._u_min).astype(float))
+        output.SetFromVector(saturation_flags(self.unclipped_command(self.wrench_cmd_input.Eval(context)),
+                                              self._u_min, self._u_max))

@@ -28,14 +28,12 @@ The allocation is linear with clipping, so it is Drake's C++ primitives (no Pyth
 reads the command at each integrator stage): a ``MatrixGain`` A^+, a ``Saturation`` to the rotor bounds and
 a ``MatrixGain`` Jbar; only the ``saturation`` flags (read by the logs) are a Python system, which also
 refuses a non-finite command with a ValueError naming the port. Every controller of this library refuses
-to publish a non-finite command (``systems_util.non_finite_error``), so none reaches the rotors; a
+to publish a non-finite command (``validation.non_finite_error``), so none reaches the rotors; a
 command from elsewhere is passed through as it is. All outputs have direct feedthrough and depend on the
 command only.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
@@ -43,21 +41,12 @@ from pydrake.systems.primitives import MatrixGain, Saturation
 
 from drake_hri.geometry import allocation_matrix, allocation_properties
 from drake_hri.params import MultirotorParams
-from drake_hri.systems_util import kernel
 
 
-@kernel
-def _saturation_flags(raw, u_min, u_max, out):
-    """``out`` = +1 where raw > u_max, -1 where raw < u_min, else 0; False (writing nothing) for a
-    non-finite raw."""
-    total = 0.0
-    for i in range(raw.shape[0]):
-        total += raw[i]
-    if not math.isfinite(total):
-        return False
-    for i in range(raw.shape[0]):
-        out[i] = (1.0 if raw[i] > u_max[i] else 0.0) - (1.0 if raw[i] < u_min[i] else 0.0)
-    return True
+def saturation_flags(raw, u_min, u_max) -> np.ndarray:
+    """+1 where a rotor's unclipped command ``raw`` is above u_max, -1 below u_min, 0 otherwise (read at the
+    log rate only, so plain numpy)."""
+    return (raw > u_max).astype(float) - (raw < u_min).astype(float)
 
 
 class _SaturationFlags(LeafSystem):
@@ -72,9 +61,10 @@ class _SaturationFlags(LeafSystem):
                                      prerequisites_of_calc={self.raw_input.ticket()})
 
     def _calc(self, context, output):
-        if not _saturation_flags(self.raw_input.Eval(context), self._u_min, self._u_max, output.get_mutable_value()):
-            raise ValueError(f"RotorAllocation({self._name}).wrench_cmd: non-finite entry (A^+ w = "
-                             f"{self.raw_input.Eval(context)})")
+        raw = self.raw_input.Eval(context)
+        if not np.all(np.isfinite(raw)):
+            raise ValueError(f"RotorAllocation({self._name}).wrench_cmd: non-finite entry (A^+ w = {raw})")
+        output.SetFromVector(saturation_flags(raw, self._u_min, self._u_max))
 
 
 class RotorAllocation(Diagram):

@@ -35,9 +35,9 @@ from drake_hri.control.super_twisting import (SuperTwistingLaw, SuperTwistingPar
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import PITCH_SINGULARITY_MARGIN
-from drake_hri.systems_util import declare_published_state, kernel, lu_solve, non_finite_error
+from drake_hri.systems_util import declare_published_state, kernel, lu_solve
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDDOT_D, YAWDOT_D
-from drake_hri.validation import finite_tuple, rigid_body_model
+from drake_hri.validation import finite_tuple, non_finite_error, rigid_body_model
 
 # Status codes of the compiled regular form and controller tick.
 _OK, _NON_FINITE, _NO_THRUST, _SINGULAR_ATTITUDE = 0, 1, 2, 3

@@ -22,9 +22,9 @@ from drake_hri.geometry import allocation_properties
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, rotation_zyx_into
-from drake_hri.systems_util import declare_published_state, kernel, non_finite_error
+from drake_hri.systems_util import declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE
-from drake_hri.validation import all_positive, finite_tuple, rigid_body_model
+from drake_hri.validation import all_positive, finite_tuple, non_finite_error, rigid_body_model
 
 # Layout of the regular form's model vector: [m, g, I_B (9), I_B^-1 (9)], 3x3 blocks row-major.
 _M_I, _M_I_INV = 2, 11

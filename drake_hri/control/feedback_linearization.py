@@ -28,8 +28,9 @@ from drake_hri.design import check_invertible
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import rotation_zyx_into
-from drake_hri.systems_util import declare_published_state, kernel, non_finite_error
+from drake_hri.systems_util import declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE
+from drake_hri.validation import non_finite_error
 
 #: Layout of the ``tracking_error`` output.
 E_P = slice(0, 3)

@@ -33,9 +33,9 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
-from drake_hri.systems_util import declare_published_state, kernel, non_finite_error
+from drake_hri.systems_util import declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDDOT_D, YAWDOT_D
-from drake_hri.validation import positive
+from drake_hri.validation import non_finite_error, positive
 
 
 @dataclasses.dataclass

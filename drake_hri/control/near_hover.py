@@ -40,8 +40,9 @@ from pydrake.systems.framework import LeafSystem
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import RPY, STATE_SIZE
 from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, euler_rate_matrix
-from drake_hri.systems_util import declare_published_state, kernel, non_finite_error
+from drake_hri.systems_util import declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDOT_D
+from drake_hri.validation import non_finite_error
 
 #: Largest commanded roll / pitch [rad] (keeps (2.26) and T(Theta) away from their singularities).
 MAX_TILT_RAD = math.radians(35.0)
