@@ -289,6 +289,10 @@ def test_analyses_refuse_scenarios_they_cannot_read():
         interaction.ComparisonAnalysis().validate(hri)
     with pytest.raises(ValueError, match="fast_logs = \\['wrench_cmd'\\]: !AstcVsStcAnalysis needs alpha"):
         interaction.AstcVsStcAnalysis().validate(dataclasses.replace(hri, fast_logs=["wrench_cmd"]))
+    for analysis in (interaction.InteractionAnalysis(), interaction.AstcVsStcAnalysis()):
+        with pytest.raises(ValueError, match=f"duration_s: 0.5; !{type(analysis).__name__} reads the run after "
+                                             "the observer's convergence, 1.0 s"):
+            analysis.validate(dataclasses.replace(hri, duration_s=0.5))
     with pytest.raises(ValueError, match="fast_logs = \\[\\]: !InteractionAnalysis needs wrench_cmd"):
         interaction.InteractionAnalysis().validate(dataclasses.replace(hri, fast_logs=[]))
     no_steps = dataclasses.replace(hri.vehicles["hexarotor"], disturbances=[])

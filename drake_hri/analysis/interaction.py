@@ -343,7 +343,11 @@ def tilt_changes(logs, t_on: float, t_until: float) -> typing.Tuple[float, float
 # --------------------------------------------------------------------------------------------------
 def _check_loops(analysis: str, scenario, count: str) -> None:
     """ValueError unless the scenario has ``count`` (``one`` / ``several``) vehicles, each with an observer,
-    a position admittance and interaction steps, and logs ``wrench_cmd`` at the controller period."""
+    a position admittance and interaction steps, logs ``wrench_cmd`` at the controller period and lasts
+    longer than the observer's convergence (``CONVERGENCE_S``)."""
+    if not scenario.duration_s > CONVERGENCE_S:
+        raise ValueError(f"duration_s: {scenario.duration_s!r}; !{analysis} reads the run after the observer's "
+                         f"convergence, {CONVERGENCE_S} s, so duration_s must be > {CONVERGENCE_S}")
     n = len(scenario.vehicles)
     if (count == "one" and n != 1) or (count == "several" and n < 2):
         needed = "exactly one vehicle" if count == "one" else "two or more vehicles"

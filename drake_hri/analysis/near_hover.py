@@ -114,8 +114,8 @@ def observer_metrics(logs, *, steps, gusts, duration_s: float, steady_after_s: f
             1.0 / gains_per_s[axis])
     if gusts:
         k = t >= gusts[0].t_start_s + steady_after_s
-        metrics["estimate_rms_error_N"] = float(np.sqrt(np.mean(np.sum((estimate[k, :3] - truth[k, :3]) ** 2,
-                                                                       axis=1))))
+        metrics["estimate_rms_error_N"] = (float(np.sqrt(np.mean(np.sum((estimate[k, :3] - truth[k, :3]) ** 2,
+                                                                        axis=1)))) if k.any() else math.nan)
     return metrics
 
 

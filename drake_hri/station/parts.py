@@ -78,14 +78,15 @@ def external_wrench_function(steps: typing.Sequence[WrenchStep], reference):
 
 def optimized_tilts(spec: cfg.TiltedHexarotor, base: MultirotorParams, reference, steps, duration_s: float):
     """(params, TiltOptimizationResult): least-effort configuration-(b) tilts for the run, u bounds enforced
-    ((5.26)-(5.29); every wrench step window is sampled just inside its edges)."""
+    ((5.26)-(5.29); sampled every ``optimizer_sample_period_s``, at the end of the run and just inside every
+    wrench step window's edges)."""
     if not 0 <= spec.optimizer_margin < 1:
         raise ValueError(f"vehicle.optimizer_margin = {spec.optimizer_margin!r}: must lie in [0, 1)")
     if not spec.optimizer_sample_period_s > 0:
         raise ValueError(f"vehicle.optimizer_sample_period_s = {spec.optimizer_sample_period_s!r}: must be > 0")
     t = np.arange(0.0, duration_s + 1e-9, spec.optimizer_sample_period_s)
     edges = [s.t_start_s for s in steps] + [min(s.t_end_s, duration_s) - 1e-6 for s in steps]
-    t = np.unique(np.concatenate([t, [e for e in edges if 0 <= e <= duration_s]]))
+    t = np.unique(np.concatenate([t, [duration_s], [e for e in edges if 0 <= e <= duration_s]]))
     samples = design.required_wrenches(base, reference, t, external_wrench_function(steps, reference))
     hover_share = base.weight_N / sum(r.k_f for r in base.rotors)
     result = design.optimize_tilts(base, samples, design.SignPattern.configuration_b(),
