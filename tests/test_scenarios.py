@@ -50,6 +50,28 @@ def test_every_catalogue_scenario_loads_and_builds():
         assert set(handles.loops) == set(scenario.vehicles), name
 
 
+@pytest.mark.parametrize("duration", ["0.3", "1e-3"])
+def test_every_catalogue_scenario_runs_short_or_refuses_before_simulating(duration, monkeypatch):
+    """A user's short look at any scenario: it runs and evaluates, or its analysis refuses the duration with
+    a ValueError naming the field before anything is simulated; never a traceback from the analysis."""
+    import matplotlib.pyplot as plt
+
+    import drake_hri.station.scenario as station
+    real_simulator = station.Simulator
+    for name in sorted(scenarios.catalog()):
+        made = []
+        monkeypatch.setattr(station, "Simulator", lambda *a, **k: made.append(1) or real_simulator(*a, **k))
+        try:
+            result = scenarios.run(name, overrides_yaml=f"{{duration_s: {duration}}}", progress=False)
+        except ValueError as e:
+            assert not made and ("duration_s" in str(e)), (name, str(e))
+            continue
+        assert result.metrics and not result.partial and not result.error, name
+        assert not result.logs or result.metrics["real_time_factor"] > 0, name  # ch5_tilt_sweep flies nothing
+        for fig in result.figures.values():
+            plt.close(fig)
+
+
 def test_overrides_merge_over_the_catalogue_entry():
     scenario = scenarios.load("hover", "{duration_s: 2.5, vehicles: {quadrotor: {reference: {position_m: [0, 2, 3]}}}}",
                               random_seed=3)
