@@ -35,9 +35,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import MatrixGain
 
-from drake_hri.control.allocation import saturation_flags
+from drake_hri.control.allocation import SaturationFlags
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
 from drake_hri.systems_util import kernel
@@ -363,7 +364,26 @@ def _inside(J_inv, u_min, u_max, w):
     return True
 
 
-class TorquePriorityAllocation(LeafSystem):
+class _TorquePriorityCommand(LeafSystem):
+    """``rotor_command`` (n) of :class:`TorquePriorityAllocation` from ``wrench_cmd`` (6)."""
+
+    def __init__(self, J, J_inv, u_min, u_max, w_center, name: str):
+        super().__init__()
+        self._args = (J, J_inv, u_min, u_max, w_center)
+        self._name = name
+        self.wrench_cmd_input = self.DeclareVectorInputPort("wrench_cmd", 6)
+        self.DeclareVectorOutputPort("rotor_command", J.shape[1], self._calc,
+                                     prerequisites_of_calc={self.wrench_cmd_input.ticket()})
+
+    def allocate(self, w, u):
+        if _torque_first_command(*self._args, w, u) < 0.0:
+            raise ValueError(f"TorquePriorityAllocation({self._name}).wrench_cmd = {w}: non-finite entry")
+
+    def _calc(self, context, output):
+        self.allocate(self.wrench_cmd_input.Eval(context), output.get_mutable_value())
+
+
+class TorquePriorityAllocation(Diagram):
     """Allocation of a fully actuated six-rotor vehicle that saturates the wrench, not each rotor.
 
     .. pydrake_system::
@@ -385,7 +405,9 @@ class TorquePriorityAllocation(LeafSystem):
     segment from ``[f_c; tau]`` to the request that is furthest along it inside the box; if even
     ``[f_c; tau]`` is outside, the torque is scaled too, along the segment from ``w_c`` to it
     (:meth:`RotorWrenchSet.ray_fraction`, closed form). All outputs have direct feedthrough and depend
-    on the command only.
+    on the command only: the rotor command is one compiled kernel, ``produced_wrench_B`` Drake's
+    ``MatrixGain`` Jbar on it and ``saturation`` the flags of Drake's ``MatrixGain`` Jbar^-1 on the
+    request.
 
     Args:
         params: the vehicle; Jbar 6 x 6 and invertible.
@@ -394,24 +416,31 @@ class TorquePriorityAllocation(LeafSystem):
     def __init__(self, params: MultirotorParams):
         super().__init__()
         box = RotorWrenchSet(params, margin=0.0)  # validates Jbar
-        self._J = allocation_matrix(params)
+        J = allocation_matrix(params)
         self._J_inv = box._J_inv
         self._u_min, self._u_max = params.u_min, params.u_max
-        self._w_center = self._J @ (0.5 * (params.u_min + params.u_max))
-        self._name = params.name
+        w_center = J @ (0.5 * (params.u_min + params.u_max))
         self.wrench_size = 6
         self.fully_actuated = True
-        self.wrench_cmd_input = self.DeclareVectorInputPort("wrench_cmd", 6)
-        depends = {self.wrench_cmd_input.ticket()}
-        n = params.num_rotors
-        self.rotor_command_output = self.DeclareVectorOutputPort(
-            "rotor_command", n, self._calc_rotor_command, prerequisites_of_calc=depends)
-        # Jbar u of the rotor command (cached: the allocation runs once per command).
-        self.produced_wrench_output = self.DeclareVectorOutputPort(
-            "produced_wrench_B", 6, lambda c, o: o.SetFromVector(self._J @ self.rotor_command_output.Eval(c)),
-            prerequisites_of_calc=depends)
-        self.saturation_output = self.DeclareVectorOutputPort(
-            "saturation", n, self._calc_saturation, prerequisites_of_calc=depends)
+        builder = DiagramBuilder()
+        self._command = builder.AddNamedSystem("command", _TorquePriorityCommand(
+            J, self._J_inv, self._u_min, self._u_max, w_center, params.name))
+        produced = builder.AddNamedSystem("produced", MatrixGain(J))
+        unclipped = builder.AddNamedSystem("unclipped", MatrixGain(self._J_inv))
+        flags = builder.AddNamedSystem("flags", SaturationFlags(
+            self._u_min, self._u_max, f"TorquePriorityAllocation({params.name})"))
+        builder.Connect(self._command.get_output_port(), produced.get_input_port())
+        builder.Connect(unclipped.get_output_port(), flags.raw_input)
+        builder.ExportInput(self._command.wrench_cmd_input, "wrench_cmd")
+        builder.ConnectInput("wrench_cmd", unclipped.get_input_port())
+        builder.ExportOutput(self._command.get_output_port(), "rotor_command")
+        builder.ExportOutput(produced.get_output_port(), "produced_wrench_B")
+        builder.ExportOutput(flags.get_output_port(), "saturation")
+        builder.BuildInto(self)
+        self.wrench_cmd_input = self.GetInputPort("wrench_cmd")
+        self.rotor_command_output = self.GetOutputPort("rotor_command")
+        self.produced_wrench_output = self.GetOutputPort("produced_wrench_B")
+        self.saturation_output = self.GetOutputPort("saturation")
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """``Jbar^-1 w``, the request before saturation."""
@@ -420,16 +449,5 @@ class TorquePriorityAllocation(LeafSystem):
     def rotor_commands(self, wrench_cmd) -> np.ndarray:
         """The saturated rotor command of one wrench request (class doc)."""
         u = np.empty(6)
-        self._allocate(np.asarray(wrench_cmd, dtype=float), u)
+        self._command.allocate(np.asarray(wrench_cmd, dtype=float), u)
         return u
-
-    def _allocate(self, w, u):
-        if _torque_first_command(self._J, self._J_inv, self._u_min, self._u_max, self._w_center, w, u) < 0.0:
-            raise ValueError(f"TorquePriorityAllocation({self._name}).wrench_cmd = {w}: non-finite entry")
-
-    def _calc_rotor_command(self, context, output):
-        self._allocate(self.wrench_cmd_input.Eval(context), output.get_mutable_value())
-
-    def _calc_saturation(self, context, output):
-        output.SetFromVector(saturation_flags(self.unclipped_command(self.wrench_cmd_input.Eval(context)),
-                                              self._u_min, self._u_max))

@@ -43,18 +43,14 @@ from drake_hri.geometry import allocation_matrix, allocation_properties
 from drake_hri.params import MultirotorParams
 
 
-def saturation_flags(raw, u_min, u_max) -> np.ndarray:
-    """+1 where a rotor's unclipped command ``raw`` is above u_max, -1 below u_min, 0 otherwise (read at the
-    log rate only, so plain numpy)."""
-    return (raw > u_max).astype(float) - (raw < u_min).astype(float)
+class SaturationFlags(LeafSystem):
+    """``saturation`` (n): +1 where a rotor's unclipped command ``raw`` (n) is above u_max, -1 below u_min,
+    0 otherwise (read at the log rate only, so plain numpy); ValueError naming ``owner``'s wrench_cmd if
+    ``raw`` is not finite."""
 
-
-class _SaturationFlags(LeafSystem):
-    """``saturation`` (n) of the unclipped command ``raw`` (n) = A^+ w (see the module docstring)."""
-
-    def __init__(self, u_min, u_max, name: str):
+    def __init__(self, u_min, u_max, owner: str):
         super().__init__()
-        self._u_min, self._u_max, self._name = u_min, u_max, name
+        self._u_min, self._u_max, self._owner = u_min, u_max, owner
         n = len(u_min)
         self.raw_input = self.DeclareVectorInputPort("raw", n)
         self.DeclareVectorOutputPort("saturation", BasicVector(n), self._calc,
@@ -63,8 +59,8 @@ class _SaturationFlags(LeafSystem):
     def _calc(self, context, output):
         raw = self.raw_input.Eval(context)
         if not np.all(np.isfinite(raw)):
-            raise ValueError(f"RotorAllocation({self._name}).wrench_cmd: non-finite entry (A^+ w = {raw})")
-        output.SetFromVector(saturation_flags(raw, self._u_min, self._u_max))
+            raise ValueError(f"{self._owner}.wrench_cmd: non-finite entry (unclipped command {raw})")
+        output.SetFromVector((raw > self._u_max).astype(float) - (raw < self._u_min).astype(float))
 
 
 class RotorAllocation(Diagram):
@@ -96,7 +92,7 @@ class RotorAllocation(Diagram):
         unclipped = builder.AddNamedSystem("unclipped", MatrixGain(self._A_pinv))
         clip = builder.AddNamedSystem("clip", Saturation(u_min, u_max))
         produced = builder.AddNamedSystem("produced", MatrixGain(J))
-        flags = builder.AddNamedSystem("flags", _SaturationFlags(u_min, u_max, params.name))
+        flags = builder.AddNamedSystem("flags", SaturationFlags(u_min, u_max, f"RotorAllocation({params.name})"))
         builder.Connect(unclipped.get_output_port(), clip.get_input_port())
         builder.Connect(clip.get_output_port(), produced.get_input_port())
         builder.Connect(unclipped.get_output_port(), flags.raw_input)
