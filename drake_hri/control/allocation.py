@@ -26,8 +26,8 @@ allocation is neither full rank 6 nor rank 4 with parallel axes is refused at co
 
 The allocation is linear with clipping, so it is Drake's C++ primitives (no Python runs when the plant
 reads the command at each integrator stage): a ``MatrixGain`` A^+, a ``Saturation`` to the rotor bounds and
-a ``MatrixGain`` Jbar; only the ``saturation`` flags (read by the logs) are a Python system, which also
-refuses a non-finite command with a ValueError naming the port. Every controller of this library refuses
+a ``MatrixGain`` Jbar; only the ``saturation`` flags (read by the logs) are a Python system (one compiled
+kernel), which also refuses a non-finite command with a ValueError naming the port. Every controller of this library refuses
 to publish a non-finite command (``validation.non_finite_error``), so none reaches the rotors; a
 command from elsewhere is passed through as it is. All outputs have direct feedthrough and depend on the
 command only.
@@ -35,22 +35,37 @@ command only.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import MatrixGain, Saturation
 
 from drake_hri.geometry import allocation_matrix, allocation_properties
 from drake_hri.params import MultirotorParams
+from drake_hri.systems_util import kernel
+
+
+@kernel
+def _saturation_flags(raw, u_min, u_max, out):
+    """``out[k]`` = +1 if raw[k] > u_max[k], -1 if raw[k] < u_min[k], else 0; False if raw is not finite."""
+    finite = True
+    for k in range(raw.size):
+        finite = finite and math.isfinite(raw[k])
+        out[k] = 1.0 if raw[k] > u_max[k] else (-1.0 if raw[k] < u_min[k] else 0.0)
+    return finite
 
 
 class SaturationFlags(LeafSystem):
     """``saturation`` (n): +1 where a rotor's unclipped command ``raw`` (n) is above u_max, -1 below u_min,
-    0 otherwise (read at the log rate only, so plain numpy); ValueError naming ``owner``'s wrench_cmd if
-    ``raw`` is not finite."""
+    0 otherwise; ValueError naming ``owner``'s wrench_cmd if ``raw`` is not finite. Read by the logs (at
+    the controller rate in chapter 2), so one compiled kernel."""
 
     def __init__(self, u_min, u_max, owner: str):
         super().__init__()
-        self._u_min, self._u_max, self._owner = u_min, u_max, owner
+        self._u_min = np.asarray(u_min, dtype=float)
+        self._u_max = np.asarray(u_max, dtype=float)
+        self._owner = owner
         n = len(u_min)
         self.raw_input = self.DeclareVectorInputPort("raw", n)
         self.DeclareVectorOutputPort("saturation", BasicVector(n), self._calc,
@@ -58,9 +73,8 @@ class SaturationFlags(LeafSystem):
 
     def _calc(self, context, output):
         raw = self.raw_input.Eval(context)
-        if not np.all(np.isfinite(raw)):
+        if not _saturation_flags(raw, self._u_min, self._u_max, output.get_mutable_value()):
             raise ValueError(f"{self._owner}.wrench_cmd: non-finite entry (unclipped command {raw})")
-        output.SetFromVector((raw > self._u_max).astype(float) - (raw < self._u_min).astype(float))
 
 
 class RotorAllocation(Diagram):
