@@ -129,8 +129,9 @@ def _true_wrench(x, points_B, wrenches_W, R, out):
 
 class _Segment:
     """The sources active between two consecutive switch times: their body points and wrenches in their
-    own frames (``rows``: (frame, [f; tau], p_B) per source), and, when ``constant`` and none of them needs
-    the attitude (all in W), the plant's force list, built once."""
+    own frames (``rows``: (frame, [f; tau], p_B) per source), their wrenches in W (``wrenches_W``, filled by
+    :func:`_world_wrenches`), one reusable plant force object per source, and, when ``constant`` and none of
+    them needs the attitude (all in W), the plant's force list, built once."""
 
     def __init__(self, body_index, items, rows, constant=True):
         self.items = items
@@ -139,11 +140,17 @@ class _Segment:
         self.local = np.array([wrench for _, wrench, _ in rows], dtype=float).reshape(-1, 6)
         self.points_B = np.array([p for _, _, p in rows], dtype=float).reshape(-1, 3)
         self.wrenches_W = np.empty_like(self.local)
+        self._applied = [_applied(body_index, p, w) for p, w in zip(self.points_B, self.local)]
         self.forces = None
         if constant and not self.codes.any():
             self.wrenches_W[:] = self.local
-            self.forces = Value[list[ExternallyAppliedSpatialForce]](
-                [_applied(body_index, p, w) for p, w in zip(self.points_B, self.wrenches_W)])
+            self.forces = Value[list[ExternallyAppliedSpatialForce]](self.applied())
+
+    def applied(self) -> list:
+        """The plant's force list of ``wrenches_W`` (the segment's own force objects, updated in place)."""
+        for F, w in zip(self._applied, self.wrenches_W):
+            F.F_Bq_W = SpatialForce(tau=w[3:], f=w[:3])
+        return self._applied
 
 
 def _segments(body_index, windows, row, constant=True):
@@ -187,7 +194,7 @@ class ExternalWrenchSchedule(LeafSystem):
     an output call looks its segment up. A segment of world-frame steps only hands the plant a force list
     built once; one with H or B steps rotates them by the attitude in a compiled kernel, and reuses its
     last list while neither the segment nor the attitude changed. Without H or B steps ``spatial_forces``
-    depends on time alone (not on ``x``).
+    depends on time alone (not on ``x``). Subclasses with other sources override :meth:`_active`.
 
     Args:
         body_index: the vehicle body's BodyIndex (``Multirotor.body.index()``).
@@ -203,8 +210,6 @@ class ExternalWrenchSchedule(LeafSystem):
         self._no_forces = Value[list[ExternallyAppliedSpatialForce]]([])
         self._last_key = None  # (segment, attitude) of _last_forces
         self._last_forces = Value[list[ExternallyAppliedSpatialForce]]([])
-        self._applied = {}
-        self._own_steps(self._steps)
         self._R = np.empty((3, 3))
         self._times, self._segments = _segments(
             body_index, self._steps, lambda s: (s.frame, list(s.force_N) + list(s.torque_Nm), s.point_B_m))
@@ -219,17 +224,23 @@ class ExternalWrenchSchedule(LeafSystem):
     def _segment(self, t) -> _Segment:
         return self._segments[bisect.bisect_right(self._times, t)]
 
-    def _world_components(self, context):
-        """(step, f_W, tau_W) for each active step.
+    def _active(self, context) -> typing.Optional[_Segment]:
+        """The segment of the sources active at the context's time with its ``wrenches_W`` filled, or None
+        if none is.
 
         The state is read only when an active step is in H or B: with nothing active (or only world-frame
         steps) the plant's force input does not pull the state adapter at every integrator stage. The
-        returned vectors are views of a buffer the next call overwrites.
-        """
+        segment's buffers are overwritten by the next call."""
         seg = self._segment(context.get_time())
+        if not seg.items:
+            return None
         if seg.forces is None:
             _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
-        return [(s, w[:3], w[3:]) for s, w in zip(seg.items, seg.wrenches_W)]
+        return seg
+
+    def _segment_of(self, rows) -> _Segment:
+        """A segment of ``rows`` ((frame, [f; tau], p_B) per source) for a subclass' own :meth:`_active`."""
+        return _Segment(self._body_index, rows, rows, constant=False)
 
     def _calc_spatial_forces(self, context, output):
         if self._steps:
@@ -245,42 +256,23 @@ class ExternalWrenchSchedule(LeafSystem):
             key = (k, x[3], x[4], x[5])
             if key != self._last_key:
                 _world_wrenches(x, seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
-                self._last_forces.set_value(self._forces(zip(seg.items, seg.wrenches_W[:, :3], seg.wrenches_W[:, 3:])))
+                self._last_forces.set_value(seg.applied())
                 self._last_key = key
             output.SetFrom(self._last_forces)
             return
-        components = self._world_components(context)
-        if not components:
+        active = self._active(context)
+        if active is None:
             output.SetFrom(self._no_forces)
-            return
-        output.set_value(self._forces(components))
-
-    def _forces(self, components) -> list:
-        """The plant's force list of (step, f_W, tau_W) components."""
-        forces = []
-        for step, f, tau in components:
-            F = self._applied.get(id(step))
-            if F is None:  # a step made by a subclass' _world_components
-                F = _applied(self._body_index, np.asarray(step.point_B_m, dtype=float), np.zeros(6))
-            F.F_Bq_W = SpatialForce(tau=tau, f=f)
-            forces.append(F)
-        return forces
-
-    def _own_steps(self, steps) -> None:
-        """Gives each of ``steps`` (kept alive by this system, so their ids stay theirs) a reusable force
-        object for the plant's list."""
-        self._applied.update({id(s): _applied(self._body_index, np.asarray(s.point_B_m, dtype=float), np.zeros(6))
-                              for s in steps})
+        else:
+            output.set_value(active.applied())
 
     def _calc_wrench_true(self, context, output):
-        components = self._world_components(context)
+        active = self._active(context)
         value = output.get_mutable_value()
-        if not components:
+        if active is None:
             value[:] = 0.0
             return
-        _true_wrench(self.x_input.Eval(context),
-                     np.array([s.point_B_m for s, _, _ in components], dtype=float),
-                     np.array([np.concatenate([f, tau]) for _, f, tau in components]), self._R, value)
+        _true_wrench(self.x_input.Eval(context), active.points_B, active.wrenches_W, self._R, value)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -372,8 +364,6 @@ class WindGust(ExternalWrenchSchedule):
         self._phase = rng.uniform(0.0, 2 * np.pi, size=(3, n))
         self._lo = np.asarray(config.min_force_N, dtype=float)
         self._hi = np.asarray(config.max_force_N, dtype=float)
-        self._at_com = WrenchStep(frame=config.frame)
-        self._own_steps([self._at_com])
         self._gust_times, self._gust_segments = _segments(
             body_index, [config], lambda c: (c.frame, np.zeros(6), np.zeros(3)), constant=False)
 
@@ -385,15 +375,15 @@ class WindGust(ExternalWrenchSchedule):
             _gust_force(t - c.t_start_s, self._weights, self._omega, self._phase, self._lo, self._hi, f)
         return f
 
-    def _world_components(self, context):
+    def _active(self, context):
         t = context.get_time()
         seg = self._gust_segments[bisect.bisect_right(self._gust_times, t)]
         if not seg.items:
-            return []
+            return None
         c = self._config
         _gust_force(t - c.t_start_s, self._weights, self._omega, self._phase, self._lo, self._hi, seg.local[0])
         _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
-        return [(self._at_com, seg.wrenches_W[0, :3], seg.wrenches_W[0, 3:])]
+        return seg
 
 
 @kernel
@@ -544,11 +534,9 @@ class HumanContact(ExternalWrenchSchedule):
             press.validate()
             if max(press.sensors) > num_sensors:
                 raise ValueError(f"ButtonPress.sensors = {press.sensors!r}: the ring has {num_sensors} sensors")
-        self._at = {id(push): WrenchStep(frame="B", point_B_m=list(push.point_B(ring_radius_m))) for push in pushes}
-        self._own_steps(self._at.values())
         self._push_times, self._push_segments = _segments(
             body_index, list(pushes),
-            lambda push: (push.frame, list(push.full_force()) + [0.0, 0.0, 0.0], self._at[id(push)].point_B_m),
+            lambda push: (push.frame, list(push.full_force()) + [0.0, 0.0, 0.0], push.point_B(ring_radius_m)),
             constant=False)
         self._presses = list(button_presses)
         self._num_sensors = num_sensors
@@ -556,15 +544,15 @@ class HumanContact(ExternalWrenchSchedule):
             "buttons_override", num_sensors, self._calc_buttons_override,
             prerequisites_of_calc={self.time_ticket()})
 
-    def _world_components(self, context):
+    def _active(self, context):
         t = context.get_time()
         seg = self._push_segments[bisect.bisect_right(self._push_times, t)]
         if not seg.items:
-            return []
+            return None
         for k, push in enumerate(seg.items):
             seg.scales[k] = push.envelope(t)
         _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
-        return [(self._at[id(push)], w[:3], w[3:]) for push, w in zip(seg.items, seg.wrenches_W)]
+        return seg
 
     def _calc_buttons_override(self, context, output):
         t = context.get_time()

@@ -45,7 +45,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForceMultiplexer
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust, WindGustConfig, WrenchStep
+from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust, WindGustConfig
 from drake_hri.disturbances import frame_rotation
 from drake_hri.plant import P_W, RPY, STATE_SIZE
 
@@ -150,14 +150,15 @@ class MeshcatHand(HumanContact):
         hover = np.array([0.0, 0.0, self._resist.mass_kg * self._resist.gravity_mps2, 0.0, 0.0, 0.0])
         return self._resist.ray_fraction(hover, hover - np.concatenate([f_B, np.cross(p_B, f_B) + tau_B]))
 
-    def _world_components(self, context):
+    def _active(self, context):
         command = context.get_discrete_state(self._command).value()
         if command[0] < 0.5:
-            return []
+            return None
         p_B, f_B, tau_B = self.push_B(command)
+        seg = self._segment_of([("B", np.concatenate([command[7] * f_B, command[7] * tau_B]), p_B)])
         R_WB = frame_rotation("B", self.x_input.Eval(context)[RPY])
-        s = command[7]
-        return [(WrenchStep(frame="B", point_B_m=list(p_B)), R_WB.multiply(s * f_B), R_WB.multiply(s * tau_B))]
+        seg.wrenches_W[0] = np.concatenate([R_WB.multiply(seg.local[0, :3]), R_WB.multiply(seg.local[0, 3:])])
+        return seg
 
     def command(self, context) -> np.ndarray:
         """The state (class doc) in ``context`` (this system's)."""
@@ -199,11 +200,13 @@ class MeshcatGust(ExternalWrenchSchedule):
     def _read_button(self, context, discrete_state):
         discrete_state.get_mutable_vector(self._on).SetFromVector([float(_held(self._meshcat, GUST))])
 
-    def _world_components(self, context):
+    def _active(self, context):
         if context.get_discrete_state(self._on).value()[0] < 0.5:
-            return []
+            return None
         R_WF = frame_rotation(self._frame, self.x_input.Eval(context)[RPY])
-        return [(WrenchStep(), R_WF.multiply(self._wind.force(context.get_time())), np.zeros(3))]
+        seg = self._segment_of([(self._frame, np.zeros(6), np.zeros(3))])
+        seg.wrenches_W[0] = np.concatenate([R_WF.multiply(self._wind.force(context.get_time())), np.zeros(3)])
+        return seg
 
 
 class _Arrow:
