@@ -17,9 +17,9 @@ The controls (Meshcat's control panel; keys in brackets):
 * ``twist torque [N m]`` (hexarotor only): a torque about z_B applied with the push; ``push height [m]``
   (hexarotor only) moves the point along z_B off the ring plane, to any point of the body's cylinder of
   the ring's radius (off the ring, no button closes: the splitter sees a disturbance).
-* On a fully actuated vehicle the hand pushes with at most what the rotors can resist while hovering level
-  (:class:`MeshcatHand`, ``resist``): the sliders reach far beyond it, and a held push that is scaled down
-  says so in the panel (``push scaled to N %``).
+* The hand pushes with at most what the rotors can resist while hovering (:class:`MeshcatHand`, ``resist``):
+  level for the fully actuated vehicle, tilted against the push for the quadrotor. The sliders reach far
+  beyond it, and a held push that is scaled down says so in the panel (``push scaled to N %``).
 * ``stiffness S [N/m]``: the admittance stiffness (3.21); a change rebuilds the loop with the state kept.
 * ``Push (hold)`` [Space]: Meshcat buttons report clicks, not holds, so the push is held from one click to
   the next. ``Gust`` [G]: the same for a wind gust at the centre of mass. ``Reset`` [R]: back to the start.
@@ -60,9 +60,9 @@ PUSH, GUST, RESET = "Push (hold)", "Gust", "Reset"
 _KEYS = {PUSH: "Space", GUST: "KeyG", RESET: "KeyR"}
 #: Below this simulated/wall ratio over the last second the session says it is behind real time.
 PACING_TOLERANCE = 0.98
-#: Fraction of each rotor's range u_max - u_min kept free at both ends for the feedback when a fully
-#: actuated vehicle's hand is scaled into its rotor box (:class:`MeshcatHand`): the controller meets the step
-#: of a push before the admittance yields to it.
+#: Fraction of each rotor's range u_max - u_min kept free at both ends for the feedback when the hand is
+#: scaled into the rotor box (:class:`MeshcatHand`): the controller meets the step of a push before the
+#: admittance yields to it.
 RESIST_MARGIN = 0.2
 
 
@@ -88,11 +88,12 @@ class MeshcatHand(HumanContact):
     Every ``period_s`` a discrete update reads the controls into the state ``[held, point a [deg],
     magnitude F [N], direction d [deg], vertical f_z [N], twist tau_z [N m], height h [m], scale s]``; the
     outputs follow from the state only, so a run is a function of the control values at the update times.
-    With a ``resist`` set (a fully actuated vehicle), the hand pushes with ``s`` times the wrench ``w`` of the
-    controls, ``s`` in [0, 1] the largest with the level hover need ``[m g e3 - s f_B; -s tau_B]`` inside
-    the set (:meth:`~drake_hri.wrench_set.RotorWrenchSet.ray_fraction`): a push the rotors cannot resist
-    while hovering (the sliders offer far more) is scaled down to the most they can, instead of saturating
-    the rotors and tumbling the vehicle (docs/deviations.md). Without one, ``s = 1``. While held, the force
+    With a ``resist`` set, the hand pushes with ``s`` times the wrench of the controls, ``s`` in [0, 1] the
+    set's ``push_fraction``: hovering against the push stays inside (level for a fully actuated vehicle,
+    :meth:`~drake_hri.wrench_set.RotorWrenchSet.push_fraction`; tilted for a quadrotor,
+    :meth:`~drake_hri.wrench_set.TiltedHoverSet.push_fraction`). A push the rotors cannot resist while
+    hovering (the sliders offer far more) is scaled down to the most they can, instead of saturating the
+    rotors and tumbling the vehicle (docs/deviations.md). Without one, ``s = 1``. While held, the force
     ``F (-cos d e_r(a) + sin d e_t(a)) + f_z e_z`` in B (a :class:`~drake_hri.disturbances.RingPush` with
     ``frame="B"``: along the ring's own plane and its normal, whatever the tilt) acts at the body point
     ``[L cos a, L sin a, h]_B`` (on the ring for h = 0), with the torque ``tau_z z_B``. A push toward the
@@ -108,7 +109,8 @@ class MeshcatHand(HumanContact):
         num_sensors: the ring's buttons.
         period_s: how often the controls are read [s].
         twist: read the twist-torque and push-height sliders (the fully actuated vehicle).
-        resist: the wrench set :class:`~drake_hri.wrench_set.RotorWrenchSet` the push is scaled into, or none.
+        resist: the set the push is scaled into (:class:`~drake_hri.wrench_set.RotorWrenchSet`,
+            :class:`~drake_hri.wrench_set.TiltedHoverSet`), or None.
     """
 
     def __init__(self, body_index, *, meshcat, ring_radius_m: float, num_sensors: int = 8,
@@ -147,8 +149,7 @@ class MeshcatHand(HumanContact):
         if self._resist is None:
             return 1.0
         p_B, f_B, tau_B = self.push_B(command)
-        hover = np.array([0.0, 0.0, self._resist.mass_kg * self._resist.gravity_mps2, 0.0, 0.0, 0.0])
-        return self._resist.ray_fraction(hover, hover - np.concatenate([f_B, np.cross(p_B, f_B) + tau_B]))
+        return self._resist.push_fraction(f_B, np.cross(p_B, f_B) + tau_B)
 
     def _active(self, context):
         command = context.get_discrete_state(self._command).value()
@@ -345,12 +346,13 @@ def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = 
     """The loop of ``config`` (AddVehicleLoop, drawn in ``meshcat``) pushed by a :class:`MeshcatHand` and blown
     by a :class:`MeshcatGust` instead of its scripted human; returns its :class:`~drake_hri.station.VehicleLoop`
     (``systems["hand"]``, ``["gust"]``, ``["view"]`` added; ``signals["applied_true"]``: the sum of both
-    ``[f_W; tau_B]``). The controls must exist (:func:`add_controls`). A fully actuated vehicle's hand is
-    scaled into its rotor box shrunk by ``resist_margin`` (:class:`MeshcatHand`)."""
+    ``[f_W; tau_B]``). The controls must exist (:func:`add_controls`). The hand is scaled into the rotor box
+    shrunk by ``resist_margin`` (:class:`MeshcatHand`): hovering level for a fully actuated vehicle, tilted
+    for a quadrotor."""
     from pydrake.systems.primitives import Adder, LogVectorOutput
     from drake_hri.station import AddVehicleLoop
     from drake_hri.station.loop import WRENCH_LABELS, LogSpec
-    from drake_hri.wrench_set import RotorWrenchSet
+    from drake_hri.wrench_set import RotorWrenchSet, TiltedHoverSet
     loop = AddVehicleLoop(builder, dataclasses.replace(config, disturbances=[]), name=name, meshcat=meshcat,
                           log_period_s=log_period_s)
     human = loop.systems.pop("human")
@@ -363,7 +365,7 @@ def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = 
                                    num_sensors=config.ring.num_sensors, period_s=control_period_s,
                                    twist=_fully_actuated(loop.params),
                                    resist=RotorWrenchSet(loop.params, resist_margin)
-                                   if _fully_actuated(loop.params) else None))
+                                   if _fully_actuated(loop.params) else TiltedHoverSet(loop.params, resist_margin)))
     wind = add("gust", MeshcatGust(body, meshcat=meshcat, gust=gust or default_gust(), period_s=control_period_s))
     mux = add("applied_forces", ExternallyAppliedSpatialForceMultiplexer(2))
     ring = loop.systems["ring"]

@@ -28,6 +28,11 @@ tick is one compiled kernel (:func:`drake_hri.systems_util.kernel`).
 
 :class:`TorquePriorityAllocation` uses the same segment fraction for the allocation itself: a request
 outside the rotor box gives up force before torque, instead of clipping each rotor.
+
+For the workbench's hand (:class:`drake_hri.interact.MeshcatHand`) a set also answers how much of a body
+push ``(f_B, tau_B)`` the hovering vehicle resists (:meth:`push_fraction`): :class:`RotorWrenchSet` hovering
+level, :class:`TiltedHoverSet` (a quadrotor) tilted to the attitude at which its thrust balances weight and
+push.
 """
 
 from __future__ import annotations
@@ -223,6 +228,12 @@ class RotorWrenchSet:
         w0 = np.asarray(w0, dtype=float)
         return float(_box_fraction(self._J_inv, self.u_lo, self.u_hi, w0, np.asarray(w1, dtype=float) - w0))
 
+    def push_fraction(self, f_B, tau_B) -> float:
+        """Largest s in [0, 1] such that hovering level against the body push ``s (f_B, tau_B)`` (about the
+        centre of mass) needs a wrench ``[m g e3 - s f_B; -s tau_B]`` inside."""
+        hover = np.array([0.0, 0.0, self.mass_kg * self.gravity_mps2, 0.0, 0.0, 0.0])
+        return self.ray_fraction(hover, hover - np.concatenate([f_B, tau_B]))
+
     def limited_force(self, e, edot, F, pddot_d, M, D, S, attitude_reference, tau_ext_B) -> np.ndarray:
         """``[F_lim (3), s]`` of the admittance blend (module doc) at the attitude reference (15)."""
         out = np.empty(4)
@@ -257,6 +268,82 @@ class RotorWrenchSet:
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if np.all(self.hover_feasible(mid * roll, mid * pitch)) else (lo, mid)
         return lo
+
+
+class TiltedHoverSet:
+    """The body pushes a parallel-axis vehicle (a quadrotor) resists while hovering, rotor bounds and tilt kept.
+
+    Against a push ``(f_B, tau_B)`` fixed in B (about the centre of mass) the hovering vehicle is in
+    equilibrium when its thrust balances weight and push in B, ``|T e3 + f_B| = m g``, so
+    ``T = -f_z + sqrt((m g)^2 - f_x^2 - f_y^2)`` at the tilt ``asin(|f_xy| / (m g))``, and its rotors cancel
+    the torque: ``u = A^+ [T; -tau_B]`` (A the thrust and torque rows of Jbar, as
+    :class:`~drake_hri.control.allocation.RotorAllocation` allocates). A push is inside if that ``u`` lies
+    in the rotor box shrunk by ``margin`` and the tilt is at most ``max_tilt_rad``.
+
+    Args:
+        params: the vehicle; rank Jbar = 4 with every rotor axis along z_B.
+        margin: fraction of each rotor's range kept free at both ends, in [0, 0.5).
+        max_tilt_rad: largest equilibrium tilt, in (0, pi/2).
+    """
+
+    #: s grid of :meth:`push_fraction`'s scan for the first exit, before its bisection.
+    SCAN = 64
+
+    def __init__(self, params: MultirotorParams, margin: float = 0.1, max_tilt_rad: float = 0.35):
+        J = allocation_matrix(params)
+        if np.linalg.matrix_rank(J) != 4 or not np.allclose(J[:2], 0.0, atol=1e-12 * np.abs(J).max()):
+            raise ValueError(f"TiltedHoverSet({params.name}): needs rank Jbar = 4 with every rotor axis along "
+                             f"z_B (a quadrotor), got rank {np.linalg.matrix_rank(J)}")
+        self.margin = _margin(margin)
+        max_tilt_rad = float(max_tilt_rad)
+        if not (math.isfinite(max_tilt_rad) and 0.0 < max_tilt_rad < 0.5 * math.pi):
+            raise ValueError(f"TiltedHoverSet max_tilt_rad = {max_tilt_rad!r}: must lie in (0, pi/2)")
+        self.max_tilt_rad = max_tilt_rad
+        span = params.u_max - params.u_min
+        self.u_lo = params.u_min + self.margin * span
+        self.u_hi = params.u_max - self.margin * span
+        self._A_pinv = np.linalg.pinv(J[2:6])
+        self.mass_kg = params.mass_kg
+        self.gravity_mps2 = params.gravity_mps2
+        if not self.contains(np.zeros(3), np.zeros(3)):
+            raise ValueError(f"TiltedHoverSet({params.name}): hovering needs rotor commands outside "
+                             f"[{self.u_lo.min():.4g}, {self.u_hi.max():.4g}] (margin = {self.margin})")
+
+    def equilibrium(self, f_B, tau_B):
+        """(thrust T [N], tilt [rad], rotor commands u [(rad/s)^2]) of hovering against the push; for a
+        stack of pushes (k, 3) each a stack; T and u nan where the push's in-plane part is >= m g."""
+        f_B, tau_B = np.asarray(f_B, dtype=float), np.asarray(tau_B, dtype=float)
+        weight = self.mass_kg * self.gravity_mps2
+        in_plane = np.hypot(f_B[..., 0], f_B[..., 1])
+        with np.errstate(invalid="ignore"):
+            thrust = -f_B[..., 2] + np.sqrt(weight ** 2 - in_plane ** 2)
+            tilt = np.arcsin(np.minimum(in_plane / weight, 1.0))
+        need = np.concatenate([thrust[..., None], -tau_B], axis=-1)
+        return thrust, tilt, need @ self._A_pinv.T
+
+    def _inside(self, f_B, tau_B) -> np.ndarray:
+        _, tilt, u = self.equilibrium(f_B, tau_B)
+        with np.errstate(invalid="ignore"):
+            return (tilt <= self.max_tilt_rad) & np.all((u >= self.u_lo) & (u <= self.u_hi), axis=-1)
+
+    def contains(self, f_B, tau_B) -> bool:
+        return bool(self._inside(f_B, tau_B))
+
+    def push_fraction(self, f_B, tau_B, iterations: int = 40) -> float:
+        """Largest s in [0, 1] such that every push ``s' (f_B, tau_B)`` with s' <= s is inside: the first
+        exit along the ray, from a scan of ``SCAN`` steps and a bisection of the step that leaves (the
+        thrust is concave in s, so a rotor's upper bound can hold again beyond its first exit)."""
+        f_B, tau_B = np.asarray(f_B, dtype=float), np.asarray(tau_B, dtype=float)
+        grid = np.linspace(0.0, 1.0, self.SCAN + 1)
+        inside = self._inside(grid[:, None] * f_B, grid[:, None] * tau_B)
+        if inside.all():
+            return 1.0
+        k = int(np.argmin(inside))  # the first s outside; grid[0] = 0 is inside (checked at construction)
+        lo, hi = grid[k - 1], grid[k]
+        for _ in range(iterations):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if self.contains(mid * f_B, mid * tau_B) else (lo, mid)
+        return float(lo)
 
 
 class ThrustTiltSet:

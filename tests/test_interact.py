@@ -354,3 +354,64 @@ def test_hexarotor_survives_the_largest_push_and_twist_the_sliders_allow(meshcat
     assert np.max(tilt[after]) < 1e-3
     assert np.max(np.linalg.norm(x.values[after][:, 6:12], axis=1)) < 0.05
     assert not [n for n in meshcat.GetButtonNames() if n.startswith("push scaled to ")]
+
+
+# The quadrotor's pushes at the ends of its sliders (it has no twist or height sliders): inward with the
+# vertical component up or down, and along the tangent (a moment about z_B the rotors can hardly make).
+_QUADROTOR_CORNERS = [
+    {POINT: 0.0, DIRECTION: 0.0, FORCE: "max", VERTICAL: "max"},
+    {POINT: 0.0, DIRECTION: 0.0, FORCE: "max", VERTICAL: "min"},
+    {POINT: 45.0, DIRECTION: 90.0, FORCE: "max", VERTICAL: 0.0},
+]
+
+
+@pytest.mark.parametrize("corner", _QUADROTOR_CORNERS, ids=["inward_up", "inward_down", "tangent"])
+def test_quadrotor_survives_the_largest_push_the_sliders_allow(meshcat, corner):
+    """Held 2 s, the controls' push is scaled to the most the hovering quadrotor resists, tilted
+    (wrench_set.TiltedHoverSet): at the scaled push, the thrust that balances weight and push in B
+    (|T e3 + s f_B| = m g) and the torque -s tau_B need rotor commands (Drake's allocation solve) inside the
+    box kept for the feedback, or the tilt is at its bound, and a little more push would not be. The rotors
+    never saturate, the tilt stays below 1 rad and the vehicle levels off after the release. (Unscaled, the inward corners
+    turned it over, roll or pitch reaching pi, and the tangent one drove it off at 29 m/s.)"""
+    from drake_hri.geometry import solve_rotor_commands
+    from drake_hri.interact import RESIST_MARGIN
+    from drake_hri.wrench_set import TiltedHoverSet
+    corner = dict(corner)
+    s = _session(meshcat, "quadrotor")
+    for name, value in corner.items():
+        if isinstance(value, str):
+            corner[name] = _slider_ends(meshcat, name)[value == "max"]
+    logs, scale, shown = _hold_corner(meshcat, s, corner)
+    params = s.loop.params
+    command = np.array([1.0, corner[POINT], corner[FORCE], corner[DIRECTION], corner[VERTICAL], 0.0, 0.0])
+    p_B, f_B, _ = s.loop.systems["hand"].push_B(command)
+    tau_B = np.cross(p_B, f_B)
+    weight = params.mass_kg * params.gravity_mps2
+    span = params.u_max - params.u_min
+    lo, hi = params.u_min + RESIST_MARGIN * span, params.u_max - RESIST_MARGIN * span
+    max_tilt = TiltedHoverSet(params).max_tilt_rad
+
+    def slack(k):
+        """The smallest distance to a bound (rotor box, tilt) of hovering against k times the push."""
+        f = k * f_B
+        thrust = -f[2] + math.sqrt(weight ** 2 - f[0] ** 2 - f[1] ** 2)
+        assert np.linalg.norm(thrust * np.array([0, 0, 1.0]) + f) == pytest.approx(weight, rel=1e-12)
+        u = solve_rotor_commands(params, [0, 0, thrust, *(-k * tau_B)], enforce_bounds=False)
+        tilt = math.asin(math.hypot(f[0], f[1]) / weight)
+        return min(np.min((u - lo) / span), np.min((hi - u) / span), (max_tilt - tilt) / max_tilt)
+
+    assert 0.0 < scale < 1.0
+    assert slack(scale) == pytest.approx(0.0, abs=1e-6) and slack(1.001 * scale) < 0.0
+    assert shown == [f"push scaled to {math.floor(100 * scale)} %: the most the rotors resist"]
+    truth = logs["human_true"]
+    held = truth.values[(truth.t > 1.1) & (truth.t < 2.9)]
+    np.testing.assert_allclose(np.linalg.norm(held[:, :3], axis=1), scale * np.linalg.norm(f_B), rtol=1e-9)
+    x, sat = logs["x"], logs["saturation"].values
+    assert np.all(sat == 0.0)
+    tilt = np.max(np.abs(x.values[:, 3:5]), axis=1)
+    assert tilt.max() < 1.0
+    # After the release the admittance (S = 0) brings the reference to rest with the time constant M / D
+    # = 1.5 s, and the vehicle levels off as it slows: the tilt falls from one second to the next.
+    last, before = x.t > x.t[-1] - 1.0, (x.t > x.t[-1] - 2.0) & (x.t <= x.t[-1] - 1.0)
+    assert tilt[last].max() < min(0.1, tilt[before].max())
+    assert np.linalg.norm(x.values[-1, 6:9]) < 0.5

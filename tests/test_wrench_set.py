@@ -1,7 +1,7 @@
 """drake_hri.wrench_set: the closed-form segment fractions against independent solvers (an LP through
 Drake's MathematicalProgram for the rotor box, dense sampling of the constraints for the thrust-tilt set),
 the hover-tilt bound against Drake's allocation solver, the torque-priority allocation against the same LP,
-and bad input (the needs against Newton-Euler: tests/test_admittance.py)."""
+the quadrotor's tilted-hover pushes against Drake's rotations and allocation solve, and bad input (the needs against Newton-Euler: tests/test_admittance.py)."""
 
 import math
 
@@ -13,7 +13,7 @@ from pydrake.solvers import MathematicalProgram, Solve
 from drake_hri.geometry import allocation_matrix, solve_rotor_commands
 from drake_hri.params import MultirotorParams
 from drake_hri.control.allocation import RotorAllocation
-from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, TorquePriorityAllocation
+from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, TiltedHoverSet, TorquePriorityAllocation
 
 HEXA = MultirotorParams.thesis_table_6_1()
 QUAD = MultirotorParams.thesis_table_3_1()
@@ -188,3 +188,54 @@ def test_torque_priority_allocation_refuses_bad_input():
         TorquePriorityAllocation(QUAD)
     with pytest.raises(ValueError, match="wrench_cmd"):
         produced(TorquePriorityAllocation(HEXA), [np.nan, 0, 0, 0, 0, 0])
+
+
+def _hover_balance_rotation(f_B, weight):
+    """R (Drake's RollPitchYaw) with R^T (weight e3) - f_B along e3 for an in-plane push along x_B: the
+    pitch the hovering quadrotor takes against it."""
+    return RollPitchYaw(0.0, -math.asin(f_B[0] / weight), 0.0).ToRotationMatrix()
+
+
+def test_tilted_hover_set_stops_a_push_at_the_tilt_bound():
+    """A 20 N push along x_B on the 1.5 kg quadrotor (more than its weight): the equilibrium of the scaled
+    push balances in Drake's rotation, its rotor commands are Drake's allocation solve, and the scale is
+    where the tilt reaches its bound (the rotor bounds, without margin, are not the binding ones here)."""
+    quad = TiltedHoverSet(QUAD, margin=0.0, max_tilt_rad=0.35)
+    weight = QUAD.mass_kg * QUAD.gravity_mps2
+    push = np.array([20.0, 0.0, 0.0])
+    s = quad.push_fraction(push, np.zeros(3))
+    assert s == pytest.approx(weight * math.sin(0.35) / 20.0, rel=1e-9)
+    thrust, tilt, u = quad.equilibrium(s * push, np.zeros(3))
+    R = _hover_balance_rotation(s * push, weight)
+    np.testing.assert_allclose(thrust * np.array([0, 0, 1.0]) + s * push, R.inverse().multiply([0, 0, weight]),
+                               atol=1e-12 * weight)
+    assert tilt == pytest.approx(0.35, rel=1e-9)
+    np.testing.assert_allclose(u, solve_rotor_commands(QUAD, [0, 0, thrust, 0, 0, 0]), rtol=1e-12)
+    assert np.all(u > QUAD.u_min) and np.all(u < QUAD.u_max)
+
+
+def test_tilted_hover_set_stops_a_yaw_twist_at_the_first_rotor_bound():
+    """A pure twist about z_B: the thrust stays m g, the rotor commands are affine in s (Drake's allocation
+    solve of the hover and of the twist), and the scale is the first of the rotor bounds (with margin) it
+    reaches."""
+    margin = 0.2
+    quad = TiltedHoverSet(QUAD, margin=margin)
+    weight = QUAD.mass_kg * QUAD.gravity_mps2
+    tau = np.array([0.0, 0.0, 1.0])
+    u0 = solve_rotor_commands(QUAD, [0, 0, weight, 0, 0, 0])
+    du = solve_rotor_commands(QUAD, [0, 0, weight, 0, 0, -1.0], enforce_bounds=False) - u0
+    span = QUAD.u_max - QUAD.u_min
+    lo, hi = QUAD.u_min + margin * span, QUAD.u_max - margin * span
+    first = min(((hi - u0) / du)[du > 0].min(), ((lo - u0) / du)[du < 0].min())
+    assert 0.0 < first < 1.0
+    assert quad.push_fraction(np.zeros(3), tau) == pytest.approx(first, rel=1e-9)
+    assert quad.push_fraction(np.zeros(3), 0.5 * first * tau) == 1.0
+
+
+def test_tilted_hover_set_refuses_a_fully_actuated_vehicle_and_bad_bounds():
+    with pytest.raises(ValueError, match="needs rank Jbar = 4"):
+        TiltedHoverSet(HEXA)
+    with pytest.raises(ValueError, match="max_tilt_rad = 2.0: must lie in"):
+        TiltedHoverSet(QUAD, max_tilt_rad=2.0)
+    with pytest.raises(ValueError, match="margin = 0.6"):
+        TiltedHoverSet(QUAD, margin=0.6)
