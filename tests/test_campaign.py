@@ -212,7 +212,8 @@ def free_port() -> int:
 
 
 class ExternalCluster:
-    """``dask scheduler`` and ``dask worker --no-nanny --nthreads 1`` processes on 127.0.0.1."""
+    """``dask scheduler`` and ``dask worker --no-nanny --nthreads 1`` processes on 127.0.0.1, each worker
+    having run a short variant (so a campaign's timeout times its runs, not a worker's first imports)."""
 
     def __init__(self, num_workers: int, log_dir: pathlib.Path):
         from distributed import Client
@@ -226,6 +227,7 @@ class ExternalCluster:
                                     log_dir / f"worker{i}.log") for i in range(num_workers)]
         with Client(self.address, timeout=60) as client:
             client.wait_for_workers(num_workers, timeout=60)
+            client.run(run_variant, task({"duration_s": 0.1}))  # every worker has imported and loaded the kernels
 
     def _start(self, cmd, log_path):
         log = open(log_path, "w")
@@ -292,7 +294,7 @@ def test_twenty_variants_give_the_same_rows_on_1_and_2_workers_and_a_real_cluste
 def test_bad_values_and_timeouts_are_rows_and_the_others_finish(tmp_path, external_pair):
     path = write_campaign(tmp_path, f"""
 samples: 2
-timeout_s: 15.0
+timeout_s: 5.0
 grid:
   {GAINS}: [[5, 5, 5, 5, 5, 5], [-5, 5, 5, 5, 5, 5]]
   duration_s: [1.5, 5000.0]
