@@ -8,13 +8,17 @@ running on several pytest-xdist workers (``-n 2 --dist loadgroup``) needs:
 - the tests of a module with a module-scoped fixture of its own (a browser, a Dask cluster, a wheel, a
   Meshcat server) are one group, so the fixture is made once, not once per worker;
 - a test marked ``serial`` (it times itself against the wall clock or needs every core) runs with no other
-  test running: every test holds a machine lock shared, a serial test holds it exclusively (below).
+  test running: every test holds a machine lock shared, a serial test holds it exclusively (below);
+- the controller compiles the numba kernels into their on-disk cache before the workers start (below), so
+  the workers, and the processes the tests start, read them instead of each compiling the same ones.
 """
 
 import contextlib
 import fcntl
 import pathlib
 import re
+import subprocess
+import sys
 
 import matplotlib
 
@@ -44,6 +48,39 @@ def catalogue_run():
             _RUNS[name] = scenarios.run(name, progress=False)
         return _RUNS[name]
     return get
+
+
+# --------------------------------------------------------------------------------------------------
+# Kernel warm-up on the xdist controller
+# --------------------------------------------------------------------------------------------------
+#: Catalogue scenarios that between them call every numba kernel of the catalogue, in two halves of about
+#: equal compile time (the kernels both halves call are compiled in both).
+_WARM_UP = (("ch6_fully_vs_underactuated_bounded", "ch6_hri_fully_actuated_bounded", "observer_into_astc"),
+            ("ch2_force_experiment", "ch2_track_constant_wind", "ch3_circle_stiffness", "ch3_hil",
+             "ch5_6dof_square", "ring_on_hexarotor"))
+#: Builds and simulates each scenario named on the command line for one step, with no analysis.
+_WARM_UP_CODE = """
+import dataclasses, sys
+from drake_hri.scenarios import catalog, find, load, run_scenario
+for name in set(sys.argv[1:]) & set(catalog()):
+    scenario = dataclasses.replace(load(find(name), "{duration_s: 0.01}"), analysis=None)
+    run_scenario(scenario, name=name, progress=False)
+"""
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session):
+    """On the controller of an xdist run (``-n``), before xdist's own ``pytest_sessionstart`` (trylast)
+    starts the workers: compiles the kernels of :data:`_WARM_UP`, one half per process, into numba's
+    on-disk cache. A failed warm-up is reported and the run goes on (the kernels compile at first use)."""
+    if not session.config.pluginmanager.has_plugin("dsession"):
+        return
+    procs = [subprocess.Popen([sys.executable, "-c", _WARM_UP_CODE, *names], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True) for names in _WARM_UP]
+    for proc in procs:
+        _, err = proc.communicate()
+        if proc.returncode:
+            print(f"conftest: the kernel warm-up failed: {err.strip().splitlines()[-1:]}", file=sys.stderr)
 
 
 # --------------------------------------------------------------------------------------------------
