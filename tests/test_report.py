@@ -16,10 +16,10 @@ from drake_hri.scenarios.outputs import write_outputs
 
 SHORT = "{duration_s: 0.5}"
 #: Where 0.5 s is too short: the ASTC analysis refuses a transient beyond the run (shortened with it); the
-#: chapter-6 analyses fail on runs that end before their first push (11 s is the shortest tried that works).
+#: chapter-6 analyses refuse runs of 1 s or less (they read the run after the observer's convergence).
 OVERRIDES = {**{name: "{duration_s: 0.5, analysis: {transient_s: 0.1}}" for name in
                 ("ch4_astc_nominal", "ch4_astc_robustness", "ch4_astc_vs_stc")},
-             **{name: "{duration_s: 11.0}" for name in scenarios.catalog() if name.startswith("ch6_")}}
+             **{name: "{duration_s: 2.0}" for name in scenarios.catalog() if name.startswith("ch6_")}}
 
 
 def _run(name, tmp_path):
