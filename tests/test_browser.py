@@ -34,7 +34,7 @@ CHAPTER_REPORTS = {
     "ch3_push_hover": "{duration_s: 5.0}",
     "ch4_astc_nominal": "{duration_s: 2.0, analysis: {transient_s: 0.5}}",
     "ch5_reorient_hover": "{duration_s: 2.0}",
-    "ch6_hri_fully_actuated": "{duration_s: 11.0}",
+    "ch6_hri_fully_actuated": "{duration_s: 2.0}",
 }
 
 
