@@ -61,8 +61,8 @@ _WARM_UP = (("ch6_fully_vs_underactuated_bounded", "ch6_hri_fully_actuated_bound
 #: Builds and simulates each scenario named on the command line for one step, with no analysis.
 _WARM_UP_CODE = """
 import dataclasses, sys
-from drake_hri.scenarios import catalog, find, load, run_scenario
-for name in set(sys.argv[1:]) & set(catalog()):
+from drake_hri.scenarios import find, load, run_scenario
+for name in sys.argv[1:]:  # a renamed scenario fails the warm-up, which says so
     scenario = dataclasses.replace(load(find(name), "{duration_s: 0.01}"), analysis=None)
     run_scenario(scenario, name=name, progress=False)
 """
