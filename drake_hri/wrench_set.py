@@ -43,7 +43,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import MatrixGain
 
-from drake_hri.control.allocation import SaturationFlags
+from drake_hri.control.allocation import build_allocation
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
 from drake_hri.systems_util import kernel
@@ -512,22 +512,10 @@ class TorquePriorityAllocation(Diagram):
         builder = DiagramBuilder()
         self._command = builder.AddNamedSystem("command", _TorquePriorityCommand(
             J, self._J_inv, self._u_min, self._u_max, w_center, params.name))
-        produced = builder.AddNamedSystem("produced", MatrixGain(J))
         unclipped = builder.AddNamedSystem("unclipped", MatrixGain(self._J_inv))
-        flags = builder.AddNamedSystem("flags", SaturationFlags(
-            self._u_min, self._u_max, f"TorquePriorityAllocation({params.name})"))
-        builder.Connect(self._command.get_output_port(), produced.get_input_port())
-        builder.Connect(unclipped.get_output_port(), flags.raw_input)
-        builder.ExportInput(self._command.wrench_cmd_input, "wrench_cmd")
-        builder.ConnectInput("wrench_cmd", unclipped.get_input_port())
-        builder.ExportOutput(self._command.get_output_port(), "rotor_command")
-        builder.ExportOutput(produced.get_output_port(), "produced_wrench_B")
-        builder.ExportOutput(flags.get_output_port(), "saturation")
-        builder.BuildInto(self)
-        self.wrench_cmd_input = self.GetInputPort("wrench_cmd")
-        self.rotor_command_output = self.GetOutputPort("rotor_command")
-        self.produced_wrench_output = self.GetOutputPort("produced_wrench_B")
-        self.saturation_output = self.GetOutputPort("saturation")
+        build_allocation(self, builder, [self._command.wrench_cmd_input, unclipped.get_input_port()],
+                         self._command.get_output_port(), unclipped, J, f"TorquePriorityAllocation({params.name})",
+                         self._u_min, self._u_max)
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """``Jbar^-1 w``, the request before saturation."""

@@ -77,6 +77,28 @@ class SaturationFlags(LeafSystem):
             raise ValueError(f"{self._owner}.wrench_cmd: non-finite entry (unclipped command {raw})")
 
 
+def build_allocation(diagram, builder, wrench_inputs, rotor_command, unclipped, J, owner, u_min, u_max) -> None:
+    """Completes an allocation diagram's ``builder`` and builds it into ``diagram`` with the ports of the
+    module docstring: ``wrench_cmd`` exported to every port of ``wrench_inputs``, ``rotor_command`` the
+    given output, ``produced_wrench_B`` Drake's ``MatrixGain`` J on it and ``saturation`` the
+    :class:`SaturationFlags` of the system ``unclipped``'s output (the command before saturation)."""
+    produced = builder.AddNamedSystem("produced", MatrixGain(J))
+    flags = builder.AddNamedSystem("flags", SaturationFlags(u_min, u_max, owner))
+    builder.Connect(rotor_command, produced.get_input_port())
+    builder.Connect(unclipped.get_output_port(), flags.raw_input)
+    builder.ExportInput(wrench_inputs[0], "wrench_cmd")
+    for port in wrench_inputs[1:]:
+        builder.ConnectInput("wrench_cmd", port)
+    builder.ExportOutput(rotor_command, "rotor_command")
+    builder.ExportOutput(produced.get_output_port(), "produced_wrench_B")
+    builder.ExportOutput(flags.get_output_port(), "saturation")
+    builder.BuildInto(diagram)
+    diagram.wrench_cmd_input = diagram.GetInputPort("wrench_cmd")
+    diagram.rotor_command_output = diagram.GetOutputPort("rotor_command")
+    diagram.produced_wrench_output = diagram.GetOutputPort("produced_wrench_B")
+    diagram.saturation_output = diagram.GetOutputPort("saturation")
+
+
 class RotorAllocation(Diagram):
     """Maps a body-wrench command to clipped rotor commands (see the module docstring for the ports).
 
@@ -105,20 +127,9 @@ class RotorAllocation(Diagram):
         builder = DiagramBuilder()
         unclipped = builder.AddNamedSystem("unclipped", MatrixGain(self._A_pinv))
         clip = builder.AddNamedSystem("clip", Saturation(u_min, u_max))
-        produced = builder.AddNamedSystem("produced", MatrixGain(J))
-        flags = builder.AddNamedSystem("flags", SaturationFlags(u_min, u_max, f"RotorAllocation({params.name})"))
         builder.Connect(unclipped.get_output_port(), clip.get_input_port())
-        builder.Connect(clip.get_output_port(), produced.get_input_port())
-        builder.Connect(unclipped.get_output_port(), flags.raw_input)
-        builder.ExportInput(unclipped.get_input_port(), "wrench_cmd")
-        builder.ExportOutput(clip.get_output_port(), "rotor_command")
-        builder.ExportOutput(produced.get_output_port(), "produced_wrench_B")
-        builder.ExportOutput(flags.get_output_port(), "saturation")
-        builder.BuildInto(self)
-        self.wrench_cmd_input = self.GetInputPort("wrench_cmd")
-        self.rotor_command_output = self.GetOutputPort("rotor_command")
-        self.produced_wrench_output = self.GetOutputPort("produced_wrench_B")
-        self.saturation_output = self.GetOutputPort("saturation")
+        build_allocation(self, builder, [unclipped.get_input_port()], clip.get_output_port(), unclipped, J,
+                         f"RotorAllocation({params.name})", u_min, u_max)
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """A^+ w before clipping (for analysis and tests)."""
