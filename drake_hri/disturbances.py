@@ -146,6 +146,12 @@ class _Segment:
             self.wrenches_W[:] = self.local
             self.forces = Value[list[ExternallyAppliedSpatialForce]](self.applied())
 
+    def set_row(self, k: int, wrench, point_B) -> None:
+        """Replaces source k's wrench ``[f; tau]`` (in its frame) and body point."""
+        self.local[k] = wrench
+        self.points_B[k] = point_B
+        self._applied[k].p_BoBq_B = self.points_B[k]
+
     def applied(self) -> list:
         """The plant's force list of ``wrenches_W`` (the segment's own force objects, updated in place)."""
         for F, w in zip(self._applied, self.wrenches_W):
@@ -234,12 +240,16 @@ class ExternalWrenchSchedule(LeafSystem):
         seg = self._segment(context.get_time())
         if not seg.items:
             return None
-        if seg.forces is None:
-            _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
+        return self._to_world(context, seg) if seg.forces is None else seg
+
+    def _to_world(self, context, seg: _Segment) -> _Segment:
+        """Fills ``seg.wrenches_W`` at the attitude of the context's state and returns ``seg``."""
+        _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
         return seg
 
     def _segment_of(self, rows) -> _Segment:
-        """A segment of ``rows`` ((frame, [f; tau], p_B) per source) for a subclass' own :meth:`_active`."""
+        """A segment of ``rows`` ((frame, [f; tau], p_B) per source; :meth:`_Segment.set_row` changes them)
+        for a subclass' own :meth:`_active`."""
         return _Segment(self._body_index, rows, rows, constant=False)
 
     def _calc_spatial_forces(self, context, output):
@@ -382,8 +392,7 @@ class WindGust(ExternalWrenchSchedule):
             return None
         c = self._config
         _gust_force(t - c.t_start_s, self._weights, self._omega, self._phase, self._lo, self._hi, seg.local[0])
-        _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
-        return seg
+        return self._to_world(context, seg)
 
 
 @kernel
@@ -551,8 +560,7 @@ class HumanContact(ExternalWrenchSchedule):
             return None
         for k, push in enumerate(seg.items):
             seg.scales[k] = push.envelope(t)
-        _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
-        return seg
+        return self._to_world(context, seg)
 
     def _calc_buttons_override(self, context, output):
         t = context.get_time()

@@ -46,7 +46,6 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust, WindGustConfig
-from drake_hri.disturbances import frame_rotation
 from drake_hri.plant import P_W, RPY, STATE_SIZE
 
 #: The vehicles ``interact`` flies: (catalogue scenario, vehicle in it) whose loop is taken.
@@ -122,6 +121,7 @@ class MeshcatHand(HumanContact):
         self._radius = float(ring_radius_m)
         self._twist = twist
         self._resist = resist
+        self._push = self._segment_of([("B", np.zeros(6), np.zeros(3))])
         self._command = self.DeclareDiscreteState(8)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._read_controls)
         self.DeclareInitializationDiscreteUpdateEvent(self._read_controls)
@@ -156,10 +156,8 @@ class MeshcatHand(HumanContact):
         if command[0] < 0.5:
             return None
         p_B, f_B, tau_B = self.push_B(command)
-        seg = self._segment_of([("B", np.concatenate([command[7] * f_B, command[7] * tau_B]), p_B)])
-        R_WB = frame_rotation("B", self.x_input.Eval(context)[RPY])
-        seg.wrenches_W[0] = np.concatenate([R_WB.multiply(seg.local[0, :3]), R_WB.multiply(seg.local[0, 3:])])
-        return seg
+        self._push.set_row(0, np.concatenate([command[7] * f_B, command[7] * tau_B]), p_B)
+        return self._to_world(context, self._push)
 
     def command(self, context) -> np.ndarray:
         """The state (class doc) in ``context`` (this system's)."""
@@ -193,7 +191,7 @@ class MeshcatGust(ExternalWrenchSchedule):
         super().__init__(body_index, [])
         self._meshcat = meshcat
         self._wind = WindGust(body_index, dataclasses.replace(gust, t_start_s=0.0, t_end_s=math.inf))
-        self._frame = gust.frame
+        self._blow = self._segment_of([(gust.frame, np.zeros(6), np.zeros(3))])
         self._on = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._read_button)
         self.DeclareInitializationDiscreteUpdateEvent(self._read_button)
@@ -204,10 +202,8 @@ class MeshcatGust(ExternalWrenchSchedule):
     def _active(self, context):
         if context.get_discrete_state(self._on).value()[0] < 0.5:
             return None
-        R_WF = frame_rotation(self._frame, self.x_input.Eval(context)[RPY])
-        seg = self._segment_of([(self._frame, np.zeros(6), np.zeros(3))])
-        seg.wrenches_W[0] = np.concatenate([R_WF.multiply(self._wind.force(context.get_time())), np.zeros(3)])
-        return seg
+        self._blow.local[0, :3] = self._wind.force(context.get_time())
+        return self._to_world(context, self._blow)
 
 
 class _Arrow:
