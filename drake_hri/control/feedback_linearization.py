@@ -179,6 +179,14 @@ class FeedbackLinearizationController(LeafSystem):
         max_condition_number: tilts with a worse-conditioned Jbar are refused (design.check_invertible).
     """
 
+    def __new__(cls, params: MultirotorParams = None, gains: FeedbackLinearizationGains = None, *,
+                period_s: float = 1e-3, max_condition_number: float = 1e3):
+        # The continuous law is a subclass: only it overrides DoCalcTimeDerivatives, which Drake calls
+        # at every integrator stage of every system that overrides it, continuous state or not.
+        if cls is FeedbackLinearizationController and period_s == 0:
+            cls = _ContinuousFeedbackLinearization
+        return super().__new__(cls)
+
     def __init__(self, params: MultirotorParams, gains: FeedbackLinearizationGains = None, *,
                  period_s: float = 1e-3, max_condition_number: float = 1e3):
         super().__init__()
@@ -235,12 +243,6 @@ class FeedbackLinearizationController(LeafSystem):
         return self._evaluate_ports(context, context.get_continuous_state_vector().CopyToVector(),
                                     np.empty(6 + TRACKING_ERROR_SIZE))
 
-    def DoCalcTimeDerivatives(self, context, derivatives):
-        if self.period_s > 0:
-            return  # discrete law: no continuous state
-        error = self._continuous_law(context)[6:]
-        derivatives.get_mutable_vector().SetFromVector(np.concatenate([error[E_P], error[E_R]]))
-
     def _step(self, context, discrete_state, integrate):
         integral = context.get_discrete_state(self._integral).value()
         held = self._evaluate_ports(context, integral, discrete_state.get_mutable_value(self._held))
@@ -254,3 +256,12 @@ class FeedbackLinearizationController(LeafSystem):
 
     def _update(self, context, discrete_state):
         self._step(context, discrete_state, integrate=True)
+
+
+class _ContinuousFeedbackLinearization(FeedbackLinearizationController):
+    """The ``period_s == 0`` law (what ``FeedbackLinearizationController(period_s=0)`` makes): the
+    integrals [int e_p; int e_R] are continuous state."""
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        error = self._continuous_law(context)[6:]
+        derivatives.get_mutable_vector().SetFromVector(np.concatenate([error[E_P], error[E_R]]))
