@@ -30,14 +30,14 @@ import time
 import numpy as np
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.common.value import Value
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_hri.control.allocation import RotorAllocation
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, STATE_SIZE
-from drake_hri.station.scenario import default_simulator_config
+from drake_hri.station.scenario import apply_simulator_config, default_simulator_config
 
 
 class _Update(LeafSystem):
@@ -113,7 +113,7 @@ def cpu_per_simulated_s(updates: int, outputs: int, force_lists: int, duration_s
             builder.Connect(builder.AddSystem(_ForceList()).y, m.external_force_inputs[k])
         diagram = builder.Build()
         simulator = Simulator(diagram)
-        ApplySimulatorConfig(default_simulator_config(), simulator)
+        apply_simulator_config(default_simulator_config(), simulator)
         x0 = np.zeros(STATE_SIZE)
         x0[P_W] = [0.0, 0.0, 1.0]
         m.set_thesis_state(simulator.get_mutable_context(), x0)

@@ -9,7 +9,7 @@ Numbers are printed, not asserted (timing is not a test).
 import time
 
 import numpy as np
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_hri import scenarios
@@ -17,7 +17,7 @@ from drake_hri.control.allocation import RotorAllocation
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, STATE_SIZE, V_W
-from drake_hri.station.scenario import default_simulator_config
+from drake_hri.station.scenario import apply_simulator_config, default_simulator_config
 
 
 class _PdHover(LeafSystem):
@@ -54,7 +54,7 @@ def python_controller_rtf(duration_s=10.0):
     builder.Connect(alloc.rotor_command_output, m.rotor_command_input)
     diagram = builder.Build()
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(default_simulator_config(), simulator)   # the station's integrator settings
+    apply_simulator_config(default_simulator_config(), simulator)   # the station's integrator settings
     x0 = np.zeros(STATE_SIZE)
     x0[P_W] = [0.1, 0, 0.9]
     m.set_thesis_state(simulator.get_mutable_context(), x0)

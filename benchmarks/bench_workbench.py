@@ -25,13 +25,13 @@ import time
 t0 = time.perf_counter()
 import sys
 from drake_hri import scenarios
-from drake_hri.station import BuildScenario
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from drake_hri.station import BuildScenario, apply_simulator_config
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 scenario = scenarios.load(sys.argv[1])
 diagram, handles = BuildScenario(scenario)
 simulator = Simulator(diagram)
-ApplySimulatorConfig(scenario.simulator_config, simulator)
+apply_simulator_config(scenario.simulator_config, simulator)
 handles.initialize(simulator.get_mutable_context())
 first = {}
 def monitor(context):

@@ -14,7 +14,7 @@ diagram.dot and diagram.svg into --out.
 """
 
 import numpy as np
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
@@ -24,7 +24,7 @@ from drake_hri.geometry import hover_command
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, RPY, STATE_SIZE
 from drake_hri.scenarios import ScenarioResult
-from drake_hri.station.scenario import default_simulator_config
+from drake_hri.station.scenario import apply_simulator_config, default_simulator_config
 from drake_hri.viz import figure, plot_series
 
 VEHICLES = {"hexarotor": (MultirotorParams.thesis_table_5_2(), [0.0, 0.0, 1.0]),
@@ -48,7 +48,7 @@ def main():
     write_diagram(diagram, args.out)
 
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(default_simulator_config(), simulator)
+    apply_simulator_config(default_simulator_config(), simulator)
     context = simulator.get_mutable_context()
     x0 = {}
     for name, (_, position) in VEHICLES.items():

@@ -42,7 +42,7 @@ import numpy as np
 from pydrake.geometry import Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import ExternallyAppliedSpatialForceMultiplexer
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust, WindGustConfig
@@ -462,6 +462,7 @@ class InteractiveSession:
     def _build(self, context_from) -> None:
         """(Re)builds the diagram at ``self.stiffness_Npm``; with ``context_from``, continues from its time and
         state (the diagrams have the same structure: only the admittance's matrices change)."""
+        from drake_hri.station import apply_simulator_config
         admittance = dataclasses.replace(self.config.admittance, stiffness_Npm=self.stiffness_Npm)
         self.config = dataclasses.replace(self.config, admittance=admittance)
         builder = DiagramBuilder()
@@ -472,7 +473,7 @@ class InteractiveSession:
         self.diagram = builder.Build()
         self.diagram.set_name("interact")
         self.simulator = Simulator(self.diagram)
-        ApplySimulatorConfig(self._simulator_config, self.simulator)
+        apply_simulator_config(self._simulator_config, self.simulator)
         self.simulator.set_target_realtime_rate(self.realtime_rate)
         context = self.simulator.get_mutable_context()
         if context_from is None:

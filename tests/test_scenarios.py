@@ -6,6 +6,8 @@ import sys
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_hri import scenarios
 from drake_hri.station import BuildScenario, Scenario
@@ -207,3 +209,38 @@ def test_sigint_without_a_progress_bar_ends_the_run_and_keeps_it():
     x = result.logs["hexarotor/x"]
     assert 0.0 < x.t[-1] <= result.simulated_s and np.all(np.isfinite(x.values))
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handlers are restored
+
+
+class _Tick(LeafSystem):
+    """A 1 kHz periodic update beside a continuous state (xdot = 1): the integrator must stop at every tick."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareContinuousState(1)
+        self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(1e-3, 0.0, self._update)
+
+    def _update(self, context, discrete_state):
+        discrete_state.get_mutable_value()[0] = context.get_time()
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        derivatives.get_mutable_vector().SetAtIndex(0, 1.0)
+
+
+def test_the_integrator_steps_from_tick_to_tick_without_slivers():
+    # Drake's event times are k * 1e-3; with max_step_size = 1e-3 the error-controlled stepper stops one ulp
+    # short of every other tick after t = 1 s and takes a ~1e-16 s step to it (Drake's ApplySimulatorConfig
+    # alone: 620 such steps in 2.5 s). With the headroom the steps are the 2500 tick intervals (the first
+    # one in three steps, from the integrator's initial step of 1e-4 s), none longer than the configured
+    # maximum by more than a millionth.
+    from drake_hri.station import apply_simulator_config
+    from drake_hri.station.scenario import default_simulator_config
+    simulator = Simulator(_Tick())
+    apply_simulator_config(default_simulator_config(max_step_s=1e-3), simulator)
+    times = []
+    simulator.set_monitor(lambda context: (times.append(context.get_time()), EventStatus.DidNothing())[1])
+    simulator.AdvanceTo(2.5)
+    steps = np.diff(times)
+    assert simulator.get_num_steps_taken() == 2502
+    assert steps.min() > 0.99e-4 and steps.max() <= 1e-3 * (1 + 1e-6)
+    assert simulator.get_context().get_continuous_state_vector()[0] == pytest.approx(2.5, abs=1e-12)

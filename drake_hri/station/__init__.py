@@ -20,6 +20,7 @@ _EXPORTS = {
     "Scenario": "drake_hri.station.scenario",
     "ScenarioHandles": "drake_hri.station.scenario",
     "Simulate": "drake_hri.station.scenario",
+    "apply_simulator_config": "drake_hri.station.scenario",
     "SimulationResult": "drake_hri.station.scenario",
 }
 

@@ -43,6 +43,26 @@ def default_simulator_config(max_step_s: float = 1e-3, accuracy: float = 1e-8) -
                            use_error_control=True, target_realtime_rate=0.0, publish_every_time_step=False)
 
 
+#: Relative headroom added to the integrator's maximum step (:func:`apply_simulator_config`).
+MAX_STEP_HEADROOM = 1e-6
+
+
+def apply_simulator_config(config: SimulatorConfig, simulator: Simulator) -> None:
+    """Drake's ``ApplySimulatorConfig``, with the maximum step raised by a relative ``MAX_STEP_HEADROOM``
+    under error control.
+
+    Drake's periodic event times are ``k * period``; the interval from one to the next is the period only
+    to within rounding (``1001 * 0.001 - 1.0`` exceeds ``0.001`` by one ulp). With ``max_step_size`` equal
+    to the period, the error-controlled stepper caps the step at the maximum and then takes a sliver step
+    of ~1e-16 s to the event: a whole extra step (its three derivative evaluations) at every other tick of
+    a 1 kHz loop after t = 1 s. The headroom lets the step reach the event instead; the steps taken are
+    the event intervals, as intended, and the maximum is exceeded by at most a millionth.
+    """
+    ApplySimulatorConfig(config, simulator)
+    if config.use_error_control:
+        simulator.get_mutable_integrator().set_maximum_step_size(config.max_step_size * (1.0 + MAX_STEP_HEADROOM))
+
+
 @dataclasses.dataclass
 class Scenario:
     """One experiment (see the module docstring).
@@ -150,7 +170,7 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
     """
     from pydrake.systems.framework import EventStatus
     simulator = Simulator(diagram)
-    ApplySimulatorConfig(scenario.simulator_config, simulator)
+    apply_simulator_config(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
     if not (isinstance(scenario.random_seed, (int, np.integer)) and 0 <= scenario.random_seed < 2**32):
         raise ValueError(f"random_seed = {scenario.random_seed!r}: must be an integer in [0, 2**32 - 1]")
