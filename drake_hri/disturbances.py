@@ -19,6 +19,7 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import rotation_zyx_into
@@ -163,12 +164,37 @@ def _segments(body_index, windows, row, constant=True):
     """(switch times, segments) of sources ``windows`` (each with ``t_start_s``, ``t_end_s``): segment k
     covers [times[k-1], times[k]) and holds the sources active there, ``row(source)`` giving each one's
     row of :class:`_Segment`."""
+    times, actives = _switches(windows)
+    return times, [_Segment(body_index, active, [row(w) for w in active], constant) for active in actives]
+
+
+def _switches(windows):
+    """(switch times, the windows active in each segment) of ``windows``: segment k covers
+    [times[k-1], times[k]) (segment 0 starts at -inf, the last one ends at inf)."""
     times = sorted({w.t_start_s for w in windows} | {w.t_end_s for w in windows if math.isfinite(w.t_end_s)})
-    segments = []
-    for t in [-math.inf] + times:
-        active = [w for w in windows if w.t_start_s <= t < w.t_end_s]
-        segments.append(_Segment(body_index, active, [row(w) for w in active], constant))
-    return times, segments
+    return times, [[w for w in windows if w.t_start_s <= t < w.t_end_s] for t in [-math.inf] + times]
+
+
+def generalized_force_trajectory(steps: typing.Sequence[WrenchStep]) -> typing.Optional[PiecewisePolynomial]:
+    """The free body's generalized force ``[tau_W; f_W]`` of ``steps`` as a zero-order hold over their switch
+    times, or None unless every step is in W at the centre of mass (sum of the active steps; windows half
+    open as in :class:`ExternalWrenchSchedule`).
+
+    The order is the velocity order of the vehicle's floating joint, ``[w_WB; v_WB]`` with Bo at the centre
+    of mass, so the hold feeds ``Multirotor.generalized_force_input`` through Drake's ``TrajectorySource``:
+    the same dynamics as the steps' spatial forces (bit-identical derivatives), evaluated in C++ at every
+    integrator stage instead of a Python output.
+    """
+    if not steps or any(s.frame != "W" or any(s.point_B_m) for s in steps):
+        return None
+    for s in steps:
+        s.validate()
+    times, actives = _switches(steps)
+    sums = [np.sum([list(s.torque_Nm) + list(s.force_N) for s in active] or [np.zeros(6)], axis=0)
+            for active in actives]
+    samples = np.array(sums + sums[-1:]).T
+    breaks = [min(times[0], 0.0) - 1.0] + times + [times[-1] + 1.0]
+    return PiecewisePolynomial.ZeroOrderHold(breaks, samples)
 
 
 def _applied(body_index, p_B, wrench_W) -> ExternallyAppliedSpatialForce:

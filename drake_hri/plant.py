@@ -198,6 +198,13 @@ class Multirotor:
         return None if self.rotor_lag is None else self.rotor_lag.get_output_port()
 
     @property
+    def generalized_force_input(self):
+        """Input port: the free body's generalized force (6), ``[tau_W (N m); f_W (N)]`` at the centre of mass,
+        world frame (the velocity order of the floating joint); added to the rotors' and the external
+        forces. Unconnected, zero."""
+        return self.plant.get_applied_generalized_force_input_port()
+
+    @property
     def external_force_inputs(self) -> list:
         """Input ports: lists of ExternallyAppliedSpatialForce (wind, human contact, ...)."""
         if self.force_mux is None:

@@ -368,3 +368,52 @@ def test_wrench_schedule_in_every_frame_and_point_against_drake():
     world = ExternalWrenchSchedule(BodyIndex(1), [s for s in steps if s.frame == "W"])
     assert not world.HasDirectFeedthrough(0, 0) and world.HasDirectFeedthrough(0, 1)
     assert system.HasDirectFeedthrough(0, 0)
+
+
+def test_generalized_force_input_is_a_world_wrench_at_the_centre_of_mass():
+    """``Multirotor.generalized_force_input`` = [tau_W; f_W] at the CoM: Newton-Euler (2.5)-(2.7) with that
+    wrench, as the same wrench through the external force input gives."""
+    params = MultirotorParams.thesis_table_6_1()
+    builder = DiagramBuilder()
+    m = AddMultirotor(builder, params, num_external_force_inputs=0)
+    builder.ExportInput(m.rotor_command_input, "u")
+    builder.ExportInput(m.generalized_force_input, "tau_f_W")
+    builder.ExportOutput(m.plant.get_generalized_acceleration_output_port(), "vdot")
+    diagram = builder.Build()
+    x = np.zeros(STATE_SIZE)
+    x[RPY] = [0.2, -0.1, 0.7]
+    x[W_B] = [0.3, -0.2, 0.5]
+    u = hover_command(params)
+    f_W, tau_W = np.array([1.0, -2.0, 0.5]), np.array([0.05, 0.02, -0.03])
+    context = diagram.CreateDefaultContext()
+    m.set_thesis_state(context, x)
+    diagram.get_input_port(0).FixValue(context, u)
+    diagram.get_input_port(1).FixValue(context, np.concatenate([tau_W, f_W]))
+    vdot = diagram.GetOutputPort("vdot").Eval(context)
+    R = RollPitchYaw(x[RPY]).ToRotationMatrix()
+    pddot_ref, wdot_ref = newton_euler(params, x, u, f_W, R.inverse().multiply(tau_W))
+    np.testing.assert_allclose(vdot[3:], pddot_ref, atol=1e-12)
+    np.testing.assert_allclose(R.inverse().multiply(vdot[:3]), wdot_ref, atol=1e-10)
+
+
+def test_generalized_force_trajectory_of_world_steps_at_the_centre_of_mass():
+    """The zero-order hold of W-frame steps at the CoM equals, at every switch time, just before it and far
+    after the last, the sum of the schedule's own spatial forces (half-open windows); None for any step in
+    H or B or off the centre of mass."""
+    from pydrake.multibody.tree import BodyIndex
+    from drake_hri.disturbances import ExternalWrenchSchedule, WrenchStep, generalized_force_trajectory
+    steps = [WrenchStep(-0.5, 2.0, force_N=[1.0, -2.0, 0.5]),
+             WrenchStep(1.0, 3.0, force_N=[0.0, 0.3, -1.0], torque_Nm=[0.1, 0.0, -0.2]),
+             WrenchStep(1.0, math.inf, torque_Nm=[0.0, 0.05, 0.1])]
+    trajectory = generalized_force_trajectory(steps)
+    schedule = ExternalWrenchSchedule(BodyIndex(1), steps)
+    context = schedule.CreateDefaultContext()
+    schedule.x_input.FixValue(context, np.zeros(STATE_SIZE))
+    for t in (-10.0, -0.5 - 1e-12, -0.5, 0.0, 1.0 - 1e-12, 1.0, 2.0 - 1e-12, 2.0, 2.5, 3.0, 1e4):
+        context.SetTime(t)
+        total = sum((F.F_Bq_W for F in schedule.spatial_forces_output.Eval(context)),
+                    SpatialForce(np.zeros(3), np.zeros(3)))
+        np.testing.assert_array_equal(trajectory.value(t).ravel(), total.get_coeffs(), err_msg=f"t = {t}")
+    for other in (dict(frame="H"), dict(frame="B"), dict(point_B_m=[0.0, 0.0, 0.1])):
+        assert generalized_force_trajectory(steps + [WrenchStep(0.0, 1.0, force_N=[1.0, 0.0, 0.0], **other)]) is None
+    assert generalized_force_trajectory([]) is None

@@ -24,7 +24,7 @@ import typing
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, MatrixGain,
-                                        Multiplexer)
+                                        Multiplexer, TrajectorySource)
 
 from drake_hri.admittance import Admittance, InteractionLowPass, OrientationAdmittance, TiltLimit
 from drake_hri.control.allocation import RotorAllocation
@@ -32,7 +32,7 @@ from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuate
 from drake_hri.control.feedback_linearization import FeedbackLinearizationController
 from drake_hri.control.geometric import GeometricController
 from drake_hri.control.near_hover import NearHoverController
-from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust
+from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust, generalized_force_trajectory
 from drake_hri.geometry import allocation_properties, hover_command
 from drake_hri.observers import MomentumObserver
 from drake_hri.params import MultirotorParams
@@ -175,7 +175,9 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
         params = _with_ring(params, config.ring)
     gusts, pushes, presses = config.gusts(), config.pushes(), config.presses()
     human_needed = bool(pushes or presses or config.ring is not None)
-    num_sources = int(bool(steps)) + len(gusts) + int(human_needed)
+    # World-frame steps at the centre of mass drive the plant's generalized force from a C++ trajectory.
+    steps_W = generalized_force_trajectory(steps)
+    num_sources = int(bool(steps) and steps_W is None) + len(gusts) + int(human_needed)
     vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
                             rotor_time_constant_s=config.rotor_time_constant_s)
     x = vehicle.state_output
@@ -199,7 +201,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
                          produced_wrench_B=allocation.produced_wrench_output)
 
     observer = _add_observer(w, config, params, x_est, allocation)
-    human = _add_disturbances(w, config, vehicle, steps, gusts, pushes, presses, random_seed)
+    human = _add_disturbances(w, config, vehicle, steps, steps_W, gusts, pushes, presses, random_seed)
     splitter, F_a = _add_ring_and_splitter(w, config, params, x, x_est, observer, human)
     position_reference = attitude_reference = None
     if open_loop:
@@ -275,23 +277,32 @@ def _add_observer(w: _Wiring, config, params, x_est, allocation):
     return observer
 
 
-def _add_disturbances(w: _Wiring, config, vehicle, steps, gusts, pushes, presses, random_seed):
-    """Wrench steps, gusts and the human, in that order on the plant's force inputs; returns the human."""
+def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_W, gusts, pushes, presses, random_seed):
+    """Wrench steps, gusts and the human, in that order on the plant's force inputs (the steps on its
+    generalized force instead, from the trajectory ``steps_W`` when it is not None); returns the human."""
     x = vehicle.state_output
     if config.disturbance_frame_sample_s > 0:
         sample = w.add("disturbance_frame_sample", StateMeasurement(config.disturbance_frame_sample_s))
         w.connect(x, sample.x_input)
         x = sample.x_measured_output
     body = vehicle.body.index()
-    sources = []
+    sources, force_sources = [], []  # all give the logged wrench_true; force_sources drive the plant
     if steps:
-        sources.append(w.add("wrench_steps", ExternalWrenchSchedule(body, steps)))
+        schedule = w.add("wrench_steps", ExternalWrenchSchedule(body, steps))
+        sources.append(schedule)
+        if steps_W is None:
+            force_sources.append(schedule)
+        else:
+            w.connect(w.add("wrench_steps_W", TrajectorySource(steps_W)).get_output_port(),
+                      vehicle.generalized_force_input)
     for k, gust in enumerate(gusts):
         seeded = dataclasses.replace(gust, seed=int(gust.seed) + int(random_seed))
         sources.append(w.add(f"gust{k}", WindGust(body, seeded)))
-    for k, source in enumerate(sources):
+        force_sources.append(sources[-1])
+    for source in sources:
         w.connect(x, source.x_input)
-        w.connect(source.spatial_forces_output, vehicle.external_force_inputs[k])
+    for source, port in zip(force_sources, vehicle.external_force_inputs):
+        w.connect(source.spatial_forces_output, port)
     if sources:
         truth = w.add("disturbance_truth", Adder(len(sources), 6))
         for k, source in enumerate(sources):
@@ -305,7 +316,7 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, gusts, pushes, presses
                                         button_presses=presses,
                                         num_sensors=config.ring.num_sensors if config.ring else 8))
     w.connect(x, human.x_input)
-    w.connect(human.spatial_forces_output, vehicle.external_force_inputs[len(sources)])
+    w.connect(human.spatial_forces_output, vehicle.external_force_inputs[len(force_sources)])
     w.signals["human_true"] = human.wrench_true_output
     return human
 
