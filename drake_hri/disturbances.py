@@ -175,26 +175,87 @@ def _switches(windows):
     return times, [[w for w in windows if w.t_start_s <= t < w.t_end_s] for t in [-math.inf] + times]
 
 
-def generalized_force_trajectory(steps: typing.Sequence[WrenchStep]) -> typing.Optional[PiecewisePolynomial]:
-    """The free body's generalized force ``[tau_W; f_W]`` of ``steps`` as a zero-order hold over their switch
-    times, or None unless every step is in W at the centre of mass (sum of the active steps; windows half
-    open as in :class:`ExternalWrenchSchedule`).
+#: Size of :class:`FrameRotations`' output: R_WH = Rz(psi), then R_WB, each column by column.
+ROTATIONS_SIZE = 18
 
-    The order is the velocity order of the vehicle's floating joint, ``[w_WB; v_WB]`` with Bo at the centre
-    of mass, so the hold feeds ``Multirotor.generalized_force_input`` through Drake's ``TrajectorySource``:
-    the same dynamics as the steps' spatial forces (bit-identical derivatives), evaluated in C++ at every
-    integrator stage instead of a Python output.
+
+def generalized_force_of_steps(steps: typing.Sequence[WrenchStep], attitude_held: bool):
+    """``(y0, D)``: the free body's generalized force of ``steps`` as ``[tau_W; f_W] = y0(t) + D(t) r``, with
+    ``r`` the :class:`FrameRotations` of the attitude the H- and B-frame steps are rotated by; ``D`` is None
+    when every step is in W. None when the steps are not of that form: one acts off the centre of mass (the
+    plant shifts it by its own, continuous attitude), or one is in H or B and ``attitude_held`` is False
+    (r would change at every integrator stage).
+
+    ``y0`` (6) and ``D`` (6 x 18) are zero-order-hold PiecewisePolynomials over the steps' switch times
+    (the sum of the active steps, windows half open as in :class:`ExternalWrenchSchedule`), for Drake's
+    ``TrajectorySource`` (``D`` None) or ``TrajectoryAffineSystem`` (no state, output ``y0 + D r``). The
+    order is the velocity order of the vehicle's floating joint, ``[w_WB; v_WB]`` with Bo at the centre of
+    mass (``Multirotor.generalized_force_input``): the steps' dynamics, evaluated in C++ at every stage.
     """
-    if not steps or any(s.frame != "W" or any(s.point_B_m) for s in steps):
+    if not steps or any(any(s.point_B_m) for s in steps):
+        return None
+    rotated = any(s.frame != "W" for s in steps)
+    if rotated and not attitude_held:
         return None
     for s in steps:
         s.validate()
     times, actives = _switches(steps)
-    sums = [np.sum([list(s.torque_Nm) + list(s.force_N) for s in active] or [np.zeros(6)], axis=0)
-            for active in actives]
-    samples = np.array(sums + sums[-1:]).T
+    offsets = {"H": 0, "B": 9}
+    y0s, Ds = [], []
+    for active in actives:
+        y0, D = np.zeros(6), np.zeros((6, ROTATIONS_SIZE))
+        for s in active:
+            wrench = np.concatenate([s.torque_Nm, s.force_N])
+            if s.frame == "W":
+                y0 += wrench
+                continue
+            for j in range(3):  # R c = sum_j c_j R[:, j]
+                block = slice(offsets[s.frame] + 3 * j, offsets[s.frame] + 3 * j + 3)
+                D[0:3, block] += s.torque_Nm[j] * np.eye(3)
+                D[3:6, block] += s.force_N[j] * np.eye(3)
+        y0s.append(y0)
+        Ds.append(D)
     breaks = [min(times[0], 0.0) - 1.0] + times + [times[-1] + 1.0]
-    return PiecewisePolynomial.ZeroOrderHold(breaks, samples)
+    y0 = PiecewisePolynomial.ZeroOrderHold(breaks, np.array(y0s + y0s[-1:]).T)
+    return y0, (PiecewisePolynomial.ZeroOrderHold(breaks, Ds + Ds[-1:]) if rotated else None)
+
+
+class FrameRotations(LeafSystem):
+    """The rotations of the load frames at the attitude of the thesis state (:func:`generalized_force_of_steps`).
+
+    .. pydrake_system::
+
+        name: FrameRotations
+        input_ports:
+        - x
+        output_ports:
+        - rotations
+
+    ``x`` (12): thesis state (only its rpy is read; the station feeds the held disturbance-frame sample).
+    ``rotations`` (18): ``[R_WH; R_WB]``, each 3x3 column by column, R_WH = Rz(psi) and R_WB = Rz Ry Rx
+    (the entries of :func:`_rotation_WF`). Direct feedthrough from ``x`` only: with a held sample it is
+    computed once per sample, not at every integrator stage.
+    """
+
+    def __init__(self):
+        super().__init__()
+        self._R = np.empty((3, 3))
+        self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
+        self.rotations_output = self.DeclareVectorOutputPort(
+            "rotations", ROTATIONS_SIZE, self._calc, prerequisites_of_calc={self.x_input.ticket()})
+
+    def _calc(self, context, output):
+        _frame_rotations(self.x_input.Eval(context), self._R, output.get_mutable_value())
+
+
+@kernel
+def _frame_rotations(x, R, out):
+    """``out`` = [R_WH; R_WB] column by column at the attitude x[3:6]; R (3x3) is scratch."""
+    for k in range(2):
+        _rotation_WF(1 + k, x[3:6], R)
+        for j in range(3):
+            for i in range(3):
+                out[9 * k + 3 * j + i] = R[i, j]
 
 
 def _applied(body_index, p_B, wrench_W) -> ExternallyAppliedSpatialForce:

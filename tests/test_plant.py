@@ -396,24 +396,37 @@ def test_generalized_force_input_is_a_world_wrench_at_the_centre_of_mass():
     np.testing.assert_allclose(R.inverse().multiply(vdot[:3]), wdot_ref, atol=1e-10)
 
 
-def test_generalized_force_trajectory_of_world_steps_at_the_centre_of_mass():
-    """The zero-order hold of W-frame steps at the CoM equals, at every switch time, just before it and far
-    after the last, the sum of the schedule's own spatial forces (half-open windows); None for any step in
-    H or B or off the centre of mass."""
-    from pydrake.multibody.tree import BodyIndex
-    from drake_hri.disturbances import ExternalWrenchSchedule, WrenchStep, generalized_force_trajectory
+def test_generalized_force_of_steps_at_the_centre_of_mass_in_every_frame():
+    """y0(t) + D(t) r(x) of W, H and B steps at the CoM (r: FrameRotations of x) equals the sum of the steps'
+    wrenches rotated with Drake's RotationMatrix (:func:`_schedule_oracle`), at every switch time, just
+    before it and far after the last; W steps alone need no rotation (D None). None for a step off the
+    centre of mass, or for H / B steps whose attitude is not a held sample."""
+    from drake_hri.disturbances import FrameRotations, WrenchStep, generalized_force_of_steps
     steps = [WrenchStep(-0.5, 2.0, force_N=[1.0, -2.0, 0.5]),
-             WrenchStep(1.0, 3.0, force_N=[0.0, 0.3, -1.0], torque_Nm=[0.1, 0.0, -0.2]),
-             WrenchStep(1.0, math.inf, torque_Nm=[0.0, 0.05, 0.1])]
-    trajectory = generalized_force_trajectory(steps)
-    schedule = ExternalWrenchSchedule(BodyIndex(1), steps)
-    context = schedule.CreateDefaultContext()
-    schedule.x_input.FixValue(context, np.zeros(STATE_SIZE))
-    for t in (-10.0, -0.5 - 1e-12, -0.5, 0.0, 1.0 - 1e-12, 1.0, 2.0 - 1e-12, 2.0, 2.5, 3.0, 1e4):
-        context.SetTime(t)
-        total = sum((F.F_Bq_W for F in schedule.spatial_forces_output.Eval(context)),
-                    SpatialForce(np.zeros(3), np.zeros(3)))
-        np.testing.assert_array_equal(trajectory.value(t).ravel(), total.get_coeffs(), err_msg=f"t = {t}")
-    for other in (dict(frame="H"), dict(frame="B"), dict(point_B_m=[0.0, 0.0, 0.1])):
-        assert generalized_force_trajectory(steps + [WrenchStep(0.0, 1.0, force_N=[1.0, 0.0, 0.0], **other)]) is None
-    assert generalized_force_trajectory([]) is None
+             WrenchStep(1.0, 3.0, force_N=[0.0, 0.3, -1.0], torque_Nm=[0.1, 0.0, -0.2], frame="H"),
+             WrenchStep(1.0, math.inf, force_N=[0.4, 0.0, 3.0], torque_Nm=[0.0, 0.05, 0.1], frame="B"),
+             WrenchStep(2.5, 2.75, torque_Nm=[0.3, -0.1, 0.2], frame="B")]
+    y0, D = generalized_force_of_steps(steps, attitude_held=True)
+    rotations = FrameRotations()
+    context = rotations.CreateDefaultContext()
+    for rpy in ((0.3, -0.2, 1.1), (-0.4, 0.1, -2.0)):
+        x = np.zeros(STATE_SIZE)
+        x[RPY] = rpy
+        rotations.x_input.FixValue(context, x)
+        r = rotations.rotations_output.Eval(context)
+        for t in (-10.0, -0.5 - 1e-12, -0.5, 0.0, 1.0 - 1e-12, 1.0, 2.0, 2.5, 2.75, 3.0, 1e4):
+            applied, _ = _schedule_oracle(steps, t, rpy)
+            f_W = sum((f for _, f, _ in applied), np.zeros(3))
+            tau_W = sum((tau for _, _, tau in applied), np.zeros(3))
+            np.testing.assert_allclose(y0.value(t).ravel() + D.value(t) @ r, np.concatenate([tau_W, f_W]),
+                                       rtol=1e-14, atol=1e-15, err_msg=f"t = {t}, rpy = {rpy}")
+    world = [s for s in steps if s.frame == "W"]
+    y0_W, D_W = generalized_force_of_steps(world, attitude_held=False)
+    assert D_W is None
+    np.testing.assert_array_equal(y0_W.value(0.0).ravel(), [0.0, 0.0, 0.0, 1.0, -2.0, 0.5])
+    np.testing.assert_array_equal(y0_W.value(2.0).ravel(), np.zeros(6))
+    assert generalized_force_of_steps(steps, attitude_held=False) is None
+    for frame in ("W", "H", "B"):
+        off = WrenchStep(0.0, 1.0, force_N=[1.0, 0.0, 0.0], frame=frame, point_B_m=[0.0, 0.0, 0.1])
+        assert generalized_force_of_steps(world + [off], attitude_held=True) is None
+    assert generalized_force_of_steps([], attitude_held=True) is None

@@ -141,6 +141,13 @@ def _law(x, pos, att, integral, k, work, out):
     return math.isfinite(out[0] + out[1] + out[2] + out[3] + out[4] + out[5])
 
 
+@kernel
+def _integrate(integral, period, held, out):
+    """Forward Euler of the integrals: ``out = integral + period [e_p; e_R]`` (e_p, e_R in held[6:12])."""
+    for i in range(6):
+        out[i] = integral[i] + period * held[6 + i]
+
+
 class FeedbackLinearizationController(LeafSystem):
     """Exact feedback linearisation (5.17)-(5.23) with PID position and SO(3) attitude laws.
 
@@ -244,12 +251,16 @@ class FeedbackLinearizationController(LeafSystem):
                                     np.empty(6 + TRACKING_ERROR_SIZE))
 
     def _step(self, context, discrete_state, integrate):
+        x = self.x_input.Eval(context)
+        position_reference = self.position_reference_input.Eval(context)
+        attitude_reference = self.attitude_reference_input.Eval(context)
         integral = context.get_discrete_state(self._integral).value()
-        held = self._evaluate_ports(context, integral, discrete_state.get_mutable_value(self._held))
+        held = discrete_state.get_mutable_value(self._held)
+        if not _law(x, position_reference, attitude_reference, integral, self._k, self._work, held):
+            raise non_finite_error("FeedbackLinearizationController", context.get_time(), x=x,
+                                   position_reference=position_reference, attitude_reference=attitude_reference)
         if integrate:
-            new = discrete_state.get_mutable_value(self._integral)
-            new[:3] = integral[:3] + self.period_s * held[6:9]
-            new[3:] = integral[3:] + self.period_s * held[9:12]
+            _integrate(integral, self.period_s, held, discrete_state.get_mutable_value(self._integral))
 
     def _initialize(self, context, discrete_state):
         self._step(context, discrete_state, integrate=False)

@@ -24,7 +24,8 @@ import typing
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, MatrixGain,
-                                        Multiplexer, TrajectorySource)
+                                        Multiplexer, TrajectoryAffineSystem, TrajectorySource)
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_hri.admittance import Admittance, InteractionLowPass, OrientationAdmittance, TiltLimit
 from drake_hri.control.allocation import RotorAllocation
@@ -32,7 +33,8 @@ from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuate
 from drake_hri.control.feedback_linearization import FeedbackLinearizationController
 from drake_hri.control.geometric import GeometricController
 from drake_hri.control.near_hover import NearHoverController
-from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust, generalized_force_trajectory
+from drake_hri.disturbances import (ROTATIONS_SIZE, ExternalWrenchSchedule, FrameRotations, HumanContact, WindGust,
+                                    generalized_force_of_steps)
 from drake_hri.geometry import allocation_properties, hover_command
 from drake_hri.observers import MomentumObserver
 from drake_hri.params import MultirotorParams
@@ -175,9 +177,10 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
         params = _with_ring(params, config.ring)
     gusts, pushes, presses = config.gusts(), config.pushes(), config.presses()
     human_needed = bool(pushes or presses or config.ring is not None)
-    # World-frame steps at the centre of mass drive the plant's generalized force from a C++ trajectory.
-    steps_W = generalized_force_trajectory(steps)
-    num_sources = int(bool(steps) and steps_W is None) + len(gusts) + int(human_needed)
+    # Steps at the centre of mass (in W, or in H / B rotated by the held sample) drive the plant's
+    # generalized force through Drake's C++ trajectory systems.
+    steps_force = generalized_force_of_steps(steps, attitude_held=config.disturbance_frame_sample_s > 0)
+    num_sources = int(bool(steps) and steps_force is None) + len(gusts) + int(human_needed)
     vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
                             rotor_time_constant_s=config.rotor_time_constant_s)
     x = vehicle.state_output
@@ -201,7 +204,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
                          produced_wrench_B=allocation.produced_wrench_output)
 
     observer = _add_observer(w, config, params, x_est, allocation)
-    human = _add_disturbances(w, config, vehicle, steps, steps_W, gusts, pushes, presses, random_seed)
+    human = _add_disturbances(w, config, vehicle, steps, steps_force, gusts, pushes, presses, random_seed)
     splitter, F_a = _add_ring_and_splitter(w, config, params, x, x_est, observer, human)
     position_reference = attitude_reference = None
     if open_loop:
@@ -277,9 +280,10 @@ def _add_observer(w: _Wiring, config, params, x_est, allocation):
     return observer
 
 
-def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_W, gusts, pushes, presses, random_seed):
+def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pushes, presses, random_seed):
     """Wrench steps, gusts and the human, in that order on the plant's force inputs (the steps on its
-    generalized force instead, from the trajectory ``steps_W`` when it is not None); returns the human."""
+    generalized force instead, from ``steps_force`` = (y0, D) of ``generalized_force_of_steps`` when it is
+    not None); returns the human."""
     x = vehicle.state_output
     if config.disturbance_frame_sample_s > 0:
         sample = w.add("disturbance_frame_sample", StateMeasurement(config.disturbance_frame_sample_s))
@@ -290,11 +294,10 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_W, gusts, pushes
     if steps:
         schedule = w.add("wrench_steps", ExternalWrenchSchedule(body, steps))
         sources.append(schedule)
-        if steps_W is None:
+        if steps_force is None:
             force_sources.append(schedule)
         else:
-            w.connect(w.add("wrench_steps_W", TrajectorySource(steps_W)).get_output_port(),
-                      vehicle.generalized_force_input)
+            w.connect(_add_steps_force(w, x, *steps_force), vehicle.generalized_force_input)
     for k, gust in enumerate(gusts):
         seeded = dataclasses.replace(gust, seed=int(gust.seed) + int(random_seed))
         sources.append(w.add(f"gust{k}", WindGust(body, seeded)))
@@ -319,6 +322,21 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_W, gusts, pushes
     w.connect(human.spatial_forces_output, vehicle.external_force_inputs[len(force_sources)])
     w.signals["human_true"] = human.wrench_true_output
     return human
+
+
+def _add_steps_force(w: _Wiring, x, y0, D):
+    """The steps' generalized force: ``y0(t)`` (TrajectorySource), or ``y0(t) + D(t) r`` with r the
+    FrameRotations of ``x`` (TrajectoryAffineSystem without state); returns its output port."""
+    if D is None:
+        return w.add("wrench_steps_force", TrajectorySource(y0)).get_output_port()
+    rotations = w.add("wrench_steps_frames", FrameRotations())
+    w.connect(x, rotations.x_input)
+    none = PiecewisePolynomial(np.zeros((0, 0)))
+    affine = w.add("wrench_steps_force", TrajectoryAffineSystem(
+        none, PiecewisePolynomial(np.zeros((0, ROTATIONS_SIZE))), PiecewisePolynomial(np.zeros((0, 1))),
+        PiecewisePolynomial(np.zeros((6, 0))), D, y0, 0.0))
+    w.connect(rotations.rotations_output, affine.get_input_port())
+    return affine.get_output_port()
 
 
 def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human):
