@@ -52,7 +52,7 @@ def apply_simulator_config(config: SimulatorConfig, simulator: Simulator) -> Non
     under error control.
 
     Drake's periodic event times are ``k * period``; the interval from one to the next is the period only
-    to within rounding (``1001 * 0.001 - 1.0`` exceeds ``0.001`` by one ulp). With ``max_step_size`` equal
+    to within rounding (``1001 * 0.001 - 1.0`` exceeds ``0.001`` by 1.1e-16). With ``max_step_size`` equal
     to the period, the error-controlled stepper caps the step at the maximum and then takes a sliver step
     of ~1e-16 s to the event: a whole extra step (its three derivative evaluations) at every other tick of
     a 1 kHz loop after t = 1 s. The headroom lets the step reach the event instead; the steps taken are
