@@ -45,6 +45,7 @@ from pydrake.systems.primitives import FirstOrderLowPassFilter, MatrixGain
 
 from drake_hri.geometry import rotor_positions, rotor_rotation
 from drake_hri.params import MultirotorParams
+from drake_hri.so3 import rpy_from_entries
 from drake_hri.systems_util import kernel
 
 #: Indices into the thesis state vector x (4.5).
@@ -74,10 +75,7 @@ def _write_thesis_state(q_v, x):
     for i in range(3):
         x[i] = q_v[4 + i]
         x[6 + i] = q_v[10 + i]
-    # ZYX roll-pitch-yaw of R_WB, as so3.rpy_from_matrix.
-    x[3] = math.atan2(r21, r22)
-    x[4] = math.atan2(-r20, math.hypot(r00, r10))
-    x[5] = math.atan2(r10, r00)
+    x[3], x[4], x[5] = rpy_from_entries(r00, r10, r20, r21, r22)  # ZYX roll-pitch-yaw of R_WB
     # omega_B = R_WB^T w_WB_W.
     wx, wy, wz = q_v[7], q_v[8], q_v[9]
     x[9] = r00 * wx + r10 * wy + r20 * wz

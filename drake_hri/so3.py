@@ -114,15 +114,19 @@ def rotation_zyx_into(rpy, R):
     R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
 
 
-def rpy_from_matrix(R):
-    """ZYX roll-pitch-yaw [rad] of a 3x3 rotation matrix, R = Rz(psi) Ry(theta) Rx(phi) (2.2).
+@kernel
+def rpy_from_entries(r00, r10, r20, r21, r22):
+    """(roll, pitch, yaw) [rad], ZYX, of R = Rz(psi) Ry(theta) Rx(phi) (2.2) from its entries R[0, 0],
+    R[1, 0], R[2, 0], R[2, 1], R[2, 2]: the same angles as Drake's ``RollPitchYaw(RotationMatrix(R))`` away
+    from |pitch| = pi/2, in closed form (the state adapter's, the geometric controller's and the
+    references' kernels call it)."""
+    return math.atan2(r21, r22), math.atan2(-r20, math.hypot(r00, r10)), math.atan2(r10, r00)
 
-    The same angles as Drake's ``RollPitchYaw(RotationMatrix(R))`` away from |pitch| = pi/2, in closed
-    form with scalars (the state adapter and kHz references call it).
-    """
-    return np.array([math.atan2(R[2, 1], R[2, 2]),
-                     math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0])),
-                     math.atan2(R[1, 0], R[0, 0])])
+
+def rpy_from_matrix(R):
+    """ZYX roll-pitch-yaw [rad] of a 3x3 rotation matrix, R = Rz(psi) Ry(theta) Rx(phi) (2.2)
+    (:func:`rpy_from_entries`)."""
+    return np.array(rpy_from_entries(R[0, 0], R[1, 0], R[2, 0], R[2, 1], R[2, 2]))
 
 
 def euler_axes(order):

@@ -62,6 +62,7 @@ from drake_hri.so3 import (
     rate_matrix,
     rate_matrix_dot,
     rotation_from_euler,
+    rpy_from_entries,
     rpy_from_matrix,
 )
 from drake_hri.systems_util import kernel
@@ -155,8 +156,8 @@ def _attitude_from_euler(axes, out):
     R = np.eye(3)
     for n in range(3):
         R = matmul3(R, elementary_rotation(axes[n], q[axes[n]]))
-    roll, pitch = math.atan2(R[2, 1], R[2, 2]), math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
-    rpy = np.array([roll, pitch, math.atan2(R[1, 0], R[0, 0])])
+    roll, pitch, yaw = rpy_from_entries(R[0, 0], R[1, 0], R[2, 0], R[2, 1], R[2, 2])
+    rpy = np.array([roll, pitch, yaw])
     if abs(math.cos(pitch)) < _SINGULAR_COS:
         return False
     sp, cp = math.sin(roll), math.cos(roll)

@@ -33,6 +33,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
+from drake_hri.so3 import rpy_from_entries
 from drake_hri.systems_util import declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDDOT_D, YAWDOT_D
 from drake_hri.validation import non_finite_error, positive
@@ -221,10 +222,7 @@ def _step(x, ref, att, dis, s, k, out):
                       - dis[3 + i])                                                    # (3.27)
         out[7 + i] = F[i]
         out[16 + i] = x[6 + i]
-    # ZYX roll-pitch-yaw of R_d (so3.rpy_from_matrix).
-    out[4] = math.atan2(b2[2], b3[2])
-    out[5] = math.atan2(-b1[2], math.hypot(b1[0], b1[1]))
-    out[6] = math.atan2(b1[1], b1[0])
+    out[4], out[5], out[6] = rpy_from_entries(b1[0], b1[1], b1[2], b2[2], b3[2])  # ZYX roll-pitch-yaw of R_d
     out[_STARTED] = 1.0
     return math.isfinite(out[0] + out[1] + out[2] + out[3])
 
