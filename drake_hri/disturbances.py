@@ -215,7 +215,9 @@ def generalized_force_of_steps(steps: typing.Sequence[WrenchStep], attitude_held
                 D[3:6, block] += s.force_N[j] * np.eye(3)
         y0s.append(y0)
         Ds.append(D)
-    breaks = [min(times[0], 0.0) - 1.0] + times + [times[-1] + 1.0]
+    breaks = [times[0] - max(1.0, abs(times[0]))] + times + [times[-1] + max(1.0, abs(times[-1]))]
+    if not math.isfinite(breaks[0] + breaks[-1]):
+        return None  # switch times within a factor 2 of the largest float: the schedule's own lookup
     y0 = PiecewisePolynomial.ZeroOrderHold(breaks, np.array(y0s + y0s[-1:]).T)
     return y0, (PiecewisePolynomial.ZeroOrderHold(breaks, Ds + Ds[-1:]) if rotated else None)
 

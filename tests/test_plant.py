@@ -430,3 +430,18 @@ def test_generalized_force_of_steps_at_the_centre_of_mass_in_every_frame():
         off = WrenchStep(0.0, 1.0, force_N=[1.0, 0.0, 0.0], frame=frame, point_B_m=[0.0, 0.0, 0.1])
         assert generalized_force_of_steps(world + [off], attitude_held=True) is None
     assert generalized_force_of_steps([], attitude_held=True) is None
+
+
+def test_generalized_force_of_steps_at_extreme_switch_times():
+    """A window of 1e-12 s, switch times of +-1e300 s: the hold switches where the schedule does; at 1.7e308 s
+    (no finite break beyond it) the steps stay with the schedule (None)."""
+    from drake_hri.disturbances import WrenchStep, generalized_force_of_steps
+    cases = [([WrenchStep(1.0, 1.0 + 1e-12, [1.0, 0.0, 0.0])], {1.0 - 1e-13: 0.0, 1.0: 1.0, 1.0 + 1e-12: 0.0}),
+             ([WrenchStep(1e300, math.inf, [1.0, 0.0, 0.0])], {0.0: 0.0, 1e300: 1.0, 1e308: 1.0}),
+             ([WrenchStep(-1e300, 2.0, [1.0, 0.0, 0.0])], {-1e301: 0.0, 0.0: 1.0, 2.0: 0.0})]
+    for steps, expected in cases:
+        y0, D = generalized_force_of_steps(steps, attitude_held=False)
+        assert D is None
+        for t, f_x in expected.items():
+            assert y0.value(t)[3, 0] == f_x, (steps, t)
+    assert generalized_force_of_steps([WrenchStep(1.7e308, math.inf, [1.0, 0.0, 0.0])], attitude_held=False) is None
