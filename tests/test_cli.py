@@ -90,6 +90,8 @@ BAD_INPUTS = [
     (["hover", *_set("simulator_config: {max_step_size: -1.0}")], "simulator_config.max_step_size: -1.0"),
     (["hover", *_set("vehicles: {hexarotor: {rotor_time_constant_s: -1}}")],
      "vehicles.hexarotor.rotor_time_constant_s = -1.0"),
+    (["ch5_reorient_hover", *_set("vehicles: {hexarotor: {disturbance_frame_sample_s: -0.001}}")],
+     "vehicles.hexarotor.disturbance_frame_sample_s = -0.001: must be finite and >= 0"),
     ([CH2, *_set("vehicles: {compensated: {measurement: !SampledState {noise: {position_m: -1}}}}")],
      "vehicles.compensated.measurement.noise.position_m = -1.0"),
     (["hover", *_set("vehicles: {hexarotor: {disturbances: [!WrenchStep {t_start_s: .nan}]}}")],

@@ -96,10 +96,6 @@ def test_overrides_merge_over_the_catalogue_entry():
     ("{vehicles: {quadrotor: {controller: 3}}}", r"vehicles\.quadrotor\.controller: 3 is not a mapping"),
     ("{vehicles: {quadrotor: {observer: {gains_per_s: [1, 2]}}}}",
      r"vehicles\.quadrotor\.observer\.gains_per_s.*6 entries"),
-    ("{vehicles: {quadrotor: {disturbance_frame_sample_s: -0.001}}}",
-     r"vehicles\.quadrotor: disturbance_frame_sample_s must be finite and >= 0, got -0\.001"),
-    ("{vehicles: {quadrotor: {rotor_time_constant_s: -0.02}}}",
-     r"vehicles\.quadrotor: rotor_time_constant_s must be finite and >= 0, got -0\.02"),
     ("[1, 2]", r"must be a YAML mapping"),
     ("{{{", r"not valid YAML"),
 ])

@@ -36,7 +36,6 @@ from drake_hri.disturbances import ButtonPress, RingPush, WindGustConfig, Wrench
 from drake_hri.observers import MomentumObserverParams
 from drake_hri.sensors import MeasurementNoise
 from drake_hri.splitter import WrenchSplitterParams
-from drake_hri.validation import non_negative
 
 
 def _vec(n, *values):
@@ -431,10 +430,6 @@ class VehicleLoopConfig:
     allocation: str = "clip"
     disturbances: typing.List[DisturbanceSpec] = dataclasses.field(default_factory=list)
     disturbance_frame_sample_s: float = 0.0
-
-    def __post_init__(self):
-        non_negative(self.disturbance_frame_sample_s, "disturbance_frame_sample_s")
-        non_negative(self.rotor_time_constant_s, "rotor_time_constant_s")
 
     def wrench_steps(self) -> typing.List[WrenchStep]:
         return [d for d in self.disturbances if type(d) is WrenchStep]

@@ -19,6 +19,7 @@ attitude reference the controller follows and the observer's tau_ext_B.
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 
 import numpy as np
@@ -179,7 +180,11 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     human_needed = bool(pushes or presses or config.ring is not None)
     # Steps at the centre of mass (in W, or in H / B rotated by the held sample) drive the plant's
     # generalized force through Drake's C++ trajectory systems.
-    steps_force = generalized_force_of_steps(steps, attitude_held=config.disturbance_frame_sample_s > 0)
+    sample_s = config.disturbance_frame_sample_s
+    if not (math.isfinite(sample_s) and sample_s >= 0):
+        raise ValueError(f"disturbance_frame_sample_s = {sample_s!r}: must be finite and >= 0 (0: the loads read "
+                         "the plant state continuously)")
+    steps_force = generalized_force_of_steps(steps, attitude_held=sample_s > 0)
     num_sources = int(bool(steps) and steps_force is None) + len(gusts) + int(human_needed)
     vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
                             rotor_time_constant_s=config.rotor_time_constant_s)
