@@ -482,10 +482,12 @@ class TorquePriorityAllocation(Diagram):
         - rotor_command
         - produced_wrench_B
         - saturation
+        - unclipped_command
 
     Same ports as :class:`drake_hri.control.allocation.RotorAllocation` (``wrench_cmd`` (6): ``[f_B;
     tau_B]``; ``rotor_command`` (6) [(rad/s)^2]; ``produced_wrench_B`` (6) = Jbar u; ``saturation`` (6):
-    +1 / -1 where the request ``Jbar^-1 w`` is above u_max / below u_min, 0 otherwise). A request inside
+    +1 / -1 where the request ``Jbar^-1 w`` is above u_max / below u_min, 0 otherwise;
+    ``unclipped_command`` (6): the request ``Jbar^-1 w``). A request inside
     the rotor box is allocated exactly, ``u = Jbar^-1 w``. Outside, instead of clipping each rotor (which
     turns a saturated force into a torque error the attitude loop must fight), the force is given up
     first: with ``w_c = Jbar u_c`` the wrench of the box centre, the produced wrench is the point of the

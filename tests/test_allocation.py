@@ -157,3 +157,26 @@ def test_each_output_alone_is_the_clipped_least_norm_allocation():
         context = system.CreateDefaultContext()
         system.wrench_cmd_input.FixValue(context, request)
         np.testing.assert_allclose(port.Eval(context), expected, rtol=1e-12, atol=1e-9)
+
+
+def test_flags_of_logged_unclipped_samples_are_the_saturation_output():
+    """The station logs ``unclipped_command`` (C++) and derives the flags from its samples: for requests
+    inside, above and below the rotor box (one at u_max to round-off), of_samples gives the saturation
+    output row by row; the unclipped command is the request's own rotor commands."""
+    from drake_hri.wrench_set import TorquePriorityAllocation
+    rng = np.random.default_rng(3)
+    for params, system in ((MultirotorParams.thesis_table_2_1(), None), (MultirotorParams.thesis_table_6_1(), "tpa")):
+        system = RotorAllocation(params) if system is None else TorquePriorityAllocation(params)
+        context = system.CreateDefaultContext()
+        J = allocation_matrix(params)
+        commands = rng.uniform(-0.5, 1.5, (20, params.num_rotors)) * params.u_max
+        commands[0] = params.u_max
+        raw, flags = [], []
+        for u in commands:
+            w = J @ u if system.wrench_size == 6 else (J @ u)[2:]
+            system.wrench_cmd_input.FixValue(context, w)
+            raw.append(system.unclipped_command_output.Eval(context).copy())
+            flags.append(system.saturation_output.Eval(context).copy())
+        np.testing.assert_allclose(raw, commands, rtol=1e-9, atol=1e-6 * params.u_max.max())
+        np.testing.assert_array_equal(system.saturation_flags.of_samples(np.array(raw)), np.array(flags))
+        assert np.any(np.array(flags) == 1) and np.any(np.array(flags) == -1) and np.any(np.array(flags) == 0)

@@ -9,6 +9,7 @@
     - rotor_command
     - produced_wrench_B
     - saturation
+    - unclipped_command
 
 Inputs and outputs (body frame B, about the centre of mass):
 
@@ -20,14 +21,17 @@ Inputs and outputs (body frame B, about the centre of mass):
 * ``produced_wrench_B`` (6): ``Jbar u``, the wrench the clipped command really produces. Observers must
   be fed this, never the request, or saturation appears as a fake external wrench.
 * ``saturation`` (n): +1 where a rotor was clipped at u_max, -1 at u_min, 0 otherwise.
+* ``unclipped_command`` (n): ``A^+ w`` before the clip [(rad/s)^2] (C++; the station logs it and derives the
+  flags from the samples with :meth:`SaturationFlags.of_samples`, so no Python runs at a log sample).
 
 At its limits: per-rotor clipping (no re-allocation), reported on ``saturation``. A layout whose
 allocation is neither full rank 6 nor rank 4 with parallel axes is refused at construction with its rank.
 
 The allocation is linear with clipping, so it is Drake's C++ primitives (no Python runs when the plant
 reads the command at each integrator stage): a ``MatrixGain`` A^+, a ``Saturation`` to the rotor bounds and
-a ``MatrixGain`` Jbar; only the ``saturation`` flags (read by the logs) are a Python system (one compiled
-kernel), which also refuses a non-finite command with a ValueError naming the port. Every controller of this library refuses
+a ``MatrixGain`` Jbar; only the ``saturation`` flags are a Python system (one compiled kernel; the
+station's logs sample ``unclipped_command`` instead), which also refuses a non-finite command with a
+ValueError naming the port. Every controller of this library refuses
 to publish a non-finite command (``validation.non_finite_error``), so none reaches the rotors; a
 command from elsewhere is passed through as it is. All outputs have direct feedthrough and depend on the
 command only.
@@ -76,6 +80,15 @@ class SaturationFlags(LeafSystem):
         if not _saturation_flags(raw, self._u_min, self._u_max, output.get_mutable_value()):
             raise ValueError(f"{self._owner}.wrench_cmd: non-finite entry (unclipped command {raw})")
 
+    def of_samples(self, raw: np.ndarray) -> np.ndarray:
+        """The flags (k, n) of k samples (k, n) of the unclipped command, as the output gives them (a
+        non-finite sample flags nothing: the controllers have refused it during the run)."""
+        raw = np.ascontiguousarray(raw, dtype=float)
+        flags = np.empty_like(raw)
+        for sample, out in zip(raw, flags):
+            _saturation_flags(sample, self._u_min, self._u_max, out)
+        return flags
+
 
 def build_allocation(diagram, builder, wrench_inputs, rotor_command, unclipped, J, owner, u_min, u_max) -> None:
     """Completes an allocation diagram's ``builder`` and builds it into ``diagram`` with the ports of the
@@ -92,11 +105,14 @@ def build_allocation(diagram, builder, wrench_inputs, rotor_command, unclipped, 
     builder.ExportOutput(rotor_command, "rotor_command")
     builder.ExportOutput(produced.get_output_port(), "produced_wrench_B")
     builder.ExportOutput(flags.get_output_port(), "saturation")
+    builder.ExportOutput(unclipped.get_output_port(), "unclipped_command")
     builder.BuildInto(diagram)
     diagram.wrench_cmd_input = diagram.GetInputPort("wrench_cmd")
     diagram.rotor_command_output = diagram.GetOutputPort("rotor_command")
     diagram.produced_wrench_output = diagram.GetOutputPort("produced_wrench_B")
     diagram.saturation_output = diagram.GetOutputPort("saturation")
+    diagram.unclipped_command_output = diagram.GetOutputPort("unclipped_command")
+    diagram.saturation_flags = flags
 
 
 class RotorAllocation(Diagram):

@@ -67,13 +67,17 @@ class LogSpec:
     unit: str
     columns: slice = dataclasses.field(default_factory=lambda: slice(None))
     input_port: typing.Any = None
+    #: Maps the logged samples (k, columns) to the signal's (the saturation flags are logged as the
+    #: unclipped command, a C++ output, and derived from it here); None: the samples are the signal.
+    derive: typing.Optional[typing.Callable] = None
 
     def read(self, context):
         """The samples logged so far in ``context``, as a :class:`~drake_hri.analysis.TimeSeries`."""
         from drake_hri.analysis import TimeSeries
         log = self.sink.FindLog(context)
-        return TimeSeries(t=log.sample_times().copy(), values=log.data()[self.columns].T.copy(), labels=self.labels,
-                          unit=self.unit)
+        values = log.data()[self.columns].T.copy()
+        return TimeSeries(t=log.sample_times().copy(), values=values if self.derive is None else self.derive(values),
+                          labels=self.labels, unit=self.unit)
 
 
 @dataclasses.dataclass
@@ -132,6 +136,8 @@ class _Wiring:
         self.name = name
         self.systems: typing.Dict[str, typing.Any] = {}
         self.signals: typing.Dict[str, typing.Any] = {}
+        #: signal -> (the port its log samples, the function of those samples that gives the signal)
+        self.logged_as: typing.Dict[str, typing.Tuple[typing.Any, typing.Callable]] = {}
         self._published: typing.Dict[int, typing.Dict[str, typing.Any]] = {}
 
     def add(self, role: str, system):
@@ -207,6 +213,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
         w.signals.update(rotor_command=allocation.rotor_command_output,
                          saturation=allocation.saturation_output,
                          produced_wrench_B=allocation.produced_wrench_output)
+        w.logged_as["saturation"] = (allocation.unclipped_command_output, allocation.saturation_flags.of_samples)
 
     observer = _add_observer(w, config, params, x_est, allocation)
     human = _add_disturbances(w, config, vehicle, steps, steps_force, gusts, pushes, presses, random_seed)
@@ -579,14 +586,16 @@ def _add_logs(w: _Wiring, params, log_period_s: float, log_periods_s: dict, fast
         by_period.setdefault(fast_log_period_s, []).append((f"{signal}_fast", signal))
     logs = {}
     for period, members in by_period.items():
-        ports = [w.signals[signal] for _, signal in members]
+        ports = [w.logged_as.get(signal, (w.signals[signal],))[0] for _, signal in members]
         mux = w.builder.AddNamedSystem(f"{w.name}/log/every_{period:g}_s", Multiplexer([p.size() for p in ports]))
         sink = LogVectorOutput(mux.get_output_port(), w.builder, period)
         sink.set_name(f"{w.name}/log/every_{period:g}_s/sink")
         start = 0
         for k, ((log_name, signal), port) in enumerate(zip(members, ports)):
             w.connect(port, mux.get_input_port(k))
+            derive = w.logged_as[signal][1] if signal in w.logged_as else None
             logs[log_name] = LogSpec(sink=sink, labels=_labels(signal, port.size(), params), unit=_UNITS.get(signal, "-"),
-                                     columns=slice(start, start + port.size()), input_port=mux.get_input_port(k))
+                                     columns=slice(start, start + port.size()), input_port=mux.get_input_port(k),
+                                     derive=derive)
             start += port.size()
     return logs
