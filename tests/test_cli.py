@@ -91,7 +91,7 @@ BAD_INPUTS = [
     (["hover", *_set("vehicles: {hexarotor: {rotor_time_constant_s: -1}}")],
      "vehicles.hexarotor.rotor_time_constant_s = -1.0"),
     (["ch5_reorient_hover", *_set("vehicles: {hexarotor: {disturbance_frame_sample_s: -0.001}}")],
-     "vehicles.hexarotor.disturbance_frame_sample_s = -0.001: must be finite and >= 0"),
+     "vehicles.hexarotor.disturbance_frame_sample_s must be finite and >= 0, got -0.001"),
     ([CH2, *_set("vehicles: {compensated: {measurement: !SampledState {noise: {position_m: -1}}}}")],
      "vehicles.compensated.measurement.noise.position_m = -1.0"),
     (["hover", *_set("vehicles: {hexarotor: {disturbances: [!WrenchStep {t_start_s: .nan}]}}")],

@@ -85,9 +85,15 @@ class SaturationFlags(LeafSystem):
         non-finite sample flags nothing: the controllers have refused it during the run)."""
         raw = np.ascontiguousarray(raw, dtype=float)
         flags = np.empty_like(raw)
-        for sample, out in zip(raw, flags):
-            _saturation_flags(sample, self._u_min, self._u_max, out)
+        _saturation_flags_of_rows(raw, self._u_min, self._u_max, flags)
         return flags
+
+
+@kernel
+def _saturation_flags_of_rows(raw, u_min, u_max, out):
+    """:func:`_saturation_flags` of every row of ``raw`` into the same row of ``out``."""
+    for r in range(raw.shape[0]):
+        _saturation_flags(raw[r], u_min, u_max, out[r])
 
 
 def build_allocation(diagram, builder, wrench_inputs, rotor_command, unclipped, J, owner, u_min, u_max) -> None:

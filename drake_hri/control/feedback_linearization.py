@@ -234,31 +234,25 @@ class FeedbackLinearizationController(LeafSystem):
         out = self._evaluate(x, position_reference, attitude_reference, integral, np.empty(6 + TRACKING_ERROR_SIZE))
         return out[:6], out[6:]
 
-    def _evaluate(self, x, position_reference, attitude_reference, integral, out):
+    def _evaluate(self, x, position_reference, attitude_reference, integral, out, context=None):
         if not _law(np.asarray(x, dtype=float), np.asarray(position_reference, dtype=float),
                     np.asarray(attitude_reference, dtype=float), np.asarray(integral, dtype=float), self._k,
                     self._work, out):
-            raise non_finite_error("FeedbackLinearizationController", None, x=x,
-                                   position_reference=position_reference, attitude_reference=attitude_reference)
+            raise non_finite_error("FeedbackLinearizationController", None if context is None else context.get_time(),
+                                   x=x, position_reference=position_reference, attitude_reference=attitude_reference)
         return out
 
     def _evaluate_ports(self, context, integral, out):
         return self._evaluate(self.x_input.Eval(context), self.position_reference_input.Eval(context),
-                              self.attitude_reference_input.Eval(context), integral, out)
+                              self.attitude_reference_input.Eval(context), integral, out, context)
 
     def _continuous_law(self, context):
         return self._evaluate_ports(context, context.get_continuous_state_vector().CopyToVector(),
                                     np.empty(6 + TRACKING_ERROR_SIZE))
 
     def _step(self, context, discrete_state, integrate):
-        x = self.x_input.Eval(context)
-        position_reference = self.position_reference_input.Eval(context)
-        attitude_reference = self.attitude_reference_input.Eval(context)
         integral = context.get_discrete_state(self._integral).value()
-        held = discrete_state.get_mutable_value(self._held)
-        if not _law(x, position_reference, attitude_reference, integral, self._k, self._work, held):
-            raise non_finite_error("FeedbackLinearizationController", context.get_time(), x=x,
-                                   position_reference=position_reference, attitude_reference=attitude_reference)
+        held = self._evaluate_ports(context, integral, discrete_state.get_mutable_value(self._held))
         if integrate:
             _integrate(integral, self.period_s, held, discrete_state.get_mutable_value(self._integral))
 

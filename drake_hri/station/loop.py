@@ -19,7 +19,6 @@ attitude reference the controller follows and the observer's tau_ext_B.
 from __future__ import annotations
 
 import dataclasses
-import math
 import typing
 
 import numpy as np
@@ -47,6 +46,7 @@ from drake_hri.station.parts import make_reference, physical_params, vehicle_par
 from drake_hri.station.model_acceleration import ModelAcceleration
 from drake_hri.systems_util import published_selector
 from drake_hri.trajectories import ReferenceSource
+from drake_hri.validation import non_negative
 from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, TorquePriorityAllocation
 
 STATE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw", "xdot", "ydot", "zdot", "p", "q", "r")
@@ -186,10 +186,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     human_needed = bool(pushes or presses or config.ring is not None)
     # Steps at the centre of mass (in W, or in H / B rotated by the held sample) drive the plant's
     # generalized force through Drake's C++ trajectory systems.
-    sample_s = config.disturbance_frame_sample_s
-    if not (math.isfinite(sample_s) and sample_s >= 0):
-        raise ValueError(f"disturbance_frame_sample_s = {sample_s!r}: must be finite and >= 0 (0: the loads read "
-                         "the plant state continuously)")
+    sample_s = non_negative(config.disturbance_frame_sample_s, "disturbance_frame_sample_s")
     steps_force = generalized_force_of_steps(steps, attitude_held=sample_s > 0)
     num_sources = int(bool(steps) and steps_force is None) + len(gusts) + int(human_needed)
     vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
