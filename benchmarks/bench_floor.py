@@ -88,7 +88,7 @@ def cpu_per_simulated_s(updates: int, outputs: int, force_lists: int, duration_s
     best = float("inf")
     for _ in range(repeats):
         builder = DiagramBuilder()
-        m = AddMultirotor(builder, params, num_external_force_inputs=force_lists)
+        m = AddMultirotor(builder, params, num_external_force_inputs=force_lists, visual=False)
         alloc = builder.AddSystem(RotorAllocation(params))
         if updates == 0 and outputs == 0:
             source = builder.AddSystem(ConstantVectorSource(hover)).get_output_port()

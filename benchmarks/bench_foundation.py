@@ -46,7 +46,7 @@ def hover_rtf(repeats=3):
 def python_controller_rtf(duration_s=10.0):
     params = MultirotorParams.thesis_table_5_2()
     builder = DiagramBuilder()
-    m = AddMultirotor(builder, params, num_external_force_inputs=0)
+    m = AddMultirotor(builder, params, num_external_force_inputs=0, visual=False)
     ctrl = builder.AddSystem(_PdHover(params))
     alloc = builder.AddSystem(RotorAllocation(params))
     builder.Connect(m.state_output, ctrl.x_input)

@@ -62,7 +62,7 @@ def drake_hri_run(duration_s: float, radius_m: float, frequency_hz: float) -> di
     reference = CircleReference(center=[0.0, 0.0, ALTITUDE_M], radius=radius_m,
                                 speed=2 * math.pi * radius_m * frequency_hz)
     builder = DiagramBuilder()
-    vehicle = AddMultirotor(builder, params, num_external_force_inputs=0)
+    vehicle = AddMultirotor(builder, params, num_external_force_inputs=0, visual=False)  # nothing draws it
     ctrl = builder.AddSystem(GeometricController(params, GeometricControllerParams(period_s=1e-3)))
     alloc = builder.AddSystem(RotorAllocation(params))
     source = builder.AddSystem(ReferenceSource(reference))

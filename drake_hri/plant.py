@@ -10,7 +10,7 @@ and the adapter to the thesis state vector.
     (ExternallyApplied-     │ body_poses            │ ForceMultiplex)│
      SpatialForce lists)    │                       └───────┬────────┘
                       ┌─────┴────────────────────────────────▼────────┐        ┌──────────────────┐
-                      │ MultibodyPlant (continuous) + SceneGraph       ├──────►│ThesisStateAdapter├──► x (12)
+                      │ MultibodyPlant (continuous) [+ SceneGraph]     ├──────►│ThesisStateAdapter├──► x (12)
                       └───────────────────────────────────────────────┘ state  └──────────────────┘
 
 Rotor i is a Drake ``Propeller`` at ``X_BPi = (R_BPi, p_i)`` (5.1, 5.2) with ``thrust_ratio = k_f`` and
@@ -176,7 +176,7 @@ class Multirotor:
 
     params: MultirotorParams
     plant: MultibodyPlant
-    scene_graph: SceneGraph
+    scene_graph: typing.Optional[SceneGraph]
     body: RigidBody
     propellers: Propeller
     force_mux: typing.Optional[ExternallyAppliedSpatialForceMultiplexer]
@@ -240,7 +240,7 @@ class Multirotor:
 def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
                   num_external_force_inputs: int = 1, show_ring: typing.Optional[bool] = None,
                   time_step: float = 0.0, name: typing.Optional[str] = None,
-                  rotor_time_constant_s: float = 0.0) -> Multirotor:
+                  rotor_time_constant_s: float = 0.0, visual: bool = True) -> Multirotor:
     """Adds the multirotor of ``params`` (plant, SceneGraph, propellers, adapter) to ``builder``.
 
     Args:
@@ -248,7 +248,8 @@ def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
         params: vehicle parameters.
         num_external_force_inputs: how many extra ``ExternallyAppliedSpatialForce`` list inputs to merge
             with the rotor forces (each must be connected or fixed). 0 wires the rotors straight in.
-        show_ring: draw the interaction ring of chapter 3 (default: when ``params.ring_radius_m > 0``).
+        show_ring: draw the interaction ring of chapter 3 (default: when ``params.ring_radius_m > 0``);
+            only with ``visual``.
         time_step: MultibodyPlant time step; 0 (default) makes the plant continuous, integrated by the
             simulator's error-controlled integrator.
         name: prefix of the added systems' names (default ``params.name``); give each vehicle of one
@@ -257,6 +258,9 @@ def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
             (Drake's FirstOrderLowPassFilter); 0 (default) makes the rotors instantaneous, as the thesis'
             controllers assume (Assumption 2.2 and sec 5.2.2). A real brushless motor with a 10-inch
             propeller is in the 20-50 ms range.
+        visual: register the body's visual geometry with a SceneGraph (what a Meshcat visualizer draws).
+            False adds the plant alone (``Multirotor.scene_graph`` is None): the same dynamics, without
+            SceneGraph's pose updates at every integrator stage.
 
     Returns:
         :class:`Multirotor` with the ports ``rotor_command_input``, ``external_force_inputs`` and
@@ -265,16 +269,19 @@ def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
     if num_external_force_inputs < 0:
         raise ValueError(f"num_external_force_inputs = {num_external_force_inputs}: must be >= 0")
     prefix = name or params.name
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
+    if visual:
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
+        scene_graph.set_name(f"{prefix}_scene_graph")
+    else:
+        plant, scene_graph = builder.AddSystem(MultibodyPlant(time_step)), None
     plant.set_name(f"{prefix}_plant")
-    scene_graph.set_name(f"{prefix}_scene_graph")
     ixx, iyy, izz, ixy, ixz, iyz = params.inertia_kgm2
     inertia = SpatialInertia.MakeFromCentralInertia(
         params.mass_kg, np.zeros(3), RotationalInertia(ixx, iyy, izz, ixy, ixz, iyz))
     body = plant.AddRigidBody(params.name, inertia)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.gravity_mps2])
-    _register_visuals(plant, body, params,
-                      params.ring_radius_m > 0 if show_ring is None else show_ring)
+    if visual:
+        _register_visuals(plant, body, params, params.ring_radius_m > 0 if show_ring is None else show_ring)
     plant.Finalize()
 
     infos = [PropellerInfo(body.index(),

@@ -30,9 +30,9 @@ from drake_hri.so3 import angular_acceleration_from_euler, angular_velocity_from
 E3 = np.array([0.0, 0.0, 1.0])
 
 
-def build(params, num_external_force_inputs=1):
+def build(params, num_external_force_inputs=1, visual=True):
     builder = DiagramBuilder()
-    m = AddMultirotor(builder, params, num_external_force_inputs=num_external_force_inputs)
+    m = AddMultirotor(builder, params, num_external_force_inputs=num_external_force_inputs, visual=visual)
     builder.ExportInput(m.rotor_command_input, "u")
     for i, port in enumerate(m.external_force_inputs):
         builder.ExportInput(port, f"external_force_{i}")
@@ -74,10 +74,14 @@ def evaluate(diagram, m, x, u, forces=()):
     return vdot[3:], R.inverse().multiply(vdot[:3]), diagram.GetOutputPort("x").Eval(context)
 
 
+@pytest.mark.parametrize("visual", [True, False])
 @pytest.mark.parametrize("preset", ["thesis_table_2_1", "thesis_table_5_2", "thesis_table_6_1"])
-def test_free_flight_matches_newton_euler(preset):
+def test_free_flight_matches_newton_euler(preset, visual):
+    """With its visual geometry on a SceneGraph or without (``visual=False``: no SceneGraph at all)."""
     params = MultirotorParams.preset(preset)
-    diagram, m = build(params)
+    diagram, m = build(params, visual=visual)
+    assert (m.scene_graph is not None) == visual
+    assert m.plant.geometry_source_is_registered() == visual
     rng = np.random.default_rng(7)
     for _ in range(5):
         x = random_state(rng)

@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from pydrake.geometry import SceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus, LeafSystem
 
@@ -50,6 +51,8 @@ def test_every_catalogue_scenario_loads_and_builds():
         assert isinstance(scenario, Scenario) and scenario.description, name
         diagram, handles = BuildScenario(scenario)
         assert set(handles.loops) == set(scenario.vehicles), name
+        # Nothing draws it, so no SceneGraph updates poses at every integrator stage.
+        assert diagram is None or not any(isinstance(s, SceneGraph) for s in diagram.GetSystems()), name
 
 
 @pytest.mark.parametrize("duration", ["0.3", "1e-3"])

@@ -190,7 +190,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     steps_force = generalized_force_of_steps(steps, attitude_held=sample_s > 0)
     num_sources = int(bool(steps) and steps_force is None) + len(gusts) + int(human_needed)
     vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
-                            rotor_time_constant_s=config.rotor_time_constant_s)
+                            rotor_time_constant_s=config.rotor_time_constant_s, visual=meshcat is not None)
     x = vehicle.state_output
     w.signals["x"] = x
     open_loop = isinstance(config.controller, cfg.HoverCommand)  # its reference only places the vehicle
