@@ -23,6 +23,7 @@ from drake_hri.admittance import (Admittance, AdmittanceParams, OrientationAdmit
                                   OrientationAdmittanceParams, TiltLimit)
 from drake_hri.params import MultirotorParams
 from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet
+from _cli import positive_int
 
 ATTITUDE = np.concatenate([[0.1, 0.2, 0.3], [0.0, 0.05, 0.0], np.zeros(3), [0.0, 0.05, 0.0], np.zeros(3)])
 
@@ -71,8 +72,8 @@ def orientation(tilt_limit, ticks, alone=False):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--ticks", type=int, default=5000)
-    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--ticks", type=positive_int, default=5000)
+    parser.add_argument("--rounds", type=positive_int, default=3)
     args = parser.parse_args()
     hexa = MultirotorParams.thesis_table_6_1()
     quad = MultirotorParams.thesis_table_3_1()

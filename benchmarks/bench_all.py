@@ -19,6 +19,7 @@ import pathlib
 import time
 
 import matplotlib
+from _cli import check_scenarios, positive_int
 
 matplotlib.use("Agg")
 
@@ -28,9 +29,10 @@ GOLDEN = pathlib.Path(__file__).resolve().parents[1] / "tests" / "golden"
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help="scenarios (default: the whole catalogue)")
-    parser.add_argument("--repeats", type=int, default=1, help="runs per scenario (the fastest is reported)")
+    parser.add_argument("--repeats", type=positive_int, default=1, help="runs per scenario (the fastest is reported)")
     parser.add_argument("--no-systems", action="store_true", help="skip the per-update table")
     args = parser.parse_args()
+    check_scenarios(parser, args.names)
     import matplotlib.pyplot as plt
     from drake_hri import scenarios
     scenarios.run("hover", overrides_yaml="{duration_s: 0.5}", progress=False)  # load the kernels once

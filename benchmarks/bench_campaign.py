@@ -22,6 +22,7 @@ import time
 from drake_hri.campaign import dask_client, load_campaign, run_campaign
 from drake_hri.campaign.adapter import scenario_api
 from drake_hri.campaign.engine import plan
+from _cli import positive_float, positive_int
 
 CAMPAIGN = """campaign: bench_campaign
 scenario: ch2_hover_constant_wind
@@ -59,10 +60,10 @@ def timed_campaign(path, out, client):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=8)
-    parser.add_argument("--duration", type=float, default=10.0)
-    parser.add_argument("--overhead-runs", type=int, default=3)
-    parser.add_argument("--overhead-duration", type=float, default=30.0)
+    parser.add_argument("--runs", type=positive_int, default=8)
+    parser.add_argument("--duration", type=positive_float, default=10.0)
+    parser.add_argument("--overhead-runs", type=positive_int, default=3)
+    parser.add_argument("--overhead-duration", type=positive_float, default=30.0)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)

@@ -4,6 +4,7 @@ microseconds per observer update.
 Run: python benchmarks/bench_ch2.py  (plain script, prints the numbers).
 """
 
+import argparse
 import time
 
 import numpy as np
@@ -56,6 +57,7 @@ def track_rtf(vehicle: str) -> float:
 
 
 def main():
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()  # --help, and no stray arguments
     u = observer_update_us()
     print(f"observer update callback: median {np.median(u):.1f} us, p99 {np.percentile(u, 99):.1f} us "
           f"({len(u)} updates)")

@@ -14,6 +14,7 @@ import numpy as np
 
 from drake_hri.sensors import ContactSensorLayout
 from drake_hri.splitter import WrenchSplitter
+from _cli import positive_int
 
 
 def time_updates(num_active: int, updates: int, seed: int = 0) -> np.ndarray:
@@ -36,7 +37,7 @@ def time_updates(num_active: int, updates: int, seed: int = 0) -> np.ndarray:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--updates", type=int, default=2000)
+    parser.add_argument("--updates", type=positive_int, default=2000)
     parser.add_argument("--skip-hil", action="store_true")
     args = parser.parse_args()
     solver = WrenchSplitter(ContactSensorLayout.ring()).splitter_params.solver

@@ -19,6 +19,7 @@ from drake_hri.control.astc import AdaptiveSuperTwistingController, AstcParams
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
 from drake_hri.trajectories import ReferenceSource, SinusoidReference
+from _cli import check_scenarios, positive_float, positive_int
 
 
 def controller_update_us(n: int, params: AstcParams):
@@ -54,9 +55,10 @@ def controller_update_us(n: int, params: AstcParams):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--updates", type=int, default=5000)
-    parser.add_argument("--duration", type=float, default=30.0)
+    parser.add_argument("--updates", type=positive_int, default=5000)
+    parser.add_argument("--duration", type=positive_float, default=30.0)
     args = parser.parse_args()
+    check_scenarios(parser, ["ch4_astc_robustness"], args.duration)
     for name, params in (("ASTC", AstcParams()), ("STC", AstcParams.standard_stc())):
         us = controller_update_us(args.updates, params)
         print(f"{name} controller update: median {np.median(us):.1f} us, "

@@ -13,14 +13,17 @@ from drake_hri import design, scenarios
 from drake_hri.station.config import TiltedHexarotor
 from drake_hri.station.parts import physical_params
 from drake_hri.trajectories import WaypointReference
+from _cli import check_scenarios, positive_float
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds per scenario")
+    parser.add_argument("--duration", type=positive_float, default=10.0, help="simulated seconds per scenario")
     parser.add_argument("--tilt-only", action="store_true", help="only the tilt optimisations")
     args = parser.parse_args()
-    for name in () if args.tilt_only else ("ch5_reorient_hover", "ch5_6dof_square"):
+    names = () if args.tilt_only else ("ch5_reorient_hover", "ch5_6dof_square")
+    check_scenarios(parser, names, args.duration)
+    for name in names:
         for period in (1e-3, 0.0):
             r = scenarios.run(name, duration_s=args.duration, progress=False,
                               overrides_yaml=f"{{vehicles: {{hexarotor: {{controller: {{period_s: {period}}}}}}}}}")

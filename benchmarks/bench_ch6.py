@@ -20,6 +20,9 @@ from drake_hri.control.astc import FullyActuatedAstcController
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
 from drake_hri.trajectories import WaypointReference
+from _cli import check_scenarios, positive_float, positive_int
+
+SCENARIOS = ("ch6_hri_fully_actuated", "ch6_fully_vs_underactuated")
 
 
 def _reference():
@@ -67,15 +70,16 @@ def admittance_output_us(n: int) -> np.ndarray:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--updates", type=int, default=5000)
-    parser.add_argument("--duration", type=float, default=None,
+    parser.add_argument("--updates", type=positive_int, default=5000)
+    parser.add_argument("--duration", type=positive_float, default=None,
                         help="simulated time of each scenario [s] (default: as in ch6.yaml)")
     args = parser.parse_args()
+    check_scenarios(parser, SCENARIOS, args.duration)
     for name, us in (("fully actuated ASTC update", astc_update_us(args.updates)),
                      ("orientation admittance output", admittance_output_us(args.updates))):
         print(f"{name}: median {np.median(us):.1f} us, p99 {np.percentile(us, 99):.1f} us over "
               f"{args.updates} calls")
-    for scenario in ("ch6_hri_fully_actuated", "ch6_fully_vs_underactuated"):
+    for scenario in SCENARIOS:
         overrides = {} if args.duration is None else {"duration_s": args.duration}
         result = scenarios.run(scenario, **overrides)
         print(f"{scenario}: real-time factor {result.metrics['real_time_factor']:.2f}")

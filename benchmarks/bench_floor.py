@@ -38,6 +38,7 @@ from drake_hri.control.allocation import RotorAllocation
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, STATE_SIZE
 from drake_hri.station.scenario import apply_simulator_config, default_simulator_config
+from _cli import positive_float, positive_int
 
 
 class _Update(LeafSystem):
@@ -131,8 +132,8 @@ def cpu_per_simulated_s(updates: int, outputs: int, force_lists: int, duration_s
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=5.0, help="simulated seconds per run")
-    parser.add_argument("--repeats", type=int, default=3, help="runs per row (the fastest is reported)")
+    parser.add_argument("--duration", type=positive_float, default=5.0, help="simulated seconds per run")
+    parser.add_argument("--repeats", type=positive_int, default=3, help="runs per row (the fastest is reported)")
     args = parser.parse_args(argv)
     rows = [
         ("plant + C++ allocation, constant wrench (no Python)", 0, 0, 0),

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import threading
 import time
 
@@ -202,6 +203,8 @@ def main():
     parser.add_argument("--duration-s", type=float, default=3600.0)
     parser.add_argument("--loop", action="append", choices=sorted(LOOPS), help="default: both")
     args = parser.parse_args()
+    if not (math.isfinite(args.duration_s) and args.duration_s > 0):
+        parser.error(f"--duration-s {args.duration_s}: need a finite number of seconds > 0")
     for loop in args.loop or sorted(LOOPS):
         r = soak(loop, args.duration_s)
         print(f"{loop}: {r.simulated_s:.0f} s simulated in {r.wall_time_s:.0f} s wall "

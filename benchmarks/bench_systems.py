@@ -44,6 +44,7 @@ from drake_hri.params import MultirotorParams
 from drake_hri.plant import ThesisStateAdapter, plant_state_from_thesis_state
 from drake_hri.sensors import ContactSensorLayout
 from drake_hri.splitter import WrenchSplitter, WrenchSplitterParams
+from _cli import positive_int
 
 #: A flight sample: [p, rpy, pdot, w_B].
 X = np.array([0.1, -0.05, 1.02, 0.03, -0.02, 0.3, 0.2, -0.1, 0.05, 0.1, -0.2, 0.05])
@@ -216,8 +217,8 @@ def measure_output(port, context, fixed, calls: int, repeats: int, clock=time.th
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("systems", nargs="*", help="names to run (default: all)")
-    parser.add_argument("--calls", type=int, default=500)
-    parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--calls", type=positive_int, default=500)
+    parser.add_argument("--repeats", type=positive_int, default=15)
     parser.add_argument("--clock", choices=sorted(CLOCKS), default="cpu",
                         help="cpu: this thread's CPU time (default: robust on a shared machine); wall: elapsed")
     parser.add_argument("--python", action="store_true",

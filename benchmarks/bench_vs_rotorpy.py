@@ -42,6 +42,7 @@ from drake_hri.control.geometric import GeometricController, GeometricController
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor
 from drake_hri.trajectories import CircleReference, ReferenceSource
+from _cli import positive_float
 
 try:
     from rotorpy.controllers.quadrotor_control import SE3Control
@@ -123,8 +124,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
     parser.add_argument("--repeats", type=int, default=3, help="alternations drake_hri / RotorPy")
-    parser.add_argument("--radius", type=float, default=1.5, help="circle radius [m]")
-    parser.add_argument("--frequency", type=float, default=0.2, help="laps per second (RotorPy's default)")
+    parser.add_argument("--radius", type=positive_float, default=1.5, help="circle radius [m]")
+    parser.add_argument("--frequency", type=positive_float, default=0.2, help="laps per second (RotorPy's default)")
     args = parser.parse_args(argv)
     if not args.duration > 1.0:
         parser.error(f"--duration = {args.duration}: must be > 1 s (the last second is the error window)")

@@ -20,6 +20,8 @@ import tempfile
 import threading
 import time
 
+from _cli import check_scenarios, positive_float
+
 _FIRST_STEP = r"""
 import time
 t0 = time.perf_counter()
@@ -113,8 +115,9 @@ def report_fraction(name: str, duration_s: float) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="ch3_push_hover")
-    parser.add_argument("--duration", type=float, default=20.0)
+    parser.add_argument("--duration", type=positive_float, default=20.0)
     args = parser.parse_args()
+    check_scenarios(parser, [args.scenario], args.duration)
     for vehicle in ("quadrotor", "hexarotor"):
         print(f"interact --vehicle {vehicle}:", {k: round(v, 2) for k, v in first_frame_s(vehicle).items()})
     print(f"run {args.scenario}: first simulated step after {run_first_step_s(args.scenario):.2f} s")

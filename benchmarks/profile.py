@@ -27,8 +27,9 @@ import os
 import sys
 
 # This file is named like the standard library's ``profile``, which cProfile imports: keep the script's
-# own folder off the import path so that ``import cProfile`` finds the real one.
-sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
+# own folder off the import path until ``import cProfile`` has found the real one.
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != _HERE]
 
 import argparse  # noqa: E402
 import collections  # noqa: E402
@@ -38,6 +39,9 @@ import pstats  # noqa: E402
 import time  # noqa: E402
 
 from pydrake.systems.framework import LeafSystem, ValueProducer  # noqa: E402
+
+sys.path.append(_HERE)  # after the standard library: this folder's _cli and bench_systems
+from _cli import check_scenarios, positive_float, positive_int  # noqa: E402
 
 #: (class, callback) -> [calls, exclusive seconds]
 RECORDS = collections.defaultdict(lambda: [0, 0.0])
@@ -124,7 +128,7 @@ def warm_up() -> float:
     (once per process) is not charged to the first ticks. Returns the time it took [s]."""
     import importlib.util
     spec = importlib.util.spec_from_file_location(
-        "bench_systems", os.path.join(os.path.dirname(os.path.abspath(__file__)), "bench_systems.py"))
+        "bench_systems", os.path.join(_HERE, "bench_systems.py"))
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     t0 = time.perf_counter()
@@ -141,8 +145,8 @@ def warm_up() -> float:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario")
-    parser.add_argument("--duration", type=float, default=None, help="override duration_s [s]")
-    parser.add_argument("--top", type=int, default=14, help="system classes to print")
+    parser.add_argument("--duration", type=positive_float, default=None, help="override duration_s [s]")
+    parser.add_argument("--top", type=positive_int, default=14, help="system classes to print")
     parser.add_argument("--cprofile", type=int, default=0, metavar="N",
                         help="run under cProfile and print its N functions of largest internal time")
     parser.add_argument("--no-warm-up", action="store_true",
@@ -150,6 +154,9 @@ def main(argv=None):
     parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
                         help="cpu: this thread's CPU time (default); wall: elapsed time")
     args = parser.parse_args(argv)
+    if args.cprofile < 0:
+        parser.error(f"--cprofile {args.cprofile}: need an integer >= 0 (0: no cProfile)")
+    check_scenarios(parser, [args.scenario], args.duration)
     CLOCK[0] = time.thread_time if args.clock == "cpu" else time.perf_counter
     # Import the systems' modules before wrapping: only the Declare* calls of systems built later count.
     import importlib

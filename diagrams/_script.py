@@ -30,12 +30,9 @@ def load_scenario(name: str, args: argparse.Namespace):
     against it (as ``scenarios.run_scenario`` does before building); exits with the message if refused."""
     from drake_hri import scenarios
     try:
-        scenario = scenarios.load(name, "" if args.duration is None else f"{{duration_s: {args.duration!r}}}")
-        if hasattr(scenario.analysis, "validate"):
-            scenario.analysis.validate(scenario)
+        return scenarios.load_checked(name, "" if args.duration is None else f"{{duration_s: {args.duration!r}}}")
     except ValueError as e:
         sys.exit(f"{name}: {e}")
-    return scenario
 
 
 def write_diagram(diagram, out) -> None:

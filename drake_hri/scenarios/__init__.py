@@ -64,12 +64,25 @@ def run(name_or_path: str, out_dir=None, *, meshcat=None, overrides_yaml: str = 
     return result
 
 
+def check(scenario) -> None:
+    """Raises ValueError when the analysis settings do not fit the scenario (e.g. a transient longer than the
+    run); :func:`run_scenario` calls it before building."""
+    if hasattr(scenario.analysis, "validate"):
+        scenario.analysis.validate(scenario)
+
+
+def load_checked(name_or_path: str, overrides_yaml: str = "", **overrides):
+    """:func:`load` and :func:`check`: the scenario, or one ValueError naming what does not fit."""
+    scenario = load(name_or_path, overrides_yaml, **overrides)
+    check(scenario)
+    return scenario
+
+
 def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
                  progress: typing.Optional[bool] = None) -> ScenarioResult:
     """Build, simulate and evaluate a :class:`~drake_hri.station.Scenario` object."""
     from drake_hri.station import BuildScenario, Simulate
-    if hasattr(scenario.analysis, "validate"):  # settings that depend on the scenario, checked before building
-        scenario.analysis.validate(scenario)
+    check(scenario)
     diagram, handles = BuildScenario(scenario, meshcat=meshcat)
     sim = None
     logs, rtf = {}, math.nan
