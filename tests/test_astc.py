@@ -263,6 +263,7 @@ def test_law_rejects_a_constant_matched_perturbation(adaptive):
     ("gamma", (0.8, 0.8, -0.8, 0.8), "gamma"),
     ("u_m", (1.0, 1.0, 1.0), "u_m"),
     ("alpha_initial", (0.05, 1.0, 1.0, 1.0), "alpha_initial"),
+    ("freeze_on_saturation", 1, "freeze_on_saturation = 1: must be true or false"),
 ])
 def test_super_twisting_params_reject_bad_values(field, value, message):
     with pytest.raises(ValueError, match=message):
@@ -297,15 +298,19 @@ def test_table_4_1_defaults():
 # --------------------------------------------------------------------------------------------------
 # Controller system
 # --------------------------------------------------------------------------------------------------
-def _hover_controller_diagram(model, x, pddot, params=None, reference_position=None):
-    """The controller alone, fed constant x and p'' and a HoverReference (at x's position by default)."""
+def _hover_controller_diagram(model, x, pddot, params=None, reference_position=None, saturation=None):
+    """The controller alone, fed constant x and p'' (and saturation flags, if given) and a HoverReference
+    (at x's position by default)."""
     builder = DiagramBuilder()
     ctrl = builder.AddSystem(AdaptiveSuperTwistingController(model, params))
     p_ref = x[P_W] if reference_position is None else reference_position
     ref = builder.AddSystem(ReferenceSource(HoverReference(p_ref, yaw=x[RPY][2])))
     builder.Connect(ref.GetOutputPort("position_reference"), ctrl.position_reference_input)
     builder.Connect(ref.GetOutputPort("attitude_reference"), ctrl.attitude_reference_input)
-    for value, port in ((x, ctrl.x_measured_input), (pddot, ctrl.pddot_input)):
+    constants = [(x, ctrl.x_measured_input), (pddot, ctrl.pddot_input)]
+    if saturation is not None:
+        constants.append((saturation, ctrl.saturation_input))
+    for value, port in constants:
         src = builder.AddSystem(ConstantVectorSource(np.asarray(value, dtype=float)))
         builder.Connect(src.get_output_port(), port)
     return builder.Build(), ctrl
@@ -344,6 +349,62 @@ def test_controller_at_hover_equilibrium_holds_the_weight_and_lowers_its_gains()
     np.testing.assert_allclose(ctrl.wrench_cmd_output.Eval(c), [PARAMS.weight_N, 0, 0, 0], atol=1e-9)
     expected = 1.0 - n * 1e-3 * np.array([200, 200, 200, 20]) * math.sqrt(0.4)
     np.testing.assert_allclose(ctrl.alpha_output.Eval(c), np.maximum(expected, 0.1), atol=1e-12)
+
+
+FREEZING = AstcParams(super_twisting=SuperTwistingParams(freeze_on_saturation=True))
+
+
+@pytest.mark.parametrize("flags, frozen", [([0, 0, 0, 0], False), ([0, 1, 0, 0], True), ([0, 0, 0, -1], True)])
+def test_freeze_on_saturation_holds_alpha_at_a_saturated_tick_only(flags, frozen):
+    """The hover equilibrium above with ``freeze_on_saturation``: alpha falls by omega_alpha sqrt(gamma/2) T_e
+    per sample while no flag is set, and holds at alpha(0) while any rotor reads clipped (+1 or -1); the
+    command (sigma = 0, v = 0) is the same either way."""
+    x = np.zeros(STATE_SIZE)
+    x[P_W] = [0.3, -0.2, 1.0]
+    diagram, ctrl = _hover_controller_diagram(PARAMS, x, np.zeros(3), params=FREEZING, saturation=flags)
+    sim = Simulator(diagram)
+    n = 10
+    sim.AdvanceTo((n - 0.5) * 1e-3)
+    c = ctrl.GetMyContextFromRoot(sim.get_context())
+    falling = np.maximum(1.0 - n * 1e-3 * np.array([200, 200, 200, 20]) * math.sqrt(0.4), 0.1)
+    np.testing.assert_allclose(ctrl.alpha_output.Eval(c), 1.0 if frozen else falling, atol=1e-12)
+    np.testing.assert_allclose(ctrl.wrench_cmd_output.Eval(c), [PARAMS.weight_N, 0, 0, 0], atol=1e-9)
+
+
+def test_freeze_on_saturation_needs_the_saturation_input():
+    ctrl = AdaptiveSuperTwistingController(PARAMS, FREEZING)
+    assert ctrl.saturation_input.size() == PARAMS.num_rotors
+    assert AdaptiveSuperTwistingController(PARAMS).saturation_input is None  # the thesis' law reads none
+    fixed = AstcParams(super_twisting=SuperTwistingParams(freeze_on_saturation=True, adaptive=False))
+    assert AdaptiveSuperTwistingController(PARAMS, fixed).saturation_input is None  # the STC: nothing to freeze
+    x = np.zeros(STATE_SIZE)
+    x[P_W] = [0.0, 0.0, 1.0]
+    diagram, ctrl = _hover_controller_diagram(PARAMS, x, np.zeros(3), params=FREEZING)
+    with pytest.raises(ValueError, match="'saturation' input, which is not connected"):
+        Simulator(diagram).AdvanceTo(1e-3)
+
+
+def test_station_wires_the_freeze_and_alpha_holds_at_every_tick_after_a_clipped_command():
+    """ch4_astc_nominal with a 40 N downward push for 0.5 s, more than the rotors can hold: the station feeds
+    the allocation's flags to the controller, and alpha changes at no tick whose flown command (the flags
+    logged at the tick before) was clipped. Without the freeze, (4.27) raises alpha by omega_alpha
+    sqrt(gamma/2) T_e = 0.126 at such ticks (the wind-up the option removes)."""
+    from drake_hri import scenarios
+    overrides = ("{duration_s: 6.0, log_periods_s: {alpha: 0.001, saturation: 0.001}, vehicles: {quadrotor: "
+                 "{disturbances: [!WrenchStep {t_start_s: 5.0, t_end_s: 5.5, force_N: [0.0, 0.0, -40.0]}], "
+                 "controller: !Astc {params: {super_twisting: {freeze_on_saturation: %s}}}}}}")
+    rate_T_e = 200.0 * math.sqrt(0.4) * 1e-3
+    for freeze in (True, False):
+        result = scenarios.run("ch4_astc_nominal", overrides_yaml=overrides % str(freeze).lower(), progress=False)
+        alpha, flags = result.logs["quadrotor/alpha"], result.logs["quadrotor/saturation"]
+        np.testing.assert_array_equal(alpha.t, flags.t)
+        after_clipped = np.any(flags.values[:-1] != 0, axis=1)
+        assert after_clipped.sum() > 100   # the push saturates the rotors for > 0.1 s
+        step = np.diff(alpha.values, axis=0)[after_clipped]
+        if freeze:
+            assert np.all(step == 0.0)
+        else:
+            assert np.max(step) == pytest.approx(rate_T_e, rel=1e-12)
 
 
 def test_controller_thrust_integrates_the_dynamic_extension():

@@ -1,6 +1,7 @@
 """Fully actuated ASTC of chapter 6 (6.17)-(6.35): regular form vs Drake and finite differences, the
 super-twisting step against its defining equations, the feedforward's sigma' = 0, validation."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -159,6 +160,32 @@ def test_one_update_follows_the_super_twisting_equations():
     np.testing.assert_allclose(s[6:12], -T_e * 2.0 * np.asarray(st.epsilon) * alpha0 * np.sign(sigma))
     rate = np.asarray(st.omega_alpha) * np.sqrt(np.asarray(st.gamma) / 2.0)
     np.testing.assert_allclose(s[12:18], alpha0 + T_e * rate * np.sign(np.abs(sigma) - 4.0 * alpha0 * T_e))
+
+
+@pytest.mark.parametrize("flags", [np.zeros(6), np.array([0, 0, 0, 0, 1.0, 0])])
+def test_freeze_on_saturation_holds_alpha_and_nothing_else(flags):
+    """The same update with ``freeze_on_saturation``: with no rotor clipped it is the update above; with one
+    clipped, alpha stays at alpha(0) and every other state entry (u_ff, u_sm, v, the command) is unchanged."""
+    st = dataclasses.replace(FullyActuatedAstcParams().super_twisting, freeze_on_saturation=True)
+    results = []
+    for params in (None, FullyActuatedAstcParams(super_twisting=st)):
+        ctrl, ctx, ref = _controller_context(params)
+        t = ctx.get_time()
+        x = _state(rpy=(0.05, 0.12, 0.2), w=(0.02, -0.03, 0.01))
+        x[P_W] = ref.position(t)[0] + [0.01, -0.02, 0.005]
+        ctrl.x_measured_input.FixValue(ctx, x)
+        ctrl.position_reference_input.FixValue(ctx, ref.position(t).reshape(-1))
+        ctrl.attitude_reference_input.FixValue(ctx, ref.attitude(t).reshape(-1))
+        if params is not None:
+            assert ctrl.saturation_input.size() == PARAMS.num_rotors == 6
+            ctrl.saturation_input.FixValue(ctx, flags)
+        state = ctx.get_discrete_state().Clone()
+        ctrl._update(ctx, state)
+        results.append(state.get_vector(0).value().copy())
+    free, freezing = results
+    alpha = slice(12, 18)
+    np.testing.assert_array_equal(np.delete(freezing, np.r_[alpha]), np.delete(free, np.r_[alpha]))
+    np.testing.assert_array_equal(freezing[alpha], st.alpha_initial if flags.any() else free[alpha])
 
 
 def test_feedforward_makes_sigma_stationary_on_the_nominal_model():

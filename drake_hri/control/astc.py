@@ -314,6 +314,7 @@ class AdaptiveSuperTwistingController(LeafSystem):
         - pddot_measured_W
         - position_reference
         - attitude_reference
+        - saturation
         output_ports:
         - wrench_cmd
         - sigma
@@ -329,6 +330,8 @@ class AdaptiveSuperTwistingController(LeafSystem):
       p', p'' and omega_B).
     * ``position_reference`` (15): ``[p_d, p_d', p_d'', p_d''', p_d'''']`` in W (m, s), continuous to snap.
     * ``attitude_reference`` (15): the trajectories layout; only psi_d, psi_d', psi_d'' are used.
+    * ``saturation`` (n rotors, only with ``super_twisting.freeze_on_saturation``): the allocation's flags of
+      the flown command; at a tick with any flag set alpha holds (:class:`SuperTwistingLaw`).
 
     Every T_e, with e = p - p_d, the jerk p''' of (4.20) from (rho, zeta, omega_B) (and, by default, rho / m
     from the measured p'') and e_psi wrapped into [-pi, pi)::
@@ -375,6 +378,7 @@ class AdaptiveSuperTwistingController(LeafSystem):
             "position_reference", POSITION_REFERENCE_SIZE)
         self.attitude_reference_input = self.DeclareVectorInputPort(
             "attitude_reference", ATTITUDE_REFERENCE_SIZE)
+        self.saturation_input = self.law.declare_saturation_input(self, model.num_rotors)
 
         initial = np.zeros(_STATE_SIZE)
         initial[_RHO] = model.weight_N
@@ -407,8 +411,9 @@ class AdaptiveSuperTwistingController(LeafSystem):
         ref = self.position_reference_input.Eval(context)
         att = self.attitude_reference_input.Eval(context)
         s = context.get_discrete_state(self._state_index).value()
-        status = _astc_step(x, pddot, ref, att, s, self.regular_form.model, self._gains, self.law.coefficients,
-                            self._work, discrete_state.get_mutable_value(self._state_index))
+        status = _astc_step(x, pddot, ref, att, s, self.regular_form.model, self._gains,
+                            self.law.tick_coefficients(self.saturation_input, context), self._work,
+                            discrete_state.get_mutable_value(self._state_index))
         if status == _NON_FINITE:
             raise non_finite_error("AdaptiveSuperTwistingController", context.get_time(), x_measured=x,
                                    pddot_measured_W=pddot, position_reference=ref, attitude_reference=att)

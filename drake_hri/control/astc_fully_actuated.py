@@ -240,6 +240,7 @@ class FullyActuatedAstcController(LeafSystem):
         - x_measured
         - position_reference
         - attitude_reference
+        - saturation
         output_ports:
         - wrench_cmd
         - sigma
@@ -255,6 +256,8 @@ class FullyActuatedAstcController(LeafSystem):
       (relative degree 2: no jerk, no acceleration measurement).
     * ``attitude_reference`` (15): the trajectories layout; R_a = R(rpy_a), w_a and w_a' (in the reference
       frame A) are used.
+    * ``saturation`` (n rotors, only with ``super_twisting.freeze_on_saturation``): the allocation's flags of
+      the flown command; at a tick with any flag set alpha holds (:class:`SuperTwistingLaw`).
 
     Every T_e, with e_p = p - p_a, e_R = 1/2 vee(R_a^T R - R^T R_a) (6.28), e_w = w - R^T R_a w_a (6.29)::
 
@@ -309,6 +312,7 @@ class FullyActuatedAstcController(LeafSystem):
             "position_reference", POSITION_REFERENCE_SIZE)
         self.attitude_reference_input = self.DeclareVectorInputPort(
             "attitude_reference", ATTITUDE_REFERENCE_SIZE)
+        self.saturation_input = self.law.declare_saturation_input(self, model.num_rotors)
 
         initial = np.zeros(_FA_STATE_SIZE)
         initial[2] = model.weight_N
@@ -337,7 +341,8 @@ class FullyActuatedAstcController(LeafSystem):
         ref = self.position_reference_input.Eval(context)
         att = self.attitude_reference_input.Eval(context)
         if not _fa_step(x, ref, att, context.get_discrete_state(self._state_index).value(),
-                        self.regular_form.model, self._gains, self.law.coefficients, self._work,
+                        self.regular_form.model, self._gains,
+                        self.law.tick_coefficients(self.saturation_input, context), self._work,
                         discrete_state.get_mutable_value(self._state_index)):
             raise non_finite_error("FullyActuatedAstcController", context.get_time(), x_measured=x,
                                    position_reference=ref, attitude_reference=att)

@@ -34,6 +34,11 @@ class SuperTwistingParams:
         u_m: bound of the super-twisting term per channel, > 0, in the channel's virtual-control unit
             (m/s^4 for the relative-degree-4 position outputs, rad/s^2 for yaw). Not printed in the thesis.
         adaptive: True for the ASTC (4.27), False for the standard STC (alpha constant).
+        freeze_on_saturation: beyond the thesis (default off): alpha holds at a tick whose flown rotor
+            command is clipped (the controller's ``saturation`` input, e.g. ``RotorAllocation.saturation``,
+            which the station wires). Without it (4.27) grows alpha at omega_alpha sqrt(gamma / 2) while the
+            rotors cannot reduce sigma, and the gain wound up in the saturation chatters after it. No effect
+            with ``adaptive=False``.
     """
 
     sampling_time_s: float = 1e-3
@@ -45,6 +50,7 @@ class SuperTwistingParams:
     alpha_initial: typing.Tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
     u_m: typing.Tuple[float, ...] = (100.0, 100.0, 100.0, 20.0)
     adaptive: bool = True
+    freeze_on_saturation: bool = False
 
     def __post_init__(self):
         T_e = self.sampling_time_s
@@ -60,6 +66,9 @@ class SuperTwistingParams:
             values = finite_tuple(f"SuperTwistingParams.{name}", getattr(self, name), n)
             all_positive(f"SuperTwistingParams.{name}", values)
             object.__setattr__(self, name, values)
+        for name in ("adaptive", "freeze_on_saturation"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"SuperTwistingParams.{name} = {getattr(self, name)!r}: must be true or false")
         if self.adaptive and min(self.alpha_initial) < self.alpha_min:
             raise ValueError(f"SuperTwistingParams.alpha_initial = {self.alpha_initial!r}: must be >= "
                              f"alpha_min = {self.alpha_min!r} when adaptive")
@@ -127,7 +136,9 @@ class SuperTwistingLaw:
     ``w`` is the virtual control, in units of the channel's r-th output derivative; the caller maps it to
     actuators through b(z)^-1 (the thesis' ubar_sm = b^-1 w). v and alpha advance by one explicit Euler
     step of T_e; alpha is kept >= alpha_m (the continuous law never crosses it; one Euler step of
-    omega_alpha sqrt(gamma/2) T_e could). With ``adaptive=False`` alpha stays at its initial value.
+    omega_alpha sqrt(gamma/2) T_e could). With ``adaptive=False`` alpha stays at its initial value; with
+    ``freeze_on_saturation`` it stays where it is at a tick the controller reads as saturated
+    (:meth:`tick_coefficients`).
     """
 
     def __init__(self, params: SuperTwistingParams):
@@ -138,11 +149,33 @@ class SuperTwistingLaw:
         #: law's numbers as :func:`super_twisting_step` reads them.
         self.coefficients = np.concatenate([[params.sampling_time_s, params.alpha_min, float(params.adaptive)],
                                             rate, params.eta, 2.0 * np.asarray(params.epsilon), params.u_m])
+        #: The same law with alpha held (``adaptive`` off): a saturated tick's under ``freeze_on_saturation``.
+        self.frozen_coefficients = self.coefficients.copy()
+        self.frozen_coefficients[2] = 0.0
+        #: Whether a controller of this law reads its rotors' saturation (``freeze_on_saturation`` and adaptive).
+        self.freezes = params.freeze_on_saturation and params.adaptive
         self._T_e = params.sampling_time_s
 
     @property
     def num_channels(self) -> int:
         return self.params.num_channels
+
+    def declare_saturation_input(self, system, num_rotors: int):
+        """Declares ``saturation`` (num_rotors flags, nonzero where the flown command is clipped, as
+        ``RotorAllocation.saturation`` gives them) on the controller ``system`` when this law
+        :attr:`freezes`; returns the port, else None."""
+        return system.DeclareVectorInputPort("saturation", num_rotors) if self.freezes else None
+
+    def tick_coefficients(self, saturation_input, context) -> np.ndarray:
+        """The coefficients of the tick at ``context``: :attr:`frozen_coefficients` when any flag on
+        ``saturation_input`` (from :meth:`declare_saturation_input`; None: the law never freezes) is set."""
+        if saturation_input is None:
+            return self.coefficients
+        if not saturation_input.HasValue(context):
+            raise ValueError(f"{saturation_input.get_system().get_name()}: freeze_on_saturation reads the "
+                             "'saturation' input, which is not connected: connect the allocation's "
+                             "saturation output (RotorAllocation.saturation_output) to it")
+        return self.frozen_coefficients if np.any(saturation_input.Eval(context)) else self.coefficients
 
     def initial_alpha(self) -> np.ndarray:
         return np.asarray(self.params.alpha_initial, dtype=float)

@@ -491,6 +491,9 @@ def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, split
     w.connect(w.port(controller, "wrench_cmd"), allocation.wrench_cmd_input)
     w.connect(allocation.rotor_command_output, vehicle.rotor_command_input)
     w.signals["wrench_cmd"] = w.port(controller, "wrench_cmd")
+    if getattr(controller, "saturation_input", None) is not None:  # a super-twisting law that freezes alpha
+        # The flags of the command the rotors fly, from the controller's state: no algebraic loop.
+        w.connect(allocation.saturation_output, controller.saturation_input)
 
 
 def _model_params(params: MultirotorParams, c: cfg.Astc) -> MultirotorParams:
