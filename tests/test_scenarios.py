@@ -43,6 +43,21 @@ def test_outputs_are_written(hover_run):
     assert save_dataclass(again) == save_dataclass(result.scenario)
 
 
+def test_a_run_without_figures_draws_none_and_gives_the_same_metrics():
+    """``figures=False`` (what a sweep asks for): no pyplot figure is open after the run, also for an analysis
+    that simulates a second scenario of its own (ch6_astc_vs_stc's STC run), and the metrics are those of the
+    run with figures."""
+    import matplotlib.pyplot as plt
+    plt.close("all")
+    bare = scenarios.run("ch6_astc_vs_stc", duration_s=2.0, figures=False, progress=False)
+    assert bare.figures == {} and plt.get_fignums() == []
+    drawn = scenarios.run("ch6_astc_vs_stc", duration_s=2.0, progress=False)
+    assert len(plt.get_fignums()) == len(drawn.figures) > 0  # the STC run's figures are not left open
+    def deterministic(metrics):
+        return {k: v for k, v in metrics.items() if not k.startswith("real_time_factor")}
+    np.testing.assert_equal(deterministic(bare.metrics), deterministic(drawn.metrics))  # NaN equals NaN here
+
+
 def test_every_catalogue_scenario_loads_and_builds():
     entries = scenarios.catalog()
     assert "hover" in entries

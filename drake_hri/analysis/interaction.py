@@ -463,7 +463,7 @@ class AstcVsStcAnalysis:
         from drake_hri.scenarios import run_scenario
         (name,) = run.loops
         stc_scenario = self.stc_scenario(run)
-        stc = run_scenario(stc_scenario, name=f"{name} stc", progress=run.progress)
+        stc = run_scenario(stc_scenario, name=f"{name} stc", progress=run.progress, figures=False)
         if stc.error:
             raise RuntimeError(f"the STC run of !AstcVsStcAnalysis failed: {stc.error}")
         astc = dict(_vehicle_metrics(run, name), real_time_factor=run.real_time_factor)

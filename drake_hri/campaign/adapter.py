@@ -7,18 +7,14 @@ def scenario_api(name_or_path: str, overrides_yaml: str, *, run: bool):
     """Validates or runs a scenario with ``overrides_yaml`` merged over it.
 
     ``run=False``: the typed scenario (``scenarios.load``); raises ValueError naming an unknown key or a bad
-    value. ``run=True``: the
-    run's metrics, {name: float or None}, with its figures closed (nothing of the run outlives the call);
-    a run that stopped early (a system raised: the station keeps the partial logs) raises RuntimeError
-    with its error.
+    value. ``run=True``: the run's metrics, {name: float or None}, with no figure drawn (nothing of the run
+    outlives the call); a run that stopped early (a system raised: the station keeps the partial logs)
+    raises RuntimeError with its error.
     """
     from drake_hri import scenarios
     if not run:
         return scenarios.load(name_or_path, overrides_yaml=overrides_yaml)
-    import matplotlib.pyplot as plt
-    result = scenarios.run(name_or_path, None, overrides_yaml=overrides_yaml, progress=False)
-    for fig in result.figures.values():
-        plt.close(fig)
+    result = scenarios.run(name_or_path, None, overrides_yaml=overrides_yaml, progress=False, figures=False)
     if result.partial or result.error:
         raise RuntimeError(f"the run stopped at t = {result.simulated_s:.6g} s: {result.error or 'partial run'}")
     return {str(k): (None if v is None else float(v)) for k, v in result.metrics.items()}

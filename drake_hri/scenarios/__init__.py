@@ -38,7 +38,7 @@ class ScenarioResult:
 
 
 def run(name_or_path: str, out_dir=None, *, meshcat=None, overrides_yaml: str = "",
-        progress: typing.Optional[bool] = None, **overrides) -> ScenarioResult:
+        progress: typing.Optional[bool] = None, figures: bool = True, **overrides) -> ScenarioResult:
     """Load, build, simulate and evaluate a scenario; with ``out_dir`` write its outputs.
 
     Args:
@@ -48,6 +48,7 @@ def run(name_or_path: str, out_dir=None, *, meshcat=None, overrides_yaml: str = 
             record the replay.
         overrides_yaml: YAML text merged over the scenario (``"{duration_s: 2.0, random_seed: 7}"``).
         progress: show the progress bar (default: in a terminal or notebook, else a line per 10 %).
+        figures: draw the analysis' figures (False: metrics and logs only, e.g. in a sweep; no PNGs).
         **overrides: top-level scenario keys to replace (``duration_s=2.0``).
     """
     entry = find(name_or_path)
@@ -58,7 +59,7 @@ def run(name_or_path: str, out_dir=None, *, meshcat=None, overrides_yaml: str = 
         if meshcat is None and scenario.vehicles:
             from drake_hri.viz import StartMeshcat
             meshcat = StartMeshcat()
-    result = run_scenario(scenario, name=entry.name, meshcat=meshcat, progress=progress)
+    result = run_scenario(scenario, name=entry.name, meshcat=meshcat, progress=progress, figures=figures)
     if out_dir is not None:
         write_outputs(result, out_dir, meshcat=meshcat)
     return result
@@ -79,8 +80,9 @@ def load_checked(name_or_path: str, overrides_yaml: str = "", **overrides):
 
 
 def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
-                 progress: typing.Optional[bool] = None) -> ScenarioResult:
-    """Build, simulate and evaluate a :class:`~drake_hri.station.Scenario` object."""
+                 progress: typing.Optional[bool] = None, figures: bool = True) -> ScenarioResult:
+    """Build, simulate and evaluate a :class:`~drake_hri.station.Scenario` object (``figures``: as in
+    :func:`run`)."""
     from drake_hri.station import BuildScenario, Simulate
     check(scenario)
     diagram, handles = BuildScenario(scenario, meshcat=meshcat)
@@ -93,12 +95,13 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
     if sim is not None and sim.partial:  # the analysis sees the run that was simulated, as a shorter scenario
         analysed = dataclasses.replace(scenario, duration_s=sim.simulated_s)
     data = RunData(scenario=analysed, loops=handles.loops, logs=logs, real_time_factor=rtf, progress=progress)
-    metrics, figures = {}, {}
+    metrics, drawn = {}, {}
     error = sim.error if sim else ""
     if scenario.analysis is not None:
         try:
             metrics = scenario.analysis.evaluate(data)
-            figures = scenario.analysis.figures(data)
+            if figures:
+                drawn = scenario.analysis.figures(data)
         except Exception as e:  # a partial run keeps its logs even where the analysis cannot read them
             if sim is None or not sim.partial:
                 raise
@@ -106,7 +109,7 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
     if sim is not None:
         metrics["real_time_factor"] = rtf
         metrics["real_time_factor_cpu"] = sim.real_time_factor_cpu
-    return ScenarioResult(name=name, metrics=metrics, logs=logs, figures=figures, meshcat=meshcat,
+    return ScenarioResult(name=name, metrics=metrics, logs=logs, figures=drawn, meshcat=meshcat,
                           scenario=scenario, diagram=diagram, partial=bool(sim and sim.partial),
                           interrupted=bool(sim and sim.interrupted),
                           simulated_s=sim.simulated_s if sim else math.nan, error=error)
