@@ -153,8 +153,9 @@ def _expected_union(options) -> str:
 
 
 def _check_dataclass(schema, data, path: str) -> None:
-    if data is None:
-        data = {}
+    if data is None:  # Drake's reader fills a mapping, never nothing: `key:` or `key: null`
+        raise SchemaError(path, f"is empty; expected {schema.__name__} fields ("
+                          + ", ".join(f.name for f in dataclasses.fields(schema)) + "), or {} for the defaults")
     if not isinstance(data, dict):
         raise SchemaError(path, f"{_describe(data)} is not a mapping; expected {schema.__name__} fields: "
                           + ", ".join(f.name for f in dataclasses.fields(schema)))
