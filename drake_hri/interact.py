@@ -653,11 +653,13 @@ def run_interact(args) -> int:
     reported on one line before any server starts)."""
     from drake_hri.viz import StartMeshcat
     try:
+        if not args.duration > 0:
+            raise ValueError(f"--duration {args.duration}: must be a simulated time > 0 s (default: until Ctrl-C)")
         loop_config(args.vehicle, scenario=args.scenario, stiffness_Npm=args.stiffness)  # before any server
+        meshcat = StartMeshcat(host=args.host, port=args.port)
     except ValueError as e:
         print(f"drake-hri: error: {e}", file=sys.stderr)
         return 2
-    meshcat = StartMeshcat(host=args.host, port=args.port)
     session = InteractiveSession(args.vehicle, scenario=args.scenario, stiffness_Npm=args.stiffness,
                                  meshcat=meshcat)
     print(f"drake-hri interact: open {meshcat.web_url()} (Ctrl-C stops)", file=sys.stderr, flush=True)

@@ -6,6 +6,7 @@ every interface). Pass ``host="*"`` (or another address) to :func:`StartMeshcat`
 
 from __future__ import annotations
 
+import socket
 import typing
 
 import numpy as np
@@ -21,11 +22,26 @@ AXIS_COLORS = ("tab:red", "tab:green", "tab:blue", "tab:orange", "tab:purple", "
 
 
 def StartMeshcat(host: str = "localhost", port: typing.Optional[int] = None) -> Meshcat:
-    """Starts a Meshcat server listening on ``host`` (default: localhost only)."""
+    """Starts a Meshcat server listening on ``host`` (default: localhost only; ``"*"``: every interface) at
+    ``port`` (None: the first free from 7000; 0: any free one).
+
+    Raises ValueError for a port outside {0} and [1024, 65535], a host name that does not resolve (Drake's
+    server would wait for it forever) and a server that cannot open its port (Drake's RuntimeError)."""
+    if port is not None and not (isinstance(port, int) and (port == 0 or 1024 <= port <= 65535)):
+        raise ValueError(f"port = {port!r}: must be 0 (any free port) or in [1024, 65535]")
+    if host != "*":
+        try:
+            socket.getaddrinfo(host, None)
+        except (OSError, UnicodeError) as e:
+            raise ValueError(f"host = {host!r}: does not resolve ({e}); give this machine's name or address, "
+                             "localhost, or '*' for every interface") from None
     params = MeshcatParams(host=host)
     if port is not None:
         params.port = port
-    return Meshcat(params)
+    try:
+        return Meshcat(params)
+    except RuntimeError as e:
+        raise ValueError(f"Meshcat on {host}:{'7000 and up' if port is None else port}: {e}") from None
 
 
 def AddMeshcatVisualizer(builder, scene_graph, meshcat: Meshcat, *, prefix: str = "visualizer",

@@ -352,6 +352,25 @@ def test_drake_hri_sweep_runs_and_refuses(tmp_path, external_pair, capsys):
     assert "gainz" in capsys.readouterr().err and not (tmp_path / "bad").exists()
 
 
+def test_sweep_refuses_a_bad_file_folder_set_or_scheduler_naming_it(tmp_path, capsys):
+    """Exit 2 and one line naming the input, before any cluster starts; none of these gave that before."""
+    from drake_hri.cli import main
+    good = write_campaign(tmp_path, "samples: 1\n")
+    (tmp_path / "binary.yaml").write_bytes(bytes(range(256)))
+    (tmp_path / "syntax.yaml").write_text("campaign: c\nscenario: [\n")
+    (tmp_path / "a_file").write_text("not a folder\n")
+    for argv, fragment in (([str(tmp_path / "binary.yaml")], "binary.yaml: cannot be read as UTF-8 text"),
+                           ([str(tmp_path / "syntax.yaml")], "syntax.yaml:3:1: not valid YAML"),
+                           ([str(good), "--set", "{{{"], "--set:1:4: not valid YAML"),
+                           ([str(good), "--out", str(tmp_path / "a_file")], "a_file: exists and is not a folder")):
+        assert main(["sweep", *argv]) == 2
+        err = capsys.readouterr().err
+        assert fragment in err and "Traceback" not in err, err
+    with pytest.raises(ValueError, match=r"scheduler tcp://127\.0\.0\.1:1: cannot connect .* leave --scheduler out"):
+        with engine.dask_client(scheduler="tcp://127.0.0.1:1", connect_timeout_s=1.0):
+            pass
+
+
 def test_a_killed_worker_loses_only_its_run_in_flight(tmp_path):
     cluster = ExternalCluster(2, tmp_path)
     try:

@@ -108,6 +108,10 @@ BAD_INPUTS = [
     (["hover", *_set("log_periods_s: {x: -1}")], "log_periods_s.x: -1.0; must be a finite period > 0 s"),
     (["hover", *_set("vehicles: []")], "vehicles: [] is not a mapping"),
     (["hover", *_set("vehicles: {hexarotor: 3}")], "vehicles.hexarotor: 3 is not a mapping"),
+    (["hover", *_set("vehicles: {hexarotor: null}")], "vehicles.hexarotor: is empty; expected VehicleLoopConfig"),
+    (["hover", *_set("vehicles: {hexarotor: {initial_state: null}}")],
+     "vehicles.hexarotor.initial_state: is empty; expected InitialState fields (position_offset_m), or {}"),
+    (["hover", *_set("random_seed: -1")], "random_seed: -1; must be an integer in [0, 2**32 - 1]"),
     ([CH2, *_set("vehicles: {compensated: {disturbances: !WrenchStep {}}}")],
      "vehicles.compensated.disturbances: !WrenchStep {} is not a list"),
     ([CH2, *_set("vehicles: {compensated: {observer: {gains_per_s: [1, 2]}}}")],
@@ -379,3 +383,8 @@ def test_the_other_commands_are_reachable(tmp_path):
     assert code == 2 and err.startswith("drake-hri: error: unknown scenario 'hovr'")
     code, out, err, _ = _main(["interact", "--stiffness", "-2"])
     assert code == 2 and err.startswith("drake-hri: error: --stiffness")
+    for argv, fragment in ((["--port", "-5"], "port = -5: must be 0 (any free port) or in [1024, 65535]"),
+                           (["--host", "nonexistent.invalid"], "host = 'nonexistent.invalid': does not resolve"),
+                           (["--duration", "nan"], "--duration nan: must be a simulated time > 0 s")):
+        code, out, err, _ = _main(["interact", *argv])   # Drake's server aborted, waited forever, or ran
+        assert code == 2 and err.startswith("drake-hri: error: ") and fragment in err, err

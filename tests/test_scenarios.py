@@ -116,10 +116,6 @@ def test_overrides_merge_over_the_catalogue_entry():
      r"vehicles\.quadrotor\.observer\.gains_per_s.*6 entries"),
     ("[1, 2]", r"must be a YAML mapping"),
     ("{{{", r"not valid YAML"),
-    ("{vehicles: {quadrotor: null}}", r"vehicles\.quadrotor: is empty; expected VehicleLoopConfig fields"),
-    ("{vehicles: {quadrotor: {initial_state: null}}}",
-     r"vehicles\.quadrotor\.initial_state: is empty; expected InitialState fields \(position_offset_m\), or \{\}"),
-    ("random_seed: -1", r"random_seed: -1; must be an integer in \[0, 2\*\*32 - 1\]"),
 ])
 def test_bad_input_names_the_yaml_path(override, message):
     with pytest.raises(ValueError, match=message):

@@ -18,3 +18,21 @@ def scenario_api(name_or_path: str, overrides_yaml: str, *, run: bool):
     if result.partial or result.error:
         raise RuntimeError(f"the run stopped at t = {result.simulated_s:.6g} s: {result.error or 'partial run'}")
     return {str(k): (None if v is None else float(v)) for k, v in result.metrics.items()}
+
+
+def read_yaml(path):
+    """A YAML file's data, or a ValueError naming the file (not UTF-8 text, or the line of a syntax error)."""
+    from drake_hri.scenarios.loading import read_yaml as read
+    return read(path)
+
+
+def parse_yaml(text: str, where: str):
+    """YAML text's data (None when blank), or a ValueError with ``where`` and the line of a syntax error."""
+    from drake_hri.scenarios.loading import parse_yaml as parse
+    return parse(text, where)
+
+
+def prepare_out_dir(out_dir):
+    """``out_dir`` created and checked writable, or a ValueError naming it (as ``drake-hri run --out``)."""
+    from drake_hri.scenarios.outputs import prepare_out_dir as prepare
+    return prepare(out_dir)

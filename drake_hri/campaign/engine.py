@@ -28,7 +28,7 @@ import typing
 import pandas as pd
 from pydrake.common.yaml import yaml_dump, yaml_load
 
-from drake_hri.campaign.adapter import scenario_api
+from drake_hri.campaign.adapter import prepare_out_dir, scenario_api
 from drake_hri.campaign.spec import Campaign, Variant, load_campaign, variants
 
 #: Row columns other than parameters and metrics, in table order after the parameters.
@@ -117,10 +117,9 @@ class ResultStore:
     """``DIR/results.parquet`` and ``DIR/campaign.yaml`` of one campaign."""
 
     def __init__(self, out_dir, campaign: Campaign):
-        self.dir = pathlib.Path(out_dir)
+        self.dir = prepare_out_dir(out_dir)
         self.path = self.dir / "results.parquet"
         self.campaign = campaign
-        self.dir.mkdir(parents=True, exist_ok=True)
         resolved = campaign.resolved()
         spec_path = self.dir / "campaign.yaml"
         if spec_path.exists():
@@ -185,7 +184,11 @@ def dask_client(*, scheduler: typing.Optional[str] = None, workers: typing.Optio
     ``workers`` single-threaded worker processes (default: one per core), closed on exit."""
     from distributed import Client, LocalCluster
     if scheduler:
-        client = Client(scheduler, timeout=connect_timeout_s)
+        try:
+            client = Client(scheduler, timeout=connect_timeout_s)
+        except OSError as e:  # refused, unreachable or timed out
+            raise ValueError(f"scheduler {scheduler}: cannot connect ({e}); start one (`dask scheduler`) or "
+                             "leave --scheduler out for a local cluster") from None
         try:
             yield client
         finally:

@@ -25,7 +25,6 @@ import typing
 import zlib
 
 import numpy as np
-from pydrake.common.yaml import yaml_load
 
 #: Where shipped campaigns live (``drake-hri sweep NAME`` finds NAME.yaml here).
 CAMPAIGN_DIR = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "campaigns"
@@ -132,8 +131,9 @@ def load_campaign(name_or_path, *, set_yaml: str = "", samples: typing.Optional[
     if load_scenario is None:
         from drake_hri.campaign.adapter import scenario_api
         load_scenario = lambda name, text: scenario_api(name, text, run=False)  # noqa: E731
+    from drake_hri.campaign.adapter import parse_yaml, read_yaml
     path = find_campaign(name_or_path)
-    data = yaml_load(filename=str(path))
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise ValueError(f"{path}: a campaign is a mapping with keys {KEYS}")
     unknown = sorted(set(data) - set(KEYS))
@@ -145,7 +145,7 @@ def load_campaign(name_or_path, *, set_yaml: str = "", samples: typing.Optional[
     grid, random, paths = _parameters(_mapping(data.get("grid") or {}, "grid"),
                                       _mapping(data.get("random") or {}, "random"))
     if set_yaml.strip():
-        overlay = deep_merge(overlay, _mapping(yaml_load(data=set_yaml), "--set"))
+        overlay = deep_merge(overlay, _mapping(parse_yaml(set_yaml, "--set"), "--set"))
     campaign = Campaign(
         campaign=str(data.get("campaign", path.stem)),
         description=str(data.get("description", "")),

@@ -110,15 +110,25 @@ def _read(path: pathlib.Path):
     return cached[1]
 
 
-def _parse(path: pathlib.Path) -> dict:
+def parse_yaml(text: str, where: str):
+    """YAML text read by Drake's reader (None when blank); a syntax error is :func:`yaml_syntax_error`."""
+    try:
+        return yaml_load(data=text) if text.strip() else None
+    except Exception as e:  # noqa: BLE001 - every parser error is the text's syntax
+        raise yaml_syntax_error(where, e) from None
+
+
+def read_yaml(path: pathlib.Path):
+    """:func:`parse_yaml` of a file; a file that is not UTF-8 text is a ValueError naming it."""
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise ValueError(f"{path}: cannot be read as UTF-8 text ({e}); give a YAML text file") from None
-    try:
-        data = yaml_load(data=text) if text.strip() else None
-    except Exception as e:  # noqa: BLE001 - every parser error is the file's syntax
-        raise yaml_syntax_error(str(path), e) from None
+    return parse_yaml(text, str(path))
+
+
+def _parse(path: pathlib.Path) -> dict:
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise ValueError(f"{path}: a scenario file maps scenario names to scenarios; found "
                          f"{type(data).__name__ if data is not None else 'nothing'}")
@@ -216,10 +226,7 @@ def parse_overrides(text: str, *, where: str = "--set"):
     """The raw mapping of YAML override text (``"duration_s: 2.0"``), or ValueError."""
     if not text or not text.strip():
         return {}
-    try:
-        data = yaml_load(data=text)
-    except Exception as e:  # noqa: BLE001 - every parser error is the text's syntax
-        raise yaml_syntax_error(where, e) from None
+    data = parse_yaml(text, where)
     if not isinstance(data, dict):
         raise ValueError(f"{where}: must be a YAML mapping of scenario keys, e.g. \"duration_s: 2.0\"; "
                          f"got {text!r}")
