@@ -125,16 +125,23 @@ def test_ports_sizes_and_no_feedthrough():
     np.testing.assert_allclose(ctrl.wrench_cmd_output.Eval(ctx), [0, 0, PARAMS.weight_N, 0, 0, 0])
 
 
-def test_one_update_follows_the_super_twisting_equations():
-    """u_sm = b^-1 w, w = -alpha |sigma|^(1/2) sign(sigma) + v, v' = -2 eps alpha sign(sigma) (|w| <= u_m),
-    alpha' = omega sqrt(gamma / 2) sign(|sigma| - 4 alpha T_e): (6.32)-(6.34), written out here."""
-    ctrl, ctx, ref = _controller_context()
+def _near_the_reference(params=None):
+    """The controller at t = 3 s with its inputs fixed: a state near the waypoint reference, slightly off."""
+    ctrl, ctx, ref = _controller_context(params)
     t = ctx.get_time()
     x = _state(rpy=(0.05, 0.12, 0.2), w=(0.02, -0.03, 0.01))
     x[P_W] = ref.position(t)[0] + [0.01, -0.02, 0.005]
     ctrl.x_measured_input.FixValue(ctx, x)
     ctrl.position_reference_input.FixValue(ctx, ref.position(t).reshape(-1))
     ctrl.attitude_reference_input.FixValue(ctx, ref.attitude(t).reshape(-1))
+    return ctrl, ctx, ref, x
+
+
+def test_one_update_follows_the_super_twisting_equations():
+    """u_sm = b^-1 w, w = -alpha |sigma|^(1/2) sign(sigma) + v, v' = -2 eps alpha sign(sigma) (|w| <= u_m),
+    alpha' = omega sqrt(gamma / 2) sign(|sigma| - 4 alpha T_e): (6.32)-(6.34), written out here."""
+    ctrl, ctx, ref, x = _near_the_reference()
+    t = ctx.get_time()
     sigma, nu, a, b = ctrl.sliding_variables(x, ref.position(t).reshape(-1), ref.attitude(t).reshape(-1))
     # sigma (6.30) from its definition.
     R = RollPitchYaw(x[RPY]).ToRotationMatrix().matrix()
@@ -169,13 +176,7 @@ def test_freeze_on_saturation_holds_alpha_and_nothing_else(flags):
     st = dataclasses.replace(FullyActuatedAstcParams().super_twisting, freeze_on_saturation=True)
     results = []
     for params in (None, FullyActuatedAstcParams(super_twisting=st)):
-        ctrl, ctx, ref = _controller_context(params)
-        t = ctx.get_time()
-        x = _state(rpy=(0.05, 0.12, 0.2), w=(0.02, -0.03, 0.01))
-        x[P_W] = ref.position(t)[0] + [0.01, -0.02, 0.005]
-        ctrl.x_measured_input.FixValue(ctx, x)
-        ctrl.position_reference_input.FixValue(ctx, ref.position(t).reshape(-1))
-        ctrl.attitude_reference_input.FixValue(ctx, ref.attitude(t).reshape(-1))
+        ctrl, ctx, _, _ = _near_the_reference(params)
         if params is not None:
             assert ctrl.saturation_input.size() == PARAMS.num_rotors == 6
             ctrl.saturation_input.FixValue(ctx, flags)
