@@ -224,6 +224,8 @@ def dump_raw(raw) -> str:
 
 def parse_overrides(text: str, *, where: str = "--set"):
     """The raw mapping of YAML override text (``"duration_s: 2.0"``), or ValueError."""
+    if text is not None and not isinstance(text, str):
+        raise ValueError(f"{where}: {text!r} is not YAML text; give a string such as \"duration_s: 2.0\"")
     if not text or not text.strip():
         return {}
     data = parse_yaml(text, where)
