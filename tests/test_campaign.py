@@ -5,6 +5,7 @@ Engine runs use ``ch2_hover_constant_wind`` cut to 1.5 s (a fraction of a second
 every wait has a timeout.
 """
 
+import io
 import json
 import os
 import pathlib
@@ -320,7 +321,10 @@ def test_ctrl_c_keeps_the_finished_rows_and_the_rerun_runs_only_the_missing_ones
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + WAIT_S
     while time.monotonic() < deadline and proc.poll() is None:
-        if (out / "results.parquet").exists() and len(pd.read_parquet(out / "results.parquet")) >= 3:
+        # One read of the file's bytes: the sweep replaces it (os.replace) after every row, and pyarrow opening the
+        # path twice could read the footer of one version and the pages of the next.
+        if (out / "results.parquet").exists() and \
+                len(pd.read_parquet(io.BytesIO((out / "results.parquet").read_bytes()))) >= 3:
             break
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)

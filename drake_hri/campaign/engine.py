@@ -7,8 +7,10 @@ outcome is a row -- a raise, a NaN metric or an exceeded ``timeout_s`` included 
 Ctrl-C stops a task without one; Dask re-runs a dead worker's tasks on the others.
 
 Rows go to ``DIR/results.parquet`` after each completion (written to a temporary file, then renamed, so
-the file on disk is always a whole table). A rerun with the same ``DIR`` reads it and submits only the
-variants without a row (``retry_failed``: also those whose status is not ``ok``).
+the file on disk is always a whole table; to watch it during a sweep, read its bytes once,
+``pd.read_parquet(io.BytesIO(path.read_bytes()))``: pyarrow given the path opens it more than once and can
+meet two versions). A rerun with the same ``DIR`` reads it and submits only the variants without a row
+(``retry_failed``: also those whose status is not ``ok``).
 """
 
 from __future__ import annotations
