@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import pathlib
 import shutil
 import subprocess
@@ -20,8 +21,13 @@ def parse_args(doc: str, name: str) -> argparse.Namespace:
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="simulated time [s] (default: the experiment's own)")
     args = parser.parse_args()
-    if args.duration is not None and not args.duration > 0:
-        parser.error(f"--duration {args.duration}: must be a number of seconds > 0")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        parser.error(f"--duration {args.duration}: must be a finite number of seconds > 0")
+    from drake_hri.scenarios.outputs import prepare_out_dir
+    try:
+        prepare_out_dir(args.out)   # before anything is simulated
+    except ValueError as e:
+        parser.error(str(e))
     return args
 
 

@@ -30,6 +30,16 @@ def test_there_is_one_script_per_experiment_family():
                                          "feedback_linearization", "fully_actuated_interaction"}
 
 
+@pytest.mark.parametrize("args, message", [
+    (["--duration", "1e400"], "--duration inf: must be a finite number of seconds > 0"),  # simulated forever
+    (["--out", os.devnull], f"--out {os.devnull}: exists and is not a folder"),             # a traceback
+])
+def test_a_bad_command_line_is_refused_before_simulating(args, message):
+    proc = subprocess.run([sys.executable, str(DIAGRAMS / "hover.py"), *args], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+
+
 @pytest.mark.parametrize("script", SCRIPTS, ids=[p.stem for p in SCRIPTS])
 def test_script_is_an_executable_with_a_shebang(script):
     assert script.read_text(encoding="utf-8").splitlines()[0] == "#!/usr/bin/env python3"
