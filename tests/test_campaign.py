@@ -370,6 +370,11 @@ def test_sweep_refuses_a_bad_file_folder_set_or_scheduler_naming_it(tmp_path, ca
         assert main(["sweep", *argv]) == 2
         err = capsys.readouterr().err
         assert fragment in err and "Traceback" not in err, err
+    limit = engine.MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)
+    for workers in (0, limit + 1):  # 1000 local processes, each with its own Drake, would exhaust the memory
+        assert main(["sweep", str(good), "--out", str(tmp_path / "w"), "--workers", str(workers)]) == 2
+        assert f"workers = {workers}: must be in [1, {limit}]" in capsys.readouterr().err
+        assert not (tmp_path / "w").exists()
     with pytest.raises(ValueError, match=r"scheduler tcp://127\.0\.0\.1:1: cannot connect .* leave --scheduler out"):
         with engine.dask_client(scheduler="tcp://127.0.0.1:1", connect_timeout_s=1.0):
             pass

@@ -179,6 +179,22 @@ class CampaignRun:
     dashboard_link: typing.Optional[str]
 
 
+#: Most local worker processes per core: each holds its own Drake (a few hundred MB), and beyond the cores
+#: they share them without running faster.
+MAX_WORKERS_PER_CORE = 4
+
+
+def check_workers(workers: typing.Optional[int]) -> None:
+    """ValueError unless ``workers`` (local worker processes) is None or in [1, 4 per core of this machine]."""
+    if workers is None:
+        return
+    limit = MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)
+    if not (isinstance(workers, int) and 1 <= workers <= limit):
+        raise ValueError(f"workers = {workers!r}: must be in [1, {limit}] ({MAX_WORKERS_PER_CORE} per core of this "
+                         "machine: each worker is a process with its own Drake); for more, start a Dask cluster "
+                         "and give its scheduler")
+
+
 @contextlib.contextmanager
 def dask_client(*, scheduler: typing.Optional[str] = None, workers: typing.Optional[int] = None,
                 dashboard_address: typing.Optional[str] = ":8787", connect_timeout_s: float = 30.0):
@@ -196,8 +212,7 @@ def dask_client(*, scheduler: typing.Optional[str] = None, workers: typing.Optio
         finally:
             client.close()
         return
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers = {workers!r}: must be >= 1")
+    check_workers(workers)
     n = workers or os.cpu_count() or 1
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=dashboard_address,
                       memory_limit=0) as cluster, Client(cluster, timeout=connect_timeout_s) as client:
@@ -220,6 +235,7 @@ def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Option
         name_or_path: a campaign file or shipped name (checked before anything runs).
         out_dir: DIR of results.parquet and campaign.yaml (a rerun resumes).
         client: a ``distributed.Client`` to use (else ``scheduler`` or a new LocalCluster of ``workers``).
+        workers: the new LocalCluster's worker processes, in [1, 4 per core] (default: one per core).
         set_yaml: YAML merged over the base scenario of every variant (``--set``).
         samples: overrides the campaign's ``samples``.
         retry_failed: also rerun rows whose status is not ``ok``.
@@ -227,6 +243,7 @@ def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Option
         wait_timeout_s: raise TimeoutError when no run finishes for this long (None: wait).
         on_row: called with each new row after it is on disk.
     """
+    check_workers(workers)
     campaign = load_campaign(name_or_path, set_yaml=set_yaml, samples=samples)
     every = plan(campaign)
     store = ResultStore(out_dir, campaign)
