@@ -104,6 +104,8 @@ BAD_INPUTS = [
     (["hover", *_set("description: [1, 2]")], "description: [1, 2] is not a string"),
     (["ch3_push_hover", *_set("vehicles: {quadrotor: {ring: {num_sensors: 2.5}}}")],
      "vehicles.quadrotor.ring.num_sensors: 2.5 is not an integer"),
+    (["ch3_push_hover", *_set("vehicles: {quadrotor: {ring: {num_sensors: 100000}}}")],   # never finished building
+     "vehicles.quadrotor.ring.num_sensors = 100000: must be an integer in [1, 64]"),
     (["hover", *_set("log_periods_s: 3")], "log_periods_s: 3 is not a mapping"),
     (["hover", *_set("log_periods_s: {x: -1}")], "log_periods_s.x: -1.0; must be a finite period > 0 s"),
     (["hover", *_set("vehicles: []")], "vehicles: [] is not a mapping"),

@@ -354,12 +354,17 @@ class Press(ButtonPress):
 DisturbanceSpec = typing.Union[WrenchStep, Gust, Push, Press]
 
 
+#: Most buttons a ring may have (the station's check): the split's program and the logs grow with every
+#: button, and a few hundred take gigabytes.
+MAX_RING_SENSORS = 64
+
+
 @dataclasses.dataclass
 class RingSpec:
     """The sensor ring of push buttons on the vehicle's ring (sec 3.2.3, 3.4).
 
     Args:
-        num_sensors: buttons, evenly spaced from x_B (s_1 at 0 deg).
+        num_sensors: buttons, evenly spaced from x_B (s_1 at 0 deg), in [1, 64].
         activation_threshold_N: F_sa [N], the force that closes a button (docs/deviations.md).
         radius_m: the ring's radius [m]; 0 takes the vehicle's own (table 3.1: 0.34 m), a vehicle without a
             ring gets one of this radius.

@@ -245,7 +245,12 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
 
 
 def _with_ring(params: MultirotorParams, ring: cfg.RingSpec) -> MultirotorParams:
-    """``params`` carrying the ring of ``ring`` (its radius, or the vehicle's own)."""
+    """``params`` carrying the ring of ``ring`` (its radius, or the vehicle's own); refuses a button count
+    outside [1, :data:`~drake_hri.station.config.MAX_RING_SENSORS`]."""
+    n = ring.num_sensors
+    if not (isinstance(n, int) and 1 <= n <= cfg.MAX_RING_SENSORS):
+        raise ValueError(f"ring.num_sensors = {n!r}: must be an integer in [1, {cfg.MAX_RING_SENSORS}] (the thesis' "
+                         "ring has 8; every button adds to the split's program and the logs at every update)")
     radius = ring.radius_m or params.ring_radius_m
     if not (np.isfinite(radius) and radius > 0):
         raise ValueError(f"ring.radius_m = {ring.radius_m!r}: the vehicle {params.name} has no ring of its own; "
