@@ -88,6 +88,8 @@ BAD_INPUTS = [
     (["hover", *_set("random_seed: 100000000000000000000000000000")], "random_seed: 1000"),
     (["hover", *_set("simulator_config: {accuracy: .nan}")], "simulator_config.accuracy: is NaN"),
     (["hover", *_set("simulator_config: {max_step_size: -1.0}")], "simulator_config.max_step_size: -1.0"),
+    (["hover", *_set("simulator_config: {max_step_size: 1.0e-12}")],   # 1e13 steps: no end in sight
+     "simulator_config.max_step_size: 1e-12 over duration_s 10.0 means at least 1e+13 integrator steps"),
     (["hover", *_set("vehicles: {hexarotor: {rotor_time_constant_s: -1}}")],
      "vehicles.hexarotor.rotor_time_constant_s = -1.0"),
     (["ch5_reorient_hover", *_set("vehicles: {hexarotor: {disturbance_frame_sample_s: -0.001}}")],

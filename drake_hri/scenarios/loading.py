@@ -277,6 +277,10 @@ def validate(scenario: Scenario, where: str = "") -> None:
     if duration * _EPS >= step:
         fail(f"duration_s: {duration!r}; must be < max_step_size / 2.2e-16 = {step / _EPS:.3g} s (beyond it the "
              "simulator's clock cannot advance by one step)")
+    if duration / step > MAX_STEPS:
+        fail(f"simulator_config.max_step_size: {step!r} over duration_s {duration!r} means at least "
+             f"{duration / step:.3g} integrator steps; must be >= duration_s / {MAX_STEPS:.0e} = "
+             f"{duration / MAX_STEPS:.3g} s (the 1 kHz loops step at 1e-3 s)")
     periods = {"log_period_s": scenario.log_period_s,
                **{f"log_periods_s.{name}": p for name, p in scenario.log_periods_s.items()}}
     if scenario.fast_logs:
@@ -298,6 +302,8 @@ def validate(scenario: Scenario, where: str = "") -> None:
 
 #: Most samples a log may hold (a 12-column state log of that many samples takes about 1 GB).
 MAX_LOG_SAMPLES = 10_000_000
+#: Most integrator steps a run's max_step_size may ask for (at the loops' cost per step, about an hour of CPU).
+MAX_STEPS = 100_000_000
 _EPS = 2.220446049250313e-16
 
 
