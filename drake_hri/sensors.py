@@ -13,6 +13,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Adder, Gain, RandomSource, ZeroOrderHold
 
 from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
+from drake_hri.validation import is_seed
 
 
 @dataclasses.dataclass
@@ -46,11 +47,8 @@ class MeasurementNoise:
         return std
 
 
-_SEED_RANGE = (0, 2**32 - 1)  # RandomGenerator's seed is a uint32
-
-
 def _check_seed(owner: str, seed) -> int:
-    if not (isinstance(seed, (int, np.integer)) and _SEED_RANGE[0] <= seed <= _SEED_RANGE[1]):
+    if not is_seed(seed):
         raise ValueError(f"{owner}.seed = {seed!r}: must be an integer in [0, 2**32 - 1]")
     return int(seed)
 

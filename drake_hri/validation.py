@@ -24,6 +24,11 @@ def positive(value, name: str, allow_none: bool = False):
     return value
 
 
+def is_seed(value) -> bool:
+    """Whether ``value`` is a seed Drake's RandomGenerator takes: an integer in [0, 2**32 - 1] (a uint32)."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool) and 0 <= value <= 2**32 - 1
+
+
 def non_negative(value, name: str) -> float:
     """``value`` as a float; ValueError unless finite and >= 0."""
     value = float(value)

@@ -143,7 +143,6 @@ class SuperTwistingLaw:
 
     def __init__(self, params: SuperTwistingParams):
         self.params = params
-        n = params.num_channels
         rate = np.asarray(params.omega_alpha) * np.sqrt(np.asarray(params.gamma) / 2.0)
         #: [T_e, alpha_m, adaptive, omega_alpha sqrt(gamma / 2) (n), eta (n), 2 epsilon (n), u_m (n)]: the
         #: law's numbers as :func:`super_twisting_step` reads them.

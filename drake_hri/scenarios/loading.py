@@ -23,6 +23,7 @@ from pydrake.common.yaml import yaml_load
 from drake_hri.params import load_dataclass
 from drake_hri.station.scenario import Scenario
 from drake_hri.station.schema_check import SchemaError, _describe, check, closest
+from drake_hri.validation import is_seed
 
 
 class ScenarioError(ValueError):
@@ -291,7 +292,7 @@ def validate(scenario: Scenario, where: str = "") -> None:
         if duration / period > MAX_LOG_SAMPLES:
             fail(f"{field}: {period!r} over duration_s {duration!r} logs {duration / period:.3g} samples per "
                  f"signal; must be >= duration_s / {MAX_LOG_SAMPLES:.0e} = {duration / MAX_LOG_SAMPLES:.3g} s")
-    if not 0 <= scenario.random_seed < 2**32:  # RandomGenerator's seed is a uint32
+    if not is_seed(scenario.random_seed):
         fail(f"random_seed: {scenario.random_seed!r}; must be an integer in [0, 2**32 - 1]")
     for name in scenario.vehicles:
         if not name or "/" in name:

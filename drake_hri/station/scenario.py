@@ -27,7 +27,6 @@ import sys
 import time
 import typing
 
-import numpy as np
 from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
@@ -35,6 +34,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_hri.analysis import AnalysisSpec, TimeSeries
 from drake_hri.station.config import VehicleLoopConfig
 from drake_hri.station.loop import AddVehicleLoop, VehicleLoop
+from drake_hri.validation import is_seed
 
 
 def default_simulator_config(max_step_s: float = 1e-3, accuracy: float = 1e-8) -> SimulatorConfig:
@@ -172,7 +172,7 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
     simulator = Simulator(diagram)
     apply_simulator_config(scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
-    if not (isinstance(scenario.random_seed, (int, np.integer)) and 0 <= scenario.random_seed < 2**32):
+    if not is_seed(scenario.random_seed):
         raise ValueError(f"random_seed = {scenario.random_seed!r}: must be an integer in [0, 2**32 - 1]")
     diagram.SetRandomContext(context, RandomGenerator(int(scenario.random_seed)))
     handles.initialize(context)
