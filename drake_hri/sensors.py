@@ -8,10 +8,10 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pydrake.common import RandomDistribution, RandomGenerator
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Adder, Gain, RandomSource, ZeroOrderHold
+from pydrake.systems.primitives import Adder, ZeroOrderHold
 
+from drake_hri.noise_stream import GaussianStream
 from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
 from drake_hri.validation import is_seed
 
@@ -54,31 +54,27 @@ def _check_seed(owner: str, seed) -> int:
 
 
 class _GaussianNoiseDiagram(Diagram):
-    """Base of the noisy measurements: ``n_k = std * w_k``, ``w_k`` ~ N(0, I) from Drake's RandomSource,
-    redrawn every ``period_s`` (its update at t = 0 included), added to a signal by an Adder. The
-    generator is state of the Context (two contexts of one diagram draw independently);
-    :meth:`seed_noise` seeds it."""
+    """Base of the noisy measurements: ``n_k = std * w_k``, ``w_k`` ~ N(0, I) the draws of Drake's
+    RandomSource seeded with ``RandomGenerator(seed)``, redrawn every ``period_s`` (at t = 0 included), from
+    a :class:`~drake_hri.noise_stream.GaussianStream` (an output of time, no update event), added to a
+    signal by an Adder. The seed is a parameter of the Context (default the constructor's):
+    :meth:`seed_noise` sets it, Drake's ``SetRandomContext`` does not change it."""
 
     def _add_noise(self, builder: DiagramBuilder, std: np.ndarray, period_s: float, seed: int):
-        """Adds RandomSource -> Gain(std) -> Adder input 1; returns the Adder (input 0 is the signal)."""
+        """Adds GaussianStream -> Adder input 1; returns the Adder (input 0 is the signal)."""
         self._seed = seed
-        self._source = builder.AddNamedSystem(
-            "gaussian", RandomSource(RandomDistribution.kGaussian, std.size, period_s))
-        scale = builder.AddNamedSystem("std", Gain(std))
+        self._source = builder.AddNamedSystem("gaussian", GaussianStream(std, period_s, seed))
         adder = builder.AddNamedSystem("add_noise", Adder(2, std.size))
-        builder.Connect(self._source.get_output_port(), scale.get_input_port())
-        builder.Connect(scale.get_output_port(), adder.get_input_port(1))
+        builder.Connect(self._source.y_output, adder.get_input_port(1))
         return adder
 
-    def seed_noise(self, root_context) -> None:
-        """Restarts the noise stream in ``root_context`` from the constructor's ``seed``: the same seed gives
-        the same sequence in every diagram and process. Call it after any ``SetRandomContext`` of the root
-        (which reseeds every RandomSource from its generator) and before ``Simulator.Initialize``; a context
-        never seeded draws from the RandomSource's per-instance default seed."""
+    def seed_noise(self, root_context, seed: int = None) -> None:
+        """Restarts the noise stream in ``root_context`` from ``seed`` (default the constructor's): the same
+        seed gives the same sequence in every diagram, context and process."""
         if self._source is None:
             return
-        self._source.SetRandomContext(self._source.GetMyMutableContextFromRoot(root_context),
-                                      RandomGenerator(self._seed))
+        seed = self._seed if seed is None else _check_seed(type(self).__name__, seed)
+        self._source.set_seed(self._source.GetMyMutableContextFromRoot(root_context), seed)
 
 
 class StateMeasurement(_GaussianNoiseDiagram):
@@ -95,9 +91,9 @@ class StateMeasurement(_GaussianNoiseDiagram):
     ``x`` (12) thesis state; ``x_measured`` (12) the last sample plus noise, held between samples (no
     direct feedthrough). A sample is taken at initialization and every ``period_s`` from t = 0, so a
     controller updating at the same instants reads at t_k the sample of t_{k-1} (at t = 0, the
-    initialization sample). Inside: RandomSource -> Gain(std) -> Adder(x, n) -> Drake's ZeroOrderHold
-    (noise-free, only the hold); the RandomSource redraws at the hold's instants, before it samples, so
-    each sample carries a fresh draw.
+    initialization sample). Inside: GaussianStream -> Adder(x, n) -> Drake's ZeroOrderHold (noise-free,
+    only the hold); the stream shows draw k + 1 from the instant k T on, so each sample carries a fresh draw,
+    and the initialization sample draw 0 (as a RandomSource would, before its update at t = 0).
 
     Drake's ZeroOrderHold does not sample at initialization: the initialization sample is
     :meth:`latch_initial_sample`, which whoever sets up a context must call once the state upstream of
@@ -128,7 +124,7 @@ class StateMeasurement(_GaussianNoiseDiagram):
         self._hold = hold
         self._source = None
         if np.any(std > 0):
-            adder = self._add_noise(builder, std, period_s, seed)
+            adder = self._adder = self._add_noise(builder, std, period_s, seed)
             builder.Connect(adder.get_output_port(), hold.get_input_port())
             builder.ExportInput(adder.get_input_port(0), "x")
         else:
@@ -139,11 +135,16 @@ class StateMeasurement(_GaussianNoiseDiagram):
         self.x_measured_output = self.get_output_port(0)
 
     def latch_initial_sample(self, root_context) -> None:
-        """Sets the hold in ``root_context`` to its input, ``x`` plus the current noise draw: the
-        initialization sample (class doc). Call it after setting the plant's state and :meth:`seed_noise`
-        (and after any ``SetRandomContext`` of the root), before ``Simulator.Initialize``."""
+        """Sets the hold in ``root_context`` to ``x`` plus noise draw 0: the initialization sample (class
+        doc). Call it after setting the plant's state and :meth:`seed_noise`, before ``Simulator.Initialize``."""
         context = self._hold.GetMyMutableContextFromRoot(root_context)
-        self._hold.SetVectorState(context, self._hold.get_input_port().Eval(context))
+        if self._source is None:
+            self._hold.SetVectorState(context, self._hold.get_input_port().Eval(context))
+            return
+        adder = self._adder
+        x = adder.get_input_port(0).Eval(adder.GetMyContextFromRoot(root_context))
+        self._hold.SetVectorState(context, x + self._source.draw(
+            self._source.GetMyContextFromRoot(root_context), 0))
 
 
 class AdditiveNoise(_GaussianNoiseDiagram):
@@ -158,13 +159,13 @@ class AdditiveNoise(_GaussianNoiseDiagram):
         - y
 
     ``u`` and ``y`` have the size of ``std`` and the units and frame of the signal. ``n_k = std * w_k`` with
-    ``w_k`` ~ N(0, I) from Drake's RandomSource, held between draws and redrawn every ``period_s`` from
-    t = 0 (Gain(std) and an Adder: no Python per evaluation). The RandomSource redraws in an unrestricted
-    update, which Drake runs before the discrete updates of the same instant, so a controller updating at
-    t_k reads the draw of t_k. Direct feedthrough from ``u``: a discrete
+    ``w_k`` ~ N(0, I) the draws of Drake's RandomSource, held between draws and redrawn every ``period_s``
+    from t = 0 (a GaussianStream and an Adder): a controller updating at t_k reads the draw of t_k, as it
+    would from a RandomSource (which redraws in an unrestricted update, before the discrete updates of the
+    same instant). Direct feedthrough from ``u``: a discrete
     controller that samples ``y`` at t_k gets ``u(t_k)`` plus noise with no sample of delay
     (StateMeasurement's zero-order hold delivers the sample of t_{k-1} to a controller updating at the same
-    instants; at 2-3 m/s that lag alone is a 2-3 mm tracking error). Seed the noise of each context with
+    instants; at 2-3 m/s that lag alone is a 2-3 mm tracking error). Another seed for a context:
     :meth:`seed_noise`.
 
     Args:

@@ -1,6 +1,6 @@
 """State measurement models: StateMeasurement (zero-order hold, one period of delay) and AdditiveNoise
 (no delay), against their defining sampling equations, Gaussian statistics and Drake's own RandomSource
-seeded alike; the noise stream lives in the Context."""
+seeded alike (the compiled GaussianStream draws its samples bit for bit); the seed lives in the Context."""
 
 import math
 
@@ -11,6 +11,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, RandomSource, Sine
 
+from drake_hri.noise_stream import GaussianStream
 from drake_hri.plant import STATE_SIZE
 from drake_hri.sensors import AdditiveNoise, MeasurementNoise, StateMeasurement
 
@@ -60,28 +61,51 @@ def test_additive_noise_statistics_seed_and_feedthrough():
 
 
 def test_additive_noise_is_std_times_a_seeded_random_source():
-    """y - u is std * w of a RandomSource seeded the same, draw for draw (the log at k T is published before
-    the draw at k T, which Drake's Simulator makes at the start of the next step)."""
+    """y - u is std * w of a RandomSource seeded the same, draw for draw. The log at k T is published before
+    the updates of k T (Drake's Simulator makes them at the start of the next step) and shows the draw that a
+    controller updating at k T reads: the one the RandomSource shows from its update at k T on."""
     std, period, seed = np.array([0.3, 0.0, 2.0]), 1e-3, 11
     e, _ = _noise_run(std, seed=seed, n=50, period=period)
-    w = _random_source_samples(3, period, seed, (np.arange(49) + 0.5) * period)  # mid-interval
-    np.testing.assert_allclose(e, std * w, rtol=0, atol=1e-14)  # (u + n) - u: round-off of u ~ 2
+    w = _random_source_samples(3, period, seed, (np.arange(50) + 0.5) * period)  # mid-interval
+    np.testing.assert_allclose(e, std * w[1:], rtol=0, atol=1e-14)  # (u + n) - u: round-off of u ~ 2
 
 
-def test_noise_lives_in_the_context():
-    """Two contexts of one diagram draw independently; each seeded alike gives the same stream, and a root
-    SetRandomContext followed by seed_noise gives the same stream as seed_noise alone."""
+@pytest.mark.parametrize("size, seed", [(1, 0), (12, 4), (3, 2**32 - 1)])
+def test_gaussian_stream_draws_are_drakes_random_source_bit_for_bit(size, seed):
+    """Draw k of the compiled stream equals the RandomSource's value after its k-th update, exactly, over
+    more than two chunks of draws, also when an earlier draw is asked for after a later one; the output at
+    t is draw floor(t / T) + 1, the new draw from the sample instant k T (Drake's event time) on."""
+    period = 1e-3
+    k = np.arange(5000)
+    w = _random_source_samples(size, period, seed, (k + 0.5) * period)
+    stream = GaussianStream(np.ones(size), period, seed)
+    context = stream.CreateDefaultContext()
+    drawn = np.array([stream.draw(context, ki).copy() for ki in range(len(w))])
+    np.testing.assert_array_equal(drawn, w)
+    np.testing.assert_array_equal(stream.draw(context, 10), w[10])
+    for ki in (0, 1, 7, 999, 1001, 4321):
+        for t, expected in ((ki * period, ki + 1), (np.nextafter(ki * period, -1.0), ki)):
+            if t < 0:
+                continue
+            context.SetTime(t)
+            np.testing.assert_array_equal(stream.y_output.Eval(context), w[expected], err_msg=f"t = {t!r}")
+
+
+def test_the_noise_seed_lives_in_the_context():
+    """Two contexts of one diagram seeded differently draw differently; seeded alike, the same stream; the
+    default is the constructor's seed, and Drake's SetRandomContext leaves the stream alone."""
     builder = DiagramBuilder()
     src = builder.AddSystem(ConstantVectorSource(np.zeros(2)))
     noise = builder.AddSystem(AdditiveNoise([1.0, 1.0], 1e-3, seed=4))
     builder.Connect(src.get_output_port(), noise.u_input)
     diagram = builder.Build()
 
-    def stream(root_generator_seed):
+    def stream(seed=None, root_generator_seed=None):
         sim = Simulator(diagram)
         if root_generator_seed is not None:
             diagram.SetRandomContext(sim.get_mutable_context(), RandomGenerator(root_generator_seed))
-        noise.seed_noise(sim.get_mutable_context())
+        if seed is not None:
+            noise.seed_noise(sim.get_mutable_context(), seed)
         sim.Initialize()
         samples = []
         for k in range(20):
@@ -89,16 +113,15 @@ def test_noise_lives_in_the_context():
             samples.append(noise.y_output.Eval(noise.GetMyContextFromRoot(sim.get_context())).copy())
         return np.array(samples)
 
-    a = stream(None)
-    np.testing.assert_array_equal(stream(None), a)
-    np.testing.assert_array_equal(stream(99), a)
-    sim_a, sim_b = Simulator(diagram), Simulator(diagram)
-    for sim, seed in ((sim_a, 1), (sim_b, 2)):
-        diagram.SetRandomContext(sim.get_mutable_context(), RandomGenerator(seed))
-        sim.Initialize()
-    sim_a.AdvanceTo(0.01)
-    y = [noise.y_output.Eval(noise.GetMyContextFromRoot(s.get_context())).copy() for s in (sim_a, sim_b)]
-    assert not np.array_equal(y[0], y[1])
+    a = stream()
+    np.testing.assert_array_equal(stream(seed=4), a)
+    np.testing.assert_array_equal(stream(root_generator_seed=99), a)
+    np.testing.assert_array_equal(a, _random_source_samples(2, 1e-3, 4, (np.arange(20) + 0.5) * 1e-3)[1:])
+    other = stream(seed=5)
+    assert not np.array_equal(other, a)
+    np.testing.assert_array_equal(stream(seed=5), other)
+    with pytest.raises(ValueError, match="seed"):
+        noise.seed_noise(Simulator(diagram).get_mutable_context(), -1)
 
 
 @pytest.mark.parametrize("std, period, message", [([-1.0], 1e-3, "std"), ([], 1e-3, "std"),
