@@ -354,7 +354,7 @@ def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = 
     human = loop.systems.pop("human")
     builder.RemoveSystem(human)  # the scripted (here empty) human gives way to the hand
     frame_source = loop.systems.get("disturbance_frame_sample")
-    x = frame_source.x_measured_output if frame_source is not None else loop.multirotor.state_output
+    x = frame_source.output if frame_source is not None else loop.multirotor.state_output
     body = loop.multirotor.body.index()
     add = loop_adder(builder, loop)
     hand = add("hand", MeshcatHand(body, meshcat=meshcat, ring_radius_m=loop.params.ring_radius_m,

@@ -13,6 +13,7 @@ from pydrake.systems.primitives import Adder, ZeroOrderHold
 
 from drake_hri.noise_stream import GaussianStream
 from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
+from drake_hri.systems_util import prefixed
 from drake_hri.validation import is_seed
 
 
@@ -53,31 +54,83 @@ def _check_seed(owner: str, seed) -> int:
     return int(seed)
 
 
-class _GaussianNoiseDiagram(Diagram):
-    """Base of the noisy measurements: ``n_k = std * w_k``, ``w_k`` ~ N(0, I) the draws of Drake's
-    RandomSource seeded with ``RandomGenerator(seed)``, redrawn every ``period_s`` (at t = 0 included), from
-    a :class:`~drake_hri.noise_stream.GaussianStream` (an output of time, no update event), added to a
-    signal by an Adder. The seed is a parameter of the Context (default the constructor's):
-    :meth:`seed_noise` sets it, Drake's ``SetRandomContext`` does not change it."""
+class MeasurementSystems:
+    """The Drake systems of one noisy measurement, added to a builder: ``n_k = std * w_k``, ``w_k`` ~ N(0, I)
+    the draws of Drake's RandomSource seeded with ``RandomGenerator(seed)``, redrawn every ``period_s`` (at
+    t = 0 included), from a :class:`~drake_hri.noise_stream.GaussianStream` (an output of time, no update
+    event), added to the signal by an Adder, then (``hold``) held by Drake's ZeroOrderHold.
 
-    def _add_noise(self, builder: DiagramBuilder, std: np.ndarray, period_s: float, seed: int):
-        """Adds GaussianStream -> Adder input 1; returns the Adder (input 0 is the signal)."""
-        self._seed = seed
-        self._source = builder.AddNamedSystem("gaussian", GaussianStream(std, period_s, seed))
-        adder = builder.AddNamedSystem("add_noise", Adder(2, std.size))
-        builder.Connect(self._source.y_output, adder.get_input_port(1))
-        return adder
+    :class:`StateMeasurement` and :class:`AdditiveNoise` are these systems in a Diagram of their own;
+    ``AddVehicleLoop`` adds them to the loop's builder (a nested Diagram adds its own dependency tracking to
+    every integrator stage). ``input`` / ``output`` are the measured signal and the measurement. The seed
+    is a parameter of the Context (default the constructor's): :meth:`seed_noise` sets it, Drake's
+    ``SetRandomContext`` does not change it.
+
+    Args:
+        builder: where the systems go, named ``<prefix>/gaussian``, ``/add_noise``, ``/hold`` (no prefix: the
+            bare roles).
+        std: per-entry standard deviations (n >= 1 finite entries, each >= 0).
+        period_s: the redraw (and sampling) period [s], > 0.
+        seed: the stream's seed, in [0, 2**32 - 1].
+        hold: sample and hold the noisy signal (else: direct feedthrough); kept as ``holds``.
+        owner: the name the errors give.
+    """
+
+    def __init__(self, builder: DiagramBuilder, prefix: str, std, period_s: float, seed: int, hold: bool,
+                 owner: str):
+        std = np.asarray(std, dtype=float).reshape(-1)
+        if std.size == 0 or not np.all(np.isfinite(std)) or np.any(std < 0):
+            raise ValueError(f"{owner}.std = {std.tolist()}: needs >= 1 finite entries, each >= 0")
+        if not (np.isfinite(period_s) and period_s > 0):
+            raise ValueError(f"{owner}.period_s = {period_s!r}: must be > 0")
+        self._seed = _check_seed(owner, seed)
+        self._owner = owner
+        self.period_s = period_s
+        self.holds = hold
+        name = prefixed(prefix)
+        self._source = self._adder = self._hold = None
+        if not hold or np.any(std > 0):
+            self._source = builder.AddNamedSystem(name("gaussian"), GaussianStream(std, period_s, self._seed))
+            self._adder = builder.AddNamedSystem(name("add_noise"), Adder(2, std.size))
+            builder.Connect(self._source.y_output, self._adder.get_input_port(1))
+            self.input, self.output = self._adder.get_input_port(0), self._adder.get_output_port()
+        if hold:
+            self._hold = builder.AddNamedSystem(name("hold"), ZeroOrderHold(period_s, std.size))
+            if self._adder is None:
+                self.input = self._hold.get_input_port()
+            else:
+                builder.Connect(self._adder.get_output_port(), self._hold.get_input_port())
+            self.output = self._hold.get_output_port()
 
     def seed_noise(self, root_context, seed: int = None) -> None:
         """Restarts the noise stream in ``root_context`` from ``seed`` (default the constructor's): the same
         seed gives the same sequence in every diagram, context and process."""
         if self._source is None:
             return
-        seed = self._seed if seed is None else _check_seed(type(self).__name__, seed)
+        seed = self._seed if seed is None else _check_seed(self._owner, seed)
         self._source.set_seed(self._source.GetMyMutableContextFromRoot(root_context), seed)
 
+    def latch_initial_sample(self, root_context) -> None:
+        """Sets the hold in ``root_context`` to the input plus noise draw 0 (as a RandomSource would show it
+        before its update at t = 0): the initialization sample (:class:`StateMeasurement`). Call it after
+        setting the state upstream and :meth:`seed_noise`, before ``Simulator.Initialize``."""
+        context = self._hold.GetMyMutableContextFromRoot(root_context)
+        if self._source is None:
+            self._hold.SetVectorState(context, self._hold.get_input_port().Eval(context))
+            return
+        x = self._adder.get_input_port(0).Eval(self._adder.GetMyContextFromRoot(root_context))
+        self._hold.SetVectorState(context, x + self._source.draw(self._source.GetMyContextFromRoot(root_context), 0))
 
-class StateMeasurement(_GaussianNoiseDiagram):
+
+class _MeasurementDiagram(Diagram):
+    """A Diagram of :class:`MeasurementSystems` (``self._systems``)."""
+
+    def seed_noise(self, root_context, seed: int = None) -> None:
+        """:meth:`MeasurementSystems.seed_noise`."""
+        self._systems.seed_noise(root_context, seed)
+
+
+class StateMeasurement(_MeasurementDiagram):
     """Samples the thesis state every ``period_s`` and adds seeded Gaussian noise (zero-order hold).
 
     .. pydrake_system::
@@ -113,41 +166,23 @@ class StateMeasurement(_GaussianNoiseDiagram):
 
     def __init__(self, period_s: float, noise: MeasurementNoise = None):
         super().__init__()
-        if not (np.isfinite(period_s) and period_s > 0):
-            raise ValueError(f"StateMeasurement.period_s = {period_s!r}: must be > 0")
-        self._noise = noise or MeasurementNoise()
-        std = self._noise.std_vector()
-        seed = _check_seed("StateMeasurement noise", self._noise.seed)
-        self.period_s = period_s
+        noise = noise or MeasurementNoise()
         builder = DiagramBuilder()
-        hold = builder.AddNamedSystem("hold", ZeroOrderHold(period_s, STATE_SIZE))
-        self._hold = hold
-        self._source = None
-        if np.any(std > 0):
-            adder = self._adder = self._add_noise(builder, std, period_s, seed)
-            builder.Connect(adder.get_output_port(), hold.get_input_port())
-            builder.ExportInput(adder.get_input_port(0), "x")
-        else:
-            builder.ExportInput(hold.get_input_port(), "x")
-        builder.ExportOutput(hold.get_output_port(), "x_measured")
+        self._systems = MeasurementSystems(builder, "", noise.std_vector(), period_s, noise.seed, hold=True,
+                                           owner="StateMeasurement")
+        self.period_s = period_s
+        builder.ExportInput(self._systems.input, "x")
+        builder.ExportOutput(self._systems.output, "x_measured")
         builder.BuildInto(self)
         self.x_input = self.get_input_port(0)
         self.x_measured_output = self.get_output_port(0)
 
     def latch_initial_sample(self, root_context) -> None:
-        """Sets the hold in ``root_context`` to ``x`` plus noise draw 0: the initialization sample (class
-        doc). Call it after setting the plant's state and :meth:`seed_noise`, before ``Simulator.Initialize``."""
-        context = self._hold.GetMyMutableContextFromRoot(root_context)
-        if self._source is None:
-            self._hold.SetVectorState(context, self._hold.get_input_port().Eval(context))
-            return
-        adder = self._adder
-        x = adder.get_input_port(0).Eval(adder.GetMyContextFromRoot(root_context))
-        self._hold.SetVectorState(context, x + self._source.draw(
-            self._source.GetMyContextFromRoot(root_context), 0))
+        """:meth:`MeasurementSystems.latch_initial_sample` (class doc)."""
+        self._systems.latch_initial_sample(root_context)
 
 
-class AdditiveNoise(_GaussianNoiseDiagram):
+class AdditiveNoise(_MeasurementDiagram):
     """Adds seeded Gaussian noise, redrawn every ``period_s``, to a signal: ``y(t) = u(t) + n_k``.
 
     .. pydrake_system::
@@ -176,16 +211,11 @@ class AdditiveNoise(_GaussianNoiseDiagram):
 
     def __init__(self, std, period_s: float, seed: int = 0):
         super().__init__()
-        std = np.asarray(std, dtype=float).reshape(-1)
-        if std.size == 0 or not np.all(np.isfinite(std)) or np.any(std < 0):
-            raise ValueError(f"AdditiveNoise.std = {std.tolist()}: needs >= 1 finite entries, each >= 0")
-        if not (np.isfinite(period_s) and period_s > 0):
-            raise ValueError(f"AdditiveNoise.period_s = {period_s!r}: must be > 0")
-        self.period_s = period_s
         builder = DiagramBuilder()
-        adder = self._add_noise(builder, std, period_s, _check_seed("AdditiveNoise", seed))
-        builder.ExportInput(adder.get_input_port(0), "u")
-        builder.ExportOutput(adder.get_output_port(), "y")
+        self._systems = MeasurementSystems(builder, "", std, period_s, seed, hold=False, owner="AdditiveNoise")
+        self.period_s = period_s
+        builder.ExportInput(self._systems.input, "u")
+        builder.ExportOutput(self._systems.output, "y")
         builder.BuildInto(self)
         self.u_input = self.get_input_port(0)
         self.y_output = self.get_output_port(0)

@@ -66,6 +66,12 @@ def published_selector(builder, system) -> typing.Dict[str, typing.Any]:
     return {name: selector.GetOutputPort(name) for name in blocks}
 
 
+def prefixed(prefix: str):
+    """``role -> "<prefix>/<role>"`` (no prefix: the bare role): the names of the systems a part adds to a
+    builder (``AddVehicleLoop`` adds the parts' systems to the loop's builder, not nested Diagrams)."""
+    return (lambda role: f"{prefix}/{role}") if prefix else (lambda role: role)
+
+
 @kernel
 def lu_solve(A, B):
     """Solves A X = B in place (X into B) by Gaussian elimination with partial pivoting; A is overwritten.

@@ -65,7 +65,7 @@ from drake_hri.so3 import (
     rpy_from_entries,
     rpy_from_matrix,
 )
-from drake_hri.systems_util import kernel
+from drake_hri.systems_util import kernel, prefixed
 from drake_hri.validation import finite, non_negative, positive
 
 POSITION_REFERENCE_SIZE = 15
@@ -666,6 +666,38 @@ class _CompiledReferenceOutput(LeafSystem):
         self._evaluate_into(context.get_time(), output.get_mutable_value())
 
 
+class ReferenceSystems:
+    """The Drake systems of a :class:`ReferenceSource`, added to a builder (``AddVehicleLoop`` adds them to the
+    loop's builder: a nested Diagram adds its own dependency tracking to every integrator stage), with its
+    two outputs ``position_reference_output`` and ``attitude_reference_output``.
+
+    Args:
+        builder: where the systems go, named ``<prefix>/<role>`` (no prefix: the bare roles).
+        reference: as for :class:`ReferenceSource`.
+    """
+
+    def __init__(self, builder: DiagramBuilder, prefix: str, reference):
+        if not isinstance(reference, _CompiledReference):
+            raise ValueError(f"reference must be a drake_hri.trajectories.Reference with a compiled kernel "
+                             f"(HoverReference, WaypointReference, SinusoidReference or CircleReference), got "
+                             f"{type(reference).__name__}")
+        self.reference = reference
+        name = prefixed(prefix)
+        sources = reference._drake_sources()
+        if sources is None:
+            block = builder.AddNamedSystem(name("kernel"), _CompiledReferenceOutput(reference))
+            split = builder.AddNamedSystem(name("split"), Demultiplexer([_A0, _E0 - _A0, _BLOCK_SIZE - _E0]))
+            builder.Connect(block.get_output_port(), split.get_input_port())
+            ports = split.get_output_port(0), split.get_output_port(1)
+        else:
+            ports = []
+            for role, value in zip(("position", "attitude"), sources):
+                system = (TrajectorySource(value, output_derivative_order=4) if isinstance(value, PiecewisePolynomial)
+                          else ConstantVectorSource(value))
+                ports.append(builder.AddNamedSystem(name(role), system).get_output_port())
+        self.position_reference_output, self.attitude_reference_output = ports
+
+
 class ReferenceSource(Diagram):
     """Publishes a :class:`Reference` evaluated at the context time (no state, no inputs).
 
@@ -691,26 +723,11 @@ class ReferenceSource(Diagram):
 
     def __init__(self, reference):
         super().__init__()
-        if not isinstance(reference, _CompiledReference):
-            raise ValueError(f"reference must be a drake_hri.trajectories.Reference with a compiled kernel "
-                             f"(HoverReference, WaypointReference, SinusoidReference or CircleReference), got "
-                             f"{type(reference).__name__}")
-        self._reference = reference
         builder = DiagramBuilder()
-        sources = reference._drake_sources()
-        if sources is None:
-            block = builder.AddNamedSystem("kernel", _CompiledReferenceOutput(reference))
-            split = builder.AddNamedSystem("split", Demultiplexer([_A0, _E0 - _A0, _BLOCK_SIZE - _E0]))
-            builder.Connect(block.get_output_port(), split.get_input_port())
-            ports = split.get_output_port(0), split.get_output_port(1)
-        else:
-            ports = []
-            for name, value in zip(("position", "attitude"), sources):
-                system = (TrajectorySource(value, output_derivative_order=4) if isinstance(value, PiecewisePolynomial)
-                          else ConstantVectorSource(value))
-                ports.append(builder.AddNamedSystem(name, system).get_output_port())
-        builder.ExportOutput(ports[0], "position_reference")
-        builder.ExportOutput(ports[1], "attitude_reference")
+        systems = ReferenceSystems(builder, "", reference)
+        self._reference = reference
+        builder.ExportOutput(systems.position_reference_output, "position_reference")
+        builder.ExportOutput(systems.attitude_reference_output, "attitude_reference")
         builder.BuildInto(self)
 
     @property

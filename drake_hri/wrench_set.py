@@ -43,10 +43,10 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import MatrixGain
 
-from drake_hri.control.allocation import build_allocation
+from drake_hri.control.allocation import AllocationSystems, export_allocation
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
-from drake_hri.systems_util import kernel
+from drake_hri.systems_util import kernel, prefixed
 
 
 def _margin(value) -> float:
@@ -470,6 +470,23 @@ class _TorquePriorityCommand(LeafSystem):
         self.allocate(self.wrench_cmd_input.Eval(context), output.get_mutable_value())
 
 
+def add_torque_priority_allocation(builder, prefix: str, params: MultirotorParams) -> AllocationSystems:
+    """The systems of :class:`TorquePriorityAllocation` for ``params``, added to ``builder`` (named
+    ``<prefix>/<role>``); its ``command`` is the rotor-command system."""
+    box = RotorWrenchSet(params, margin=0.0)  # validates Jbar
+    J = allocation_matrix(params)
+    w_center = J @ (0.5 * (params.u_min + params.u_max))
+    name = prefixed(prefix)
+    command = builder.AddNamedSystem(name("command"), _TorquePriorityCommand(
+        J, box._J_inv, params.u_min, params.u_max, w_center, params.name))
+    unclipped = builder.AddNamedSystem(name("unclipped"), MatrixGain(box._J_inv))
+    systems = AllocationSystems(builder, name, [command.wrench_cmd_input, unclipped.get_input_port()],
+                                command.get_output_port(), unclipped, J, f"TorquePriorityAllocation({params.name})",
+                                params.u_min, params.u_max, box._J_inv)
+    systems.command = command
+    return systems
+
+
 class TorquePriorityAllocation(Diagram):
     """Allocation of a fully actuated six-rotor vehicle that saturates the wrench, not each rotor.
 
@@ -504,27 +521,16 @@ class TorquePriorityAllocation(Diagram):
 
     def __init__(self, params: MultirotorParams):
         super().__init__()
-        box = RotorWrenchSet(params, margin=0.0)  # validates Jbar
-        J = allocation_matrix(params)
-        self._J_inv = box._J_inv
-        self._u_min, self._u_max = params.u_min, params.u_max
-        w_center = J @ (0.5 * (params.u_min + params.u_max))
-        self.wrench_size = 6
-        self.fully_actuated = True
         builder = DiagramBuilder()
-        self._command = builder.AddNamedSystem("command", _TorquePriorityCommand(
-            J, self._J_inv, self._u_min, self._u_max, w_center, params.name))
-        unclipped = builder.AddNamedSystem("unclipped", MatrixGain(self._J_inv))
-        build_allocation(self, builder, [self._command.wrench_cmd_input, unclipped.get_input_port()],
-                         self._command.get_output_port(), unclipped, J, f"TorquePriorityAllocation({params.name})",
-                         self._u_min, self._u_max)
+        self._systems = add_torque_priority_allocation(builder, "", params)
+        export_allocation(self, builder, self._systems)
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """``Jbar^-1 w``, the request before saturation."""
-        return self._J_inv @ np.asarray(wrench_cmd, dtype=float)
+        return self._systems.unclipped_command(wrench_cmd)
 
     def rotor_commands(self, wrench_cmd) -> np.ndarray:
         """The saturated rotor command of one wrench request (class doc)."""
         u = np.empty(6)
-        self._command.allocate(np.asarray(wrench_cmd, dtype=float), u)
+        self._systems.command.allocate(np.asarray(wrench_cmd, dtype=float), u)
         return u

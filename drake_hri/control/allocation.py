@@ -47,7 +47,7 @@ from pydrake.systems.primitives import MatrixGain, Saturation
 
 from drake_hri.geometry import allocation_matrix, allocation_properties
 from drake_hri.params import MultirotorParams
-from drake_hri.systems_util import kernel
+from drake_hri.systems_util import kernel, prefixed
 
 
 @kernel
@@ -96,29 +96,86 @@ def _saturation_flags_of_rows(raw, u_min, u_max, out):
         _saturation_flags(raw[r], u_min, u_max, out[r])
 
 
-def build_allocation(diagram, builder, wrench_inputs, rotor_command, unclipped, J, owner, u_min, u_max) -> None:
-    """Completes an allocation diagram's ``builder`` and builds it into ``diagram`` with the ports of the
-    module docstring: ``wrench_cmd`` exported to every port of ``wrench_inputs``, ``rotor_command`` the
-    given output, ``produced_wrench_B`` Drake's ``MatrixGain`` J on it and ``saturation`` the
-    :class:`SaturationFlags` of the system ``unclipped``'s output (the command before saturation)."""
-    produced = builder.AddNamedSystem("produced", MatrixGain(J))
-    flags = builder.AddNamedSystem("flags", SaturationFlags(u_min, u_max, owner))
-    builder.Connect(rotor_command, produced.get_input_port())
-    builder.Connect(unclipped.get_output_port(), flags.raw_input)
-    builder.ExportInput(wrench_inputs[0], "wrench_cmd")
-    for port in wrench_inputs[1:]:
+class AllocationSystems:
+    """The Drake systems of an allocation, added to a builder, with the ports of the module docstring:
+    ``wrench_cmd_inputs`` (every port the command feeds), ``rotor_command_output``,
+    ``produced_wrench_output`` (Drake's ``MatrixGain`` J on the rotor command), ``saturation_output`` (the
+    :class:`SaturationFlags` ``saturation_flags`` of the command before saturation) and
+    ``unclipped_command_output``.
+
+    :class:`RotorAllocation` and ``TorquePriorityAllocation`` are these systems in a Diagram of their own
+    (:func:`export_allocation`); ``AddVehicleLoop`` adds them to the loop's builder (a nested Diagram adds
+    its own dependency tracking to every integrator stage).
+
+    Args:
+        builder: where ``produced`` and ``flags`` go, named by ``name(role)``.
+        wrench_inputs, rotor_command: the ports the command feeds; the rotor command's output.
+        unclipped: the system whose output is the command before saturation.
+        J, u_min, u_max, owner: Jbar, the rotor bounds, the name the flags' errors give.
+        unclipped_matrix: the matrix of ``unclipped`` (A^+ or Jbar^-1), for :meth:`unclipped_command`.
+    """
+
+    def __init__(self, builder, name, wrench_inputs, rotor_command, unclipped, J, owner, u_min, u_max,
+                 unclipped_matrix):
+        produced = builder.AddNamedSystem(name("produced"), MatrixGain(J))
+        self.saturation_flags = builder.AddNamedSystem(name("flags"), SaturationFlags(u_min, u_max, owner))
+        builder.Connect(rotor_command, produced.get_input_port())
+        builder.Connect(unclipped.get_output_port(), self.saturation_flags.raw_input)
+        self.wrench_cmd_inputs = list(wrench_inputs)
+        self.rotor_command_output = rotor_command
+        self.produced_wrench_output = produced.get_output_port()
+        self.saturation_output = self.saturation_flags.get_output_port()
+        self.unclipped_command_output = unclipped.get_output_port()
+        self.wrench_size = unclipped_matrix.shape[1]
+        self.fully_actuated = self.wrench_size == 6
+        self._unclipped_matrix = unclipped_matrix
+
+    def unclipped_command(self, wrench_cmd) -> np.ndarray:
+        """The command before saturation, A^+ w (or Jbar^-1 w)."""
+        return self._unclipped_matrix @ np.asarray(wrench_cmd, dtype=float)
+
+
+def export_allocation(diagram, builder, systems: AllocationSystems) -> None:
+    """Exports ``systems``' ports from ``builder`` under the module docstring's names and builds it into
+    ``diagram``, which gets the same port attributes (``wrench_cmd_input`` for the command)."""
+    builder.ExportInput(systems.wrench_cmd_inputs[0], "wrench_cmd")
+    for port in systems.wrench_cmd_inputs[1:]:
         builder.ConnectInput("wrench_cmd", port)
-    builder.ExportOutput(rotor_command, "rotor_command")
-    builder.ExportOutput(produced.get_output_port(), "produced_wrench_B")
-    builder.ExportOutput(flags.get_output_port(), "saturation")
-    builder.ExportOutput(unclipped.get_output_port(), "unclipped_command")
+    builder.ExportOutput(systems.rotor_command_output, "rotor_command")
+    builder.ExportOutput(systems.produced_wrench_output, "produced_wrench_B")
+    builder.ExportOutput(systems.saturation_output, "saturation")
+    builder.ExportOutput(systems.unclipped_command_output, "unclipped_command")
     builder.BuildInto(diagram)
     diagram.wrench_cmd_input = diagram.GetInputPort("wrench_cmd")
     diagram.rotor_command_output = diagram.GetOutputPort("rotor_command")
     diagram.produced_wrench_output = diagram.GetOutputPort("produced_wrench_B")
     diagram.saturation_output = diagram.GetOutputPort("saturation")
     diagram.unclipped_command_output = diagram.GetOutputPort("unclipped_command")
-    diagram.saturation_flags = flags
+    diagram.saturation_flags = systems.saturation_flags
+    diagram.wrench_size = systems.wrench_size
+    diagram.fully_actuated = systems.fully_actuated
+
+
+def add_rotor_allocation(builder, prefix: str, params: MultirotorParams) -> AllocationSystems:
+    """The systems of :class:`RotorAllocation` for ``params``, added to ``builder`` (named ``<prefix>/<role>``)."""
+    J = allocation_matrix(params)
+    props = allocation_properties(params)
+    if props.rank == 6:
+        rows = slice(0, 6)
+    elif props.rank == 4 and np.allclose(J[:2], 0.0, atol=1e-12 * np.abs(J).max()):
+        rows = slice(2, 6)
+    else:
+        raise ValueError(
+            f"{params.name}: allocation matrix Jbar has rank {props.rank}; RotorAllocation needs "
+            "rank 6 (fully actuated) or rank 4 with all rotor axes parallel to z_B")
+    A_pinv = np.linalg.pinv(J[rows])
+    u_min, u_max = np.asarray(params.u_min, dtype=float), np.asarray(params.u_max, dtype=float)
+    name = prefixed(prefix)
+    unclipped = builder.AddNamedSystem(name("unclipped"), MatrixGain(A_pinv))
+    clip = builder.AddNamedSystem(name("clip"), Saturation(u_min, u_max))
+    builder.Connect(unclipped.get_output_port(), clip.get_input_port())
+    return AllocationSystems(builder, name, [unclipped.get_input_port()], clip.get_output_port(), unclipped, J,
+                             f"RotorAllocation({params.name})", u_min, u_max, A_pinv)
 
 
 class RotorAllocation(Diagram):
@@ -131,28 +188,10 @@ class RotorAllocation(Diagram):
     def __init__(self, params: MultirotorParams):
         super().__init__()
         self._params = params
-        J = allocation_matrix(params)
-        props = allocation_properties(params)
-        if props.rank == 6:
-            rows = slice(0, 6)
-        elif props.rank == 4 and np.allclose(J[:2], 0.0, atol=1e-12 * np.abs(J).max()):
-            rows = slice(2, 6)
-        else:
-            raise ValueError(
-                f"{params.name}: allocation matrix Jbar has rank {props.rank}; RotorAllocation needs "
-                "rank 6 (fully actuated) or rank 4 with all rotor axes parallel to z_B")
-        A = J[rows]
-        self._A_pinv = np.linalg.pinv(A)
-        self.wrench_size = A.shape[0]
-        self.fully_actuated = props.rank == 6
-        u_min, u_max = np.asarray(params.u_min, dtype=float), np.asarray(params.u_max, dtype=float)
         builder = DiagramBuilder()
-        unclipped = builder.AddNamedSystem("unclipped", MatrixGain(self._A_pinv))
-        clip = builder.AddNamedSystem("clip", Saturation(u_min, u_max))
-        builder.Connect(unclipped.get_output_port(), clip.get_input_port())
-        build_allocation(self, builder, [unclipped.get_input_port()], clip.get_output_port(), unclipped, J,
-                         f"RotorAllocation({params.name})", u_min, u_max)
+        self._systems = add_rotor_allocation(builder, "", params)
+        export_allocation(self, builder, self._systems)
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """A^+ w before clipping (for analysis and tests)."""
-        return self._A_pinv @ np.asarray(wrench_cmd, dtype=float)
+        return self._systems.unclipped_command(wrench_cmd)

@@ -28,7 +28,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplex
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_hri.admittance import Admittance, InteractionLowPass, OrientationAdmittance, TiltLimit
-from drake_hri.control.allocation import RotorAllocation
+from drake_hri.control.allocation import add_rotor_allocation
 from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuatedAstcController
 from drake_hri.control.feedback_linearization import FeedbackLinearizationController
 from drake_hri.control.geometric import GeometricController
@@ -39,15 +39,15 @@ from drake_hri.geometry import allocation_properties, hover_command
 from drake_hri.observers import MomentumObserver
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, Multirotor, P_W, RPY, STATE_SIZE
-from drake_hri.sensors import AdditiveNoise, ContactSensorLayout, SensorRing, StateMeasurement
+from drake_hri.sensors import ContactSensorLayout, MeasurementSystems, SensorRing
 from drake_hri.splitter import WrenchSplitter
 from drake_hri.station import config as cfg
 from drake_hri.station.parts import make_reference, physical_params, vehicle_params
 from drake_hri.station.model_acceleration import ModelAcceleration
 from drake_hri.systems_util import published_selector
-from drake_hri.trajectories import ReferenceSource
+from drake_hri.trajectories import ReferenceSystems
 from drake_hri.validation import non_negative
-from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, TorquePriorityAllocation
+from drake_hri.wrench_set import RotorWrenchSet, ThrustTiltSet, add_torque_priority_allocation
 
 STATE_LABELS = ("x", "y", "z", "roll", "pitch", "yaw", "xdot", "ydot", "zdot", "p", "q", "r")
 WRENCH_LABELS = ("f_x", "f_y", "f_z", "tau_x", "tau_y", "tau_z")
@@ -117,11 +117,16 @@ class VehicleLoop:
         self.multirotor.set_thesis_state(root_context, self.x0)
         self.multirotor.set_rotor_output(root_context, hover_command(self.params))
         for system in self.systems.values():
-            if isinstance(system, (StateMeasurement, AdditiveNoise)):
+            if isinstance(system, MeasurementSystems):
                 system.seed_noise(root_context)
         for system in self.systems.values():
-            if isinstance(system, StateMeasurement):
+            if isinstance(system, MeasurementSystems) and system.holds:
                 system.latch_initial_sample(root_context)
+
+
+def _sample(builder, prefix, period_s, owner):
+    """A noise-free sample-and-hold of the state every ``period_s`` (StateMeasurement's systems)."""
+    return MeasurementSystems(builder, prefix, np.zeros(STATE_SIZE), period_s, 0, hold=True, owner=owner)
 
 
 def _seeded(noise, random_seed: int):
@@ -142,6 +147,12 @@ class _Wiring:
 
     def add(self, role: str, system):
         self.systems[role] = self.builder.AddNamedSystem(f"{self.name}/{role}", system)
+        return self.systems[role]
+
+    def add_part(self, role: str, make, *args, **kwargs):
+        """``make(builder, "<loop>/<role>", *args, **kwargs)``: a part (a component's systems added to the
+        loop's builder, named ``<loop>/<role>/...``, not a nested Diagram), kept as ``systems[role]``."""
+        self.systems[role] = make(self.builder, f"{self.name}/{role}", *args, **kwargs)
         return self.systems[role]
 
     def port(self, system, name: str):
@@ -196,17 +207,17 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     open_loop = isinstance(config.controller, cfg.HoverCommand)  # its reference only places the vehicle
     source = None
     if not open_loop:
-        source = w.add("reference", ReferenceSource(reference))
-        w.signals["desired_position"] = source.GetOutputPort("position_reference")
-        w.signals["desired_attitude"] = source.GetOutputPort("attitude_reference")
+        source = w.add_part("reference", ReferenceSystems, reference)
+        w.signals["desired_position"] = source.position_reference_output
+        w.signals["desired_attitude"] = source.attitude_reference_output
 
     x_meas, x_est = _add_measurement(w, config, x, vehicle, random_seed)
     allocation = None
     if config.allocation not in cfg.ALLOCATIONS:
         raise ValueError(f"allocation = {config.allocation!r}: must be one of {list(cfg.ALLOCATIONS)}")
     if not isinstance(config.controller, cfg.HoverCommand):
-        allocation = w.add("allocation", TorquePriorityAllocation(params) if config.allocation == "torque_priority"
-                           else RotorAllocation(params))
+        allocation = w.add_part("allocation", add_torque_priority_allocation if config.allocation == "torque_priority"
+                                else add_rotor_allocation, params)
         w.signals.update(rotor_command=allocation.rotor_command_output,
                          saturation=allocation.saturation_output,
                          produced_wrench_B=allocation.produced_wrench_output)
@@ -262,23 +273,26 @@ def _add_measurement(w: _Wiring, config, x, vehicle, random_seed):
     """(what the controller reads, what the observer and splitter read)."""
     m = config.measurement
     if isinstance(m, cfg.SampledState):
-        sensor = w.add("measurement", StateMeasurement(m.period_s, _seeded(m.noise, random_seed)))
-        w.connect(x, sensor.x_input)
-        w.signals["x_measured"] = sensor.x_measured_output
-        return sensor.x_measured_output, sensor.x_measured_output
+        noise = _seeded(m.noise, random_seed)
+        sensor = w.add_part("measurement", MeasurementSystems, noise.std_vector(), m.period_s, noise.seed, hold=True,
+                            owner="measurement.noise")
+        w.connect(x, sensor.input)
+        w.signals["x_measured"] = sensor.output
+        return sensor.output, sensor.output
     if isinstance(m, cfg.NoisyState):
         noise = _seeded(m.noise, random_seed)
-        sensor = w.add("measurement", AdditiveNoise(noise.std_vector(), m.period_s, seed=noise.seed))
-        w.connect(x, sensor.u_input)
-        w.signals["x_measured"] = sensor.y_output
-        x_meas = sensor.y_output
+        sensor = w.add_part("measurement", MeasurementSystems, noise.std_vector(), m.period_s, noise.seed, hold=False,
+                            owner="measurement.noise")
+        w.connect(x, sensor.input)
+        w.signals["x_measured"] = sensor.output
+        x_meas = sensor.output
     else:
         x_meas = x
     if config.observer is None:
         return x_meas, None
-    sample = w.add("observer_sample", StateMeasurement(config.observer.period_s))
-    w.connect(x, sample.x_input)
-    return x_meas, sample.x_measured_output
+    sample = w.add_part("observer_sample", _sample, config.observer.period_s, "observer")
+    w.connect(x, sample.input)
+    return x_meas, sample.output
 
 
 def _add_observer(w: _Wiring, config, params, x_est, allocation):
@@ -300,9 +314,10 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pu
     not None); returns the human."""
     x = vehicle.state_output
     if config.disturbance_frame_sample_s > 0:
-        sample = w.add("disturbance_frame_sample", StateMeasurement(config.disturbance_frame_sample_s))
-        w.connect(x, sample.x_input)
-        x = sample.x_measured_output
+        sample = w.add_part("disturbance_frame_sample", _sample, config.disturbance_frame_sample_s,
+                            "disturbance_frame_sample")
+        w.connect(x, sample.input)
+        x = sample.output
     body = vehicle.body.index()
     sources, force_sources = [], []  # all give the logged wrench_true; force_sources drive the plant
     if steps:
@@ -320,7 +335,9 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pu
         w.connect(x, source.x_input)
     for source, port in zip(force_sources, vehicle.external_force_inputs):
         w.connect(source.spatial_forces_output, port)
-    if sources:
+    if len(sources) == 1:
+        w.signals["disturbance_true"] = sources[0].wrench_true_output
+    elif sources:
         truth = w.add("disturbance_truth", Adder(len(sources), 6))
         for k, source in enumerate(sources):
             w.connect(source.wrench_true_output, truth.get_input_port(k))
@@ -403,8 +420,8 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
 
     ``force_input`` / ``torque_input`` are what drives each admittance: its limited force or torque when it
     is limited, else its input (the observer's estimate, or the filtered interaction force)."""
-    position = source.GetOutputPort("position_reference")
-    attitude = source.GetOutputPort("attitude_reference")
+    position = source.position_reference_output
+    attitude = source.attitude_reference_output
     admittance = None
     if config.admittance_limit is not None and config.admittance is None:
         raise ValueError("admittance_limit: needs an admittance (it limits the position admittance)")
@@ -493,7 +510,8 @@ def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, split
         w.signals.update(sigma=w.port(controller, "sigma"), alpha=w.port(controller, "alpha"))
     w.connect(position_reference, controller.position_reference_input)
     w.connect(attitude_reference, controller.attitude_reference_input)
-    w.connect(w.port(controller, "wrench_cmd"), allocation.wrench_cmd_input)
+    for port in allocation.wrench_cmd_inputs:
+        w.connect(w.port(controller, "wrench_cmd"), port)
     w.connect(allocation.rotor_command_output, vehicle.rotor_command_input)
     w.signals["wrench_cmd"] = w.port(controller, "wrench_cmd")
     if getattr(controller, "saturation_input", None) is not None:  # a super-twisting law that freezes alpha
@@ -537,10 +555,11 @@ def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer
         pddot = select_a_W.get_output_port()
         m = config.measurement
         if isinstance(m, cfg.NoisyState) and m.acceleration_std_mps2 > 0:
-            accel = w.add("acceleration_measurement", AdditiveNoise(
-                np.full(3, m.acceleration_std_mps2), m.period_s, seed=int(m.noise.seed) + int(random_seed) + 1))
-            w.connect(pddot, accel.u_input)
-            pddot = accel.y_output
+            accel = w.add_part("acceleration_measurement", MeasurementSystems, np.full(3, m.acceleration_std_mps2),
+                               m.period_s, int(m.noise.seed) + int(random_seed) + 1, hold=False,
+                               owner="measurement.acceleration")
+            w.connect(pddot, accel.input)
+            pddot = accel.output
         w.connect(pddot, controller.pddot_input)
     else:
         raise ValueError(f"controller.acceleration = {c.acceleration!r}: must be 'accelerometer' or 'observer'")
