@@ -314,9 +314,13 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pu
     not None); returns the human."""
     x = vehicle.state_output
     if config.disturbance_frame_sample_s > 0:
-        sample = w.add_part("disturbance_frame_sample", _sample, config.disturbance_frame_sample_s,
-                            "disturbance_frame_sample")
-        w.connect(x, sample.input)
+        sample = w.systems.get("observer_sample")
+        if sample is not None and sample.period_s == config.disturbance_frame_sample_s:
+            w.systems["disturbance_frame_sample"] = sample  # the same hold of the same state: share it
+        else:
+            sample = w.add_part("disturbance_frame_sample", _sample, config.disturbance_frame_sample_s,
+                                "disturbance_frame_sample")
+            w.connect(x, sample.input)
         x = sample.output
     body = vehicle.body.index()
     sources, force_sources = [], []  # all give the logged wrench_true; force_sources drive the plant
