@@ -19,7 +19,13 @@ Each row gives the CPU time per simulated second and the real-time factor it all
 through the station's ``ThesisStateAdapter`` (a Python output, once per tick). The chapter-6 row has the
 callback census of ``ch6_hri_fully_actuated`` (4 updates, 3 feedthrough outputs per tick besides the state
 adapter's, 1 per-stage force list), so its real-time factor bounds what any Python implementation of
-those thesis systems as LeafSystems can reach on this machine. Numbers are printed, not asserted.
+those thesis systems as LeafSystems can reach on this machine. The allocation's systems are added flat, as
+the station adds them.
+
+A second table prices the diagram's size on the one-update loop: idle systems that nothing reads (Drake's
+``PassThrough`` on the state, a ``ConstantVectorSource``, a nested Diagram holding one ``PassThrough``). Every
+integrator stage changes the time and the continuous state, and Drake notifies every context of the
+diagram of both, so a system costs time even when it computes nothing. Numbers are printed, not asserted.
 """
 
 from __future__ import annotations
@@ -32,9 +38,9 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.common.value import Value
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, PassThrough
 
-from drake_hri.control.allocation import RotorAllocation
+from drake_hri.control.allocation import add_rotor_allocation
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, P_W, STATE_SIZE
 from drake_hri.station.scenario import apply_simulator_config, default_simulator_config
@@ -82,15 +88,33 @@ class _ForceList(LeafSystem):
         output.SetFrom(self._empty)
 
 
-def cpu_per_simulated_s(updates: int, outputs: int, force_lists: int, duration_s: float, repeats: int):
-    """Fastest CPU seconds per simulated second of the hovering hexarotor with the given Python chain."""
+def _nested_pass_through(size):
+    builder = DiagramBuilder()
+    inner = builder.AddSystem(PassThrough(size))
+    builder.ExportInput(inner.get_input_port())
+    builder.ExportOutput(inner.get_output_port())
+    return builder.Build()
+
+
+_IDLE = {"pass_through": lambda: PassThrough(STATE_SIZE), "constant": lambda: ConstantVectorSource(np.zeros(6)),
+         "nested": lambda: _nested_pass_through(STATE_SIZE)}
+
+
+def cpu_per_simulated_s(updates: int, outputs: int, force_lists: int, duration_s: float, repeats: int,
+                        idle: str = None, num_idle: int = 0):
+    """Fastest CPU seconds per simulated second of the hovering hexarotor with the given Python chain and
+    ``num_idle`` unread systems of kind ``idle`` (:data:`_IDLE`; those with an input read the state)."""
     params = MultirotorParams.thesis_table_6_1()
     hover = np.array([0.0, 0.0, params.mass_kg * params.gravity_mps2, 0.0, 0.0, 0.0])
     best = float("inf")
     for _ in range(repeats):
         builder = DiagramBuilder()
         m = AddMultirotor(builder, params, num_external_force_inputs=force_lists, visual=False)
-        alloc = builder.AddSystem(RotorAllocation(params))
+        alloc = add_rotor_allocation(builder, "allocation", params)
+        for _ in range(num_idle):
+            system = builder.AddSystem(_IDLE[idle]())
+            if system.num_input_ports():
+                builder.Connect(m.state_output, system.get_input_port(0))
         if updates == 0 and outputs == 0:
             source = builder.AddSystem(ConstantVectorSource(hover)).get_output_port()
         else:
@@ -108,7 +132,7 @@ def cpu_per_simulated_s(updates: int, outputs: int, force_lists: int, duration_s
             if size != 6:
                 raise AssertionError("the chain must end in a wrench")
             source = port
-        builder.Connect(source, alloc.wrench_cmd_input)
+        builder.Connect(source, alloc.wrench_cmd_inputs[0])
         builder.Connect(alloc.rotor_command_output, m.rotor_command_input)
         for k in range(force_lists):
             builder.Connect(builder.AddSystem(_ForceList()).y, m.external_force_inputs[k])
@@ -148,6 +172,15 @@ def main(argv=None) -> None:
     for label, updates, outputs, lists in rows:
         cost = cpu_per_simulated_s(updates, outputs, lists, args.duration, args.repeats)
         print(f"| {label} | {1e3 * cost:.1f} | {1.0 / cost:.1f} |", flush=True)
+    print()
+    print("| the one-update loop with idle systems | CPU ms per simulated s | per system [us per simulated ms] |")
+    print("| --- | ---: | ---: |")
+    base = cpu_per_simulated_s(1, 1, 0, args.duration, args.repeats)
+    print(f"| none | {1e3 * base:.1f} | |", flush=True)
+    for idle, label in (("pass_through", "PassThrough on the state"), ("constant", "ConstantVectorSource"),
+                        ("nested", "nested Diagram of one PassThrough on the state")):
+        cost = cpu_per_simulated_s(1, 1, 0, args.duration, args.repeats, idle, 10)
+        print(f"| + 10 x {label} | {1e3 * cost:.1f} | {1e2 * (cost - base):.2f} |", flush=True)
 
 
 if __name__ == "__main__":
