@@ -35,6 +35,7 @@ from pydrake.common import RandomGenerator
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_hri.systems_util import kernel
+from drake_hri.validation import is_seed
 
 _N = 624  # mt19937 state words
 _M = 397
@@ -148,6 +149,12 @@ class GaussianStream(LeafSystem):
     def __init__(self, std, period_s: float, seed: int):
         super().__init__()
         self._std = np.array(std, dtype=float).reshape(-1)
+        if self._std.size == 0 or not np.all(np.isfinite(self._std)) or np.any(self._std < 0):
+            raise ValueError(f"GaussianStream.std = {self._std.tolist()}: needs >= 1 finite entries, each >= 0")
+        if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and period_s > 0):
+            raise ValueError(f"GaussianStream.period_s = {period_s!r}: must be a finite number > 0")
+        if not is_seed(seed):
+            raise ValueError(f"GaussianStream.seed = {seed!r}: must be an integer in [0, 2**32 - 1]")
         self.period_s = float(period_s)
         self._streams = {}
         self._seed_index = self.DeclareNumericParameter(BasicVector([float(seed)]))
@@ -160,11 +167,16 @@ class GaussianStream(LeafSystem):
         return k + 1 if k * self.period_s <= t else k
 
     def set_seed(self, context, seed: int) -> None:
-        """Draws the stream of ``seed`` in ``context`` (this system's own context)."""
+        """Draws the stream of ``seed`` (in [0, 2**32 - 1]) in ``context`` (this system's own context)."""
+        if not is_seed(seed):
+            raise ValueError(f"GaussianStream seed = {seed!r}: must be an integer in [0, 2**32 - 1]")
         context.get_mutable_numeric_parameter(self._seed_index).SetAtIndex(0, float(seed))
 
     def draw(self, context, k: int) -> np.ndarray:
-        """Draw ``k`` of the stream ``context`` is seeded with (draw 0: a RandomSource's value at seeding)."""
+        """Draw ``k`` (an integer >= 0) of the stream ``context`` is seeded with (draw 0: a RandomSource's
+        value at seeding)."""
+        if not (isinstance(k, (int, np.integer)) and k >= 0):
+            raise ValueError(f"GaussianStream.draw: k = {k!r}: must be an integer >= 0")
         return self._stream(context.get_numeric_parameter(self._seed_index).GetAtIndex(0)).draw(k)
 
     def _stream(self, seed: float) -> _Stream:

@@ -91,6 +91,24 @@ def test_gaussian_stream_draws_are_drakes_random_source_bit_for_bit(size, seed):
             np.testing.assert_array_equal(stream.y_output.Eval(context), w[expected], err_msg=f"t = {t!r}")
 
 
+@pytest.mark.parametrize("std, period, seed, message", [
+    ([], 1e-3, 0, "std"), ([1.0, -1.0], 1e-3, 0, "std"), ([float("nan")], 1e-3, 0, "std"),
+    ([1.0], 0.0, 0, "period_s"), ([1.0], float("inf"), 0, "period_s"), ([1.0], "1", 0, "period_s"),
+    ([1.0], 1e-3, -1, "seed"), ([1.0], 1e-3, 2**32, "seed"), ([1.0], 1e-3, 1.5, "seed")])
+def test_gaussian_stream_refuses_bad_values(std, period, seed, message):
+    with pytest.raises(ValueError, match=message):
+        GaussianStream(std, period, seed)
+
+
+def test_gaussian_stream_refuses_a_bad_seed_or_draw_index():
+    stream = GaussianStream([1.0], 1e-3, 0)
+    context = stream.CreateDefaultContext()
+    with pytest.raises(ValueError, match="seed"):
+        stream.set_seed(context, -3)
+    with pytest.raises(ValueError, match="k = -1"):
+        stream.draw(context, -1)
+
+
 def test_the_noise_seed_lives_in_the_context():
     """Two contexts of one diagram seeded differently draw differently; seeded alike, the same stream; the
     default is the constructor's seed, and Drake's SetRandomContext leaves the stream alone."""
