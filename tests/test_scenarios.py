@@ -182,6 +182,16 @@ def test_loops_with_equal_noise_seeds_see_equal_noise():
     assert np.abs(noise[0] - noise[7]).max() > 1e-4
 
 
+def test_a_noise_seed_past_the_generators_range_is_refused_naming_it():
+    """ch4's accelerometer draws from noise seed 4 + random_seed + 1: past 2**32 - 1 it is refused at build,
+    naming the field, as the state's own seed is."""
+    for random_seed, field, value in ((4294967291, "measurement.acceleration.seed", 4294967296),
+                                      (4294967292, "measurement.noise.seed", 4294967296)):
+        scenario = scenarios.load("ch4_astc_robustness", random_seed=random_seed)
+        with pytest.raises(ValueError, match=rf"{field} = {value}: must be an integer in \[0, 2\*\*32 - 1\]"):
+            BuildScenario(scenario)
+
+
 def test_random_seed_moves_nothing_but_noise():
     """The run's SetRandomContext(RandomGenerator(random_seed)) leaves a noise-free, gust-free scenario's
     state, parameters and therefore its logs bit for bit alone."""
