@@ -122,7 +122,7 @@ _PARAMS_SIZE = 25
 def _residual(Q, R, gyro, f, memory, estimate, k):
     """r_{k+1} = a r_k + (1 - a) ((Q - Q_prev) / T - b) with b of (2.17) averaged over the two samples
     (trapezoid rule for R_WB f_B and the gyroscopic term), as a 6-tuple [F_ext_W; tau_ext_B]."""
-    T, mg = k[0], k[2]
+    mg = k[2]
     b = (0.5 * ((memory[6] + R[0]) * f[0] + (memory[7] + R[1]) * f[1] + (memory[8] + R[2]) * f[2]),
          0.5 * ((memory[9] + R[3]) * f[0] + (memory[10] + R[4]) * f[1] + (memory[11] + R[5]) * f[2]),
          0.5 * ((memory[12] + R[6]) * f[0] + (memory[13] + R[7]) * f[1] + (memory[14] + R[8]) * f[2]) - mg,
