@@ -48,8 +48,13 @@ def vector(value, size: int, name: str) -> np.ndarray:
 
 
 def finite_tuple(name: str, value, size: int = None) -> tuple:
-    """``value`` as a tuple of floats; ValueError unless it has ``size`` entries (when given), all finite."""
-    values = tuple(float(v) for v in value)
+    """``value`` as a tuple of floats; ValueError unless it is a sequence of numbers with ``size`` entries (when
+    given), all finite."""
+    try:
+        values = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r}: must be a list of numbers"
+                         + (f" ({size} entries)" if size is not None else "")) from None
     if size is not None and len(values) != size:
         raise ValueError(f"{name} = {value!r}: needs {size} entries")
     if not all(math.isfinite(v) for v in values):

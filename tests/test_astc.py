@@ -261,7 +261,11 @@ def test_law_rejects_a_constant_matched_perturbation(adaptive):
     ("alpha_min", 0.0, "alpha_min"),
     ("alpha_min", -0.1, "alpha_min"),
     ("gamma", (0.8, 0.8, -0.8, 0.8), "gamma"),
-    ("u_m", (1.0, 1.0, 1.0), "u_m"),
+    ("u_m", (1.0, 1.0, 1.0), "one entry per output channel each; got omega_alpha 4, gamma 4, eta 4, epsilon 4, "
+                             "alpha_initial 4, u_m 3"),
+    # the channel count is omega_alpha's: a shorter one names every per-channel field, not the first follower
+    ("omega_alpha", (200.0, 20.0), "got omega_alpha 2, gamma 4"),
+    ("gamma", 0.8, r"gamma = 0.8: must be a list of numbers \(4 entries\)"),
     ("alpha_initial", (0.05, 1.0, 1.0, 1.0), "alpha_initial"),
     ("freeze_on_saturation", 1, "freeze_on_saturation = 1: must be true or false"),
 ])

@@ -59,10 +59,16 @@ class SuperTwistingParams:
         if not (math.isfinite(self.alpha_min) and self.alpha_min > 0):
             raise ValueError(f"SuperTwistingParams.alpha_min = {self.alpha_min!r}: must be a finite "
                              "number > 0")
+        per_channel = ("omega_alpha", "gamma", "eta", "epsilon", "alpha_initial", "u_m")
         n = len(tuple(self.omega_alpha))
         if n < 1:
             raise ValueError("SuperTwistingParams.omega_alpha = (): needs at least one channel")
-        for name in ("omega_alpha", "gamma", "eta", "epsilon", "alpha_initial", "u_m"):
+        lengths = {name: len(tuple(getattr(self, name))) for name in per_channel
+                   if isinstance(getattr(self, name), (list, tuple))}
+        if len(set(lengths.values())) > 1:
+            raise ValueError("SuperTwistingParams: " + ", ".join(per_channel) + " need one entry per output "
+                             "channel each; got " + ", ".join(f"{name} {k}" for name, k in lengths.items()))
+        for name in per_channel:
             values = finite_tuple(f"SuperTwistingParams.{name}", getattr(self, name), n)
             all_positive(f"SuperTwistingParams.{name}", values)
             object.__setattr__(self, name, values)
