@@ -375,8 +375,18 @@ def test_sweep_refuses_a_bad_file_folder_set_or_scheduler_naming_it(tmp_path, ca
         assert main(["sweep", str(good), "--out", str(tmp_path / "w"), "--workers", str(workers)]) == 2
         assert f"workers = {workers}: must be in [1, {limit}]" in capsys.readouterr().err
         assert not (tmp_path / "w").exists()
-    with pytest.raises(ValueError, match=r"scheduler tcp://127\.0\.0\.1:1: cannot connect .* leave --scheduler out"):
-        with engine.dask_client(scheduler="tcp://127.0.0.1:1", connect_timeout_s=1.0):
+    # A port nobody listens on refuses the connection: said at once, not after Dask's connect timeout (60 s
+    # here); an address Dask cannot reach in its timeout is refused once the timeout is over.
+    start = time.monotonic()
+    with pytest.raises(ValueError, match=r"scheduler tcp://127\.0\.0\.1:1: cannot connect \(connection refused"
+                                         r".* leave --scheduler out"):
+        with engine.dask_client(scheduler="tcp://127.0.0.1:1", connect_timeout_s=60.0):
+            pass
+    assert time.monotonic() - start < 30.0
+    assert main(["sweep", str(good), "--out", str(tmp_path / "s"), "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert "connection refused" in capsys.readouterr().err and not (tmp_path / "s").exists()
+    with pytest.raises(ValueError, match=r"scheduler tcp://192\.0\.2\.1:8786: cannot connect .* leave --scheduler out"):
+        with engine.dask_client(scheduler="tcp://192.0.2.1:8786", connect_timeout_s=1.0):  # TEST-NET-1: no route
             pass
 
 

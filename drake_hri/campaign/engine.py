@@ -195,6 +195,35 @@ def check_workers(workers: typing.Optional[int]) -> None:
                          "and give its scheduler")
 
 
+def check_scheduler(address: typing.Optional[str]) -> None:
+    """ValueError when a ``tcp://HOST:PORT`` scheduler address refuses a TCP connection at once (nothing
+    listens there), so that neither Dask's connect timeout nor an output folder waits for it; any other
+    address (unreachable, another scheme) is left to Dask's connect."""
+    if address and _refused(address):
+        raise ValueError(f"scheduler {address}: cannot connect (connection refused: nothing listens there); "
+                         "start one (`dask scheduler`) or leave --scheduler out for a local cluster")
+
+
+def _refused(address: str) -> bool:
+    """True when ``tcp://HOST:PORT`` refuses a TCP connection; False for anything else."""
+    import socket
+    import urllib.parse
+    parts = urllib.parse.urlsplit(address)
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:  # a port that is no number: Dask's parser says so
+        return False
+    if parts.scheme != "tcp" or not host or port is None:
+        return False
+    try:
+        socket.create_connection((host, port), timeout=2.0).close()
+    except ConnectionRefusedError:
+        return True
+    except OSError:  # unreachable, timed out, unknown host: left to Dask's connect and its timeout
+        return False
+    return False
+
+
 @contextlib.contextmanager
 def dask_client(*, scheduler: typing.Optional[str] = None, workers: typing.Optional[int] = None,
                 dashboard_address: typing.Optional[str] = ":8787", connect_timeout_s: float = 30.0):
@@ -202,6 +231,7 @@ def dask_client(*, scheduler: typing.Optional[str] = None, workers: typing.Optio
     ``workers`` single-threaded worker processes (default: one per core), closed on exit."""
     from distributed import Client, LocalCluster
     if scheduler:
+        check_scheduler(scheduler)
         try:
             client = Client(scheduler, timeout=connect_timeout_s)
         except OSError as e:  # refused, unreachable or timed out
@@ -244,6 +274,8 @@ def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Option
         on_row: called with each new row after it is on disk.
     """
     check_workers(workers)
+    if client is None:
+        check_scheduler(scheduler)
     campaign = load_campaign(name_or_path, set_yaml=set_yaml, samples=samples)
     every = plan(campaign)
     store = ResultStore(out_dir, campaign)
