@@ -47,6 +47,7 @@ import numpy as np
 from pydrake.math import RollPitchYaw
 
 from drake_hri.analysis.series import RunData, ThesisValue
+from drake_hri.disturbances import ButtonPress, RingPush
 from drake_hri.plant import P_W
 from drake_hri.viz import figure, plot_series
 
