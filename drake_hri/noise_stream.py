@@ -188,9 +188,5 @@ class GaussianStream(LeafSystem):
         return stream
 
     def _calc(self, context, output):
-        # draw_index and draw, inlined: this runs once per sample instant and reader.
-        t = context.get_time()
-        k = round(t / self.period_s)
-        if k * self.period_s <= t:
-            k += 1
-        output.SetFromVector(self._stream(context.get_numeric_parameter(self._seed_index).GetAtIndex(0)).draw(k))
+        seed = context.get_numeric_parameter(self._seed_index).GetAtIndex(0)
+        output.SetFromVector(self._stream(seed).draw(self.draw_index(context.get_time())))

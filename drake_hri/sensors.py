@@ -72,7 +72,7 @@ class MeasurementSystems:
         std: per-entry standard deviations (n >= 1 finite entries, each >= 0).
         period_s: the redraw (and sampling) period [s], > 0.
         seed: the stream's seed, in [0, 2**32 - 1].
-        hold: sample and hold the noisy signal (else: direct feedthrough); kept as ``holds``.
+        hold: sample and hold the noisy signal (else: direct feedthrough; see :attr:`holds`).
         owner: the name the errors give.
     """
 
@@ -86,7 +86,6 @@ class MeasurementSystems:
         self._seed = _check_seed(owner, seed)
         self._owner = owner
         self.period_s = period_s
-        self.holds = hold
         name = prefixed(prefix)
         self._source = self._adder = self._hold = None
         if not hold or np.any(std > 0):
@@ -102,6 +101,11 @@ class MeasurementSystems:
                 builder.Connect(self._adder.get_output_port(), self._hold.get_input_port())
             self.output = self._hold.get_output_port()
 
+    @property
+    def holds(self) -> bool:
+        """Whether the measurement is sampled and held (a StateMeasurement's) rather than fed through."""
+        return self._hold is not None
+
     def seed_noise(self, root_context, seed: int = None) -> None:
         """Restarts the noise stream in ``root_context`` from ``seed`` (default the constructor's): the same
         seed gives the same sequence in every diagram, context and process."""
@@ -114,6 +118,8 @@ class MeasurementSystems:
         """Sets the hold in ``root_context`` to the input plus noise draw 0 (as a RandomSource would show it
         before its update at t = 0): the initialization sample (:class:`StateMeasurement`). Call it after
         setting the state upstream and :meth:`seed_noise`, before ``Simulator.Initialize``."""
+        if not self.holds:
+            raise ValueError(f"{self._owner}: a measurement without a hold has no initialization sample to latch")
         context = self._hold.GetMyMutableContextFromRoot(root_context)
         if self._source is None:
             self._hold.SetVectorState(context, self._hold.get_input_port().Eval(context))

@@ -480,11 +480,9 @@ def add_torque_priority_allocation(builder, prefix: str, params: MultirotorParam
     command = builder.AddNamedSystem(name("command"), _TorquePriorityCommand(
         J, box._J_inv, params.u_min, params.u_max, w_center, params.name))
     unclipped = builder.AddNamedSystem(name("unclipped"), MatrixGain(box._J_inv))
-    systems = AllocationSystems(builder, name, [command.wrench_cmd_input, unclipped.get_input_port()],
-                                command.get_output_port(), unclipped, J, f"TorquePriorityAllocation({params.name})",
-                                params.u_min, params.u_max, box._J_inv)
-    systems.command = command
-    return systems
+    return AllocationSystems(builder, name, [command.wrench_cmd_input, unclipped.get_input_port()],
+                             command.get_output_port(), unclipped, J, f"TorquePriorityAllocation({params.name})",
+                             params.u_min, params.u_max, box._J_inv, command=command)
 
 
 class TorquePriorityAllocation(Diagram):

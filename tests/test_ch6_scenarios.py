@@ -318,7 +318,7 @@ def test_limited_admittances_are_wired_as_the_wrench_set_needs():
         loop = handles.loops["hexarotor"]
         adm, ori = loop.systems["admittance"], loop.systems["orientation_admittance"]
         obs, allocation = loop.systems["observer"], loop.systems["allocation"]
-        assert hasattr(allocation, "command") == limited  # the torque-priority allocation's command system
+        assert (allocation.command is not None) == limited  # the torque-priority allocation's command system
         assert port(loop.signals["force_input"]) == port(adm.F_a_limited_output if limited else obs.F_ext_W_output)
         assert port(loop.signals["torque_input"]) == port(ori.tau_a_limited_output if limited
                                                           else obs.tau_ext_B_output)

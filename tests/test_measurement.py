@@ -13,7 +13,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Ra
 
 from drake_hri.noise_stream import GaussianStream
 from drake_hri.plant import STATE_SIZE
-from drake_hri.sensors import AdditiveNoise, MeasurementNoise, StateMeasurement
+from drake_hri.sensors import AdditiveNoise, MeasurementNoise, MeasurementSystems, StateMeasurement
 
 
 def _noise_run(std, seed, n=2000, period=1e-3):
@@ -184,6 +184,16 @@ def test_the_initialization_sample_is_latched_by_latch_initial_sample_only():
     np.testing.assert_array_equal(output(), x0)
     sim.AdvanceTo(0.005)
     np.testing.assert_array_equal(output(), x0)
+
+
+def test_only_a_held_measurement_latches_an_initialization_sample():
+    builder = DiagramBuilder()
+    fed_through = MeasurementSystems(builder, "noise", [1.0], 1e-3, 0, hold=False, owner="noise")
+    held = MeasurementSystems(builder, "sample", np.zeros(2), 1e-3, 0, hold=True, owner="sample")
+    assert (fed_through.holds, held.holds) == (False, True)
+    context = builder.Build().CreateDefaultContext()
+    with pytest.raises(ValueError, match="noise: a measurement without a hold has no initialization sample"):
+        fed_through.latch_initial_sample(context)
 
 
 def test_state_measurement_noise_is_gaussian_per_block_and_seeded():

@@ -113,10 +113,12 @@ class AllocationSystems:
         unclipped: the system whose output is the command before saturation.
         J, u_min, u_max, owner: Jbar, the rotor bounds, the name the flags' errors give.
         unclipped_matrix: the matrix of ``unclipped`` (A^+ or Jbar^-1), for :meth:`unclipped_command`.
+        command: the system that makes the rotor command when it is not a clip (``command``; None: the
+            per-rotor clip of :func:`add_rotor_allocation`).
     """
 
     def __init__(self, builder, name, wrench_inputs, rotor_command, unclipped, J, owner, u_min, u_max,
-                 unclipped_matrix):
+                 unclipped_matrix, command=None):
         produced = builder.AddNamedSystem(name("produced"), MatrixGain(J))
         self.saturation_flags = builder.AddNamedSystem(name("flags"), SaturationFlags(u_min, u_max, owner))
         builder.Connect(rotor_command, produced.get_input_port())
@@ -129,6 +131,7 @@ class AllocationSystems:
         self.wrench_size = unclipped_matrix.shape[1]
         self.fully_actuated = self.wrench_size == 6
         self._unclipped_matrix = unclipped_matrix
+        self.command = command
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """The command before saturation, A^+ w (or Jbar^-1 w)."""
@@ -187,7 +190,6 @@ class RotorAllocation(Diagram):
 
     def __init__(self, params: MultirotorParams):
         super().__init__()
-        self._params = params
         builder = DiagramBuilder()
         self._systems = add_rotor_allocation(builder, "", params)
         export_allocation(self, builder, self._systems)
