@@ -121,7 +121,7 @@ _PARAMS_SIZE = 25
 @kernel
 def _residual(Q, R, gyro, f, memory, estimate, k):
     """r_{k+1} = a r_k + (1 - a) ((Q - Q_prev) / T - b) with b of (2.17) averaged over the two samples
-    (trapezoid rule for R_WB f_B and the gyroscopic term), as a 6-tuple [F_ext_W; tau_ext_B]."""
+    (trapezoid rule for R_WB f_B and the gyroscopic term), as a 6-array [F_ext_W; tau_ext_B]."""
     mg = k[2]
     b = (0.5 * ((memory[6] + R[0]) * f[0] + (memory[7] + R[1]) * f[1] + (memory[8] + R[2]) * f[2]),
          0.5 * ((memory[9] + R[3]) * f[0] + (memory[10] + R[4]) * f[1] + (memory[11] + R[5]) * f[2]),
@@ -129,9 +129,10 @@ def _residual(Q, R, gyro, f, memory, estimate, k):
          f[3] - 0.5 * (memory[15] + gyro[0]), f[4] - 0.5 * (memory[16] + gyro[1]),
          f[5] - 0.5 * (memory[17] + gyro[2]))
     previous = (estimate[12], estimate[13], estimate[14], estimate[3], estimate[4], estimate[5])
-    return (_filtered(0, Q, b, previous, memory, k), _filtered(1, Q, b, previous, memory, k),
-            _filtered(2, Q, b, previous, memory, k), _filtered(3, Q, b, previous, memory, k),
-            _filtered(4, Q, b, previous, memory, k), _filtered(5, Q, b, previous, memory, k))
+    r = np.empty(6)
+    for i in range(6):  # i a run-time integer: one compiled _filtered, not one per literal index
+        r[i] = _filtered(i, Q, b, previous, memory, k)
+    return r
 
 
 @kernel

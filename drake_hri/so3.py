@@ -130,8 +130,12 @@ def rpy_from_matrix(R):
 
 
 def euler_axes(order):
-    """The axis indices (X 0, Y 1, Z 2) of ``order``'s factors, left to right, for the compiled kernels."""
-    return np.array([_AXIS_INDEX[axis] for axis in order])
+    """The axis indices (X 0, Y 1, Z 2) of ``order``'s factors, left to right, for the compiled kernels:
+    read-only, the type numba gives a module-level array inside a kernel, so a kernel compiles once for
+    both."""
+    axes = np.array([_AXIS_INDEX[axis] for axis in order], dtype=np.int64)
+    axes.setflags(write=False)
+    return axes
 
 
 @kernel
@@ -157,7 +161,10 @@ def matmul3(A, B):
 @kernel
 def matvec3(A, x):
     """A x of a 3x3 array and a 3-vector, compiled (sums in index order)."""
-    return np.array([A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2] for i in range(3)])
+    y = np.empty(3)
+    for i in range(3):
+        y[i] = A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2]
+    return y
 
 
 @kernel
@@ -172,7 +179,8 @@ def rate_matrix(q, axes):
     tail = np.eye(3)
     for n in range(2, -1, -1):
         k = axes[n]
-        E[:, k] = tail[k]
+        for i in range(3):
+            E[i, k] = tail[k, i]
         tail = matmul3(elementary_rotation(k, q[k]), tail)
     return E
 
@@ -189,7 +197,8 @@ def rate_matrix_dot(E, q_dot, axes):
         E_dot[0, k] = c[1] * w[2] - c[2] * w[1]
         E_dot[1, k] = c[2] * w[0] - c[0] * w[2]
         E_dot[2, k] = c[0] * w[1] - c[1] * w[0]
-        w = w + c * q_dot[k]
+        for i in range(3):
+            w[i] = w[i] + c[i] * q_dot[k]
     return E_dot
 
 
@@ -197,8 +206,11 @@ def rate_matrix_dot(E, q_dot, axes):
 def body_rates_into(q, q_dot, q_ddot, axes, w, w_dot):
     """Writes ``w_B = E q_dot`` and ``dw_B/dt = E q_ddot + dE/dt q_dot`` into ``w`` and ``w_dot``."""
     E = rate_matrix(q, axes)
-    w[:] = matvec3(E, q_dot)
-    w_dot[:] = matvec3(E, q_ddot) + matvec3(rate_matrix_dot(E, q_dot, axes), q_dot)
+    rates, from_accelerations = matvec3(E, q_dot), matvec3(E, q_ddot)
+    from_rates = matvec3(rate_matrix_dot(E, q_dot, axes), q_dot)
+    for i in range(3):  # element by element: no slice assignment (numba compiles its shape checks)
+        w[i] = rates[i]
+        w_dot[i] = from_accelerations[i] + from_rates[i]
 
 
 def _rate_matrix(rpy, order):

@@ -151,7 +151,9 @@ def _prepare(r, x, buttons, normals, horizontal, R, d_B, active):
     if horizontal:
         _project(R, normals, d_B)
     else:
-        d_B[:, :] = normals
+        for i in range(normals.shape[0]):
+            for j in range(3):
+                d_B[i, j] = normals[i, j]
     count = 0
     for i in range(buttons.shape[0]):
         active[i] = buttons[i] > 0.5

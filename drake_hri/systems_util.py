@@ -23,7 +23,11 @@ from pydrake.systems.primitives import Selector, SelectorParams
 def kernel(function):
     """Compiles ``function`` with numba (nopython, cached on disk, IEEE arithmetic: no fastmath).
 
-    The compiled function keeps the Python original as ``.py_func`` (benchmarks time both)."""
+    The compiled function keeps the Python original as ``.py_func`` (benchmarks time both). The first run
+    on a machine compiles every kernel, so the kernels keep their compile time short: element loops rather
+    than slice assignments and arrays built from lists (each pulls in numpy's broadcasting and its
+    error-message formatting), and arguments of one type per kernel (an integer literal, a writable and a
+    read-only array each give a kernel another compilation)."""
     return numba.njit(cache=True, fastmath=False)(function)
 
 

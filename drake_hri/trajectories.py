@@ -151,22 +151,31 @@ def _attitude_from_euler(axes, out):
     w, w_dot = out[a + 9:a + 12], out[a + 12:a + 15]
     body_rates_into(q, q_dot, q_ddot, axes, w, w_dot)
     if axes[0] == 2 and axes[1] == 1 and axes[2] == 0:
-        out[a:a + 9] = out[e:e + 9]
+        for i in range(9):
+            out[a + i] = out[e + i]
         return True
     R = np.eye(3)
     for n in range(3):
         R = matmul3(R, elementary_rotation(axes[n], q[axes[n]]))
     roll, pitch, yaw = rpy_from_entries(R[0, 0], R[1, 0], R[2, 0], R[2, 1], R[2, 2])
-    rpy = np.array([roll, pitch, yaw])
+    rpy = np.empty(3)
+    rpy[0], rpy[1], rpy[2] = roll, pitch, yaw
     if abs(math.cos(pitch)) < _SINGULAR_COS:
         return False
     sp, cp = math.sin(roll), math.cos(roll)
     tt, sec = math.tan(pitch), 1.0 / math.cos(pitch)
-    T = np.array([[1.0, sp * tt, cp * tt], [0.0, cp, -sp], [0.0, sp * sec, cp * sec]])
+    T = np.empty((3, 3))
+    T[0, 0], T[0, 1], T[0, 2] = 1.0, sp * tt, cp * tt
+    T[1, 0], T[1, 1], T[1, 2] = 0.0, cp, -sp
+    T[2, 0], T[2, 1], T[2, 2] = 0.0, sp * sec, cp * sec
     rpy_dot = matvec3(T, w)
     E_zyx = rate_matrix(rpy, _ZYX_AXES)
-    rpy_ddot = matvec3(T, w_dot - matvec3(rate_matrix_dot(E_zyx, rpy_dot, _ZYX_AXES), rpy_dot))
-    out[a:a + 3], out[a + 3:a + 6], out[a + 6:a + 9] = rpy, rpy_dot, rpy_ddot
+    from_rates = matvec3(rate_matrix_dot(E_zyx, rpy_dot, _ZYX_AXES), rpy_dot)
+    for i in range(3):
+        from_rates[i] = w_dot[i] - from_rates[i]
+    rpy_ddot = matvec3(T, from_rates)
+    for i in range(3):
+        out[a + i], out[a + 3 + i], out[a + 6 + i] = rpy[i], rpy_dot[i], rpy_ddot[i]
     return True
 
 
@@ -174,8 +183,8 @@ def _attitude_from_euler(axes, out):
 def _hover_kernel(t, p, rpy, out):
     """HoverReference: p and [roll, pitch, yaw] held, every rate zero."""
     out[:] = 0.0
-    out[0:3] = p
-    out[_E0:_E0 + 3] = rpy
+    for i in range(3):
+        out[i], out[_E0 + i] = p[i], rpy[i]
     return _attitude_from_euler(_ZYX_AXES, out)
 
 
@@ -243,7 +252,8 @@ def _circle_kernel(t, center, radius, rate, phase, yaw, ramp_time, start_time, o
         envelope = np.empty(5)
         _smooth_step_into(u, ramp_time, envelope)
         a[0] = phase + rate * _smooth_step_integral(u, ramp_time)
-        a[1:] = rate * envelope[:4]
+        for k in range(4):
+            a[1 + k] = rate * envelope[k]
     x1, x2, x3, x4 = 1j * a[1], 1j * a[2], 1j * a[3], 1j * a[4]
     bell = (1.0 + 0j, x1, x1 * x1 + x2, x1 * x1 * x1 + 3 * x1 * x2 + x3,
             (x1 * x1) * (x1 * x1) + 6 * (x1 * x1) * x2 + 4 * x1 * x3 + 3 * (x2 * x2) + x4)
@@ -252,7 +262,8 @@ def _circle_kernel(t, center, radius, rate, phase, yaw, ramp_time, start_time, o
     for k in range(5):
         z = rotation * bell[k]
         out[3 * k], out[3 * k + 1] = z.real, z.imag
-    out[0:3] += center
+    for i in range(3):
+        out[i] += center[i]
     out[_E0 + 2] = yaw
     return _attitude_from_euler(_ZYX_AXES, out)
 

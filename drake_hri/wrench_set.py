@@ -419,8 +419,8 @@ def _torque_first_command(J, J_inv, u_min, u_max, w_center, wrench, u):
     if inside:
         return 0.0
     torque_kept = np.empty(6)
-    torque_kept[:3] = w_center[:3]
-    torque_kept[3:] = wrench[3:]
+    for j in range(3):
+        torque_kept[j], torque_kept[3 + j] = w_center[j], wrench[3 + j]
     d = np.empty(6)
     if _inside(J_inv, u_min, u_max, torque_kept):
         for j in range(6):

@@ -234,3 +234,21 @@ def test_rpy_from_matrix_and_euler_matrix_agree_with_drake():
         np.testing.assert_allclose(rpy_from_matrix(R.matrix()), RollPitchYaw(R).vector(), atol=1e-12)
         np.testing.assert_allclose(euler_matrix(rpy, "ZYX"), R.matrix(), atol=1e-14)
         np.testing.assert_allclose(euler_matrix(rpy, "XYZ"), rotation_from_euler(rpy, "XYZ").matrix(), atol=1e-15)
+
+
+def test_the_euler_rate_kernels_compile_once_for_module_and_user_axes():
+    """The reference kernels pass the module's ZYX axes, the public functions a user's order: both are the
+    same read-only int64 array type, so each kernel is compiled (and loaded from numba's cache) once."""
+    from drake_hri.trajectories import HoverReference, WaypointReference
+    HoverReference(p=[0.0, 0.0, 1.0], yaw=0.3).attitude(0.0)
+    WaypointReference([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]], rpys=[[0.0, 0.0, 0.0], [0.1, 0.0, 0.2]], v_max=1.0,
+                      a_max=1.0, rpy_rate_max=1.0, rpy_accel_max=1.0,
+                      euler_order="XYZ").attitude(0.5)
+    so3.body_rates_from_euler([0.1, 0.2, 0.3], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1], "ZYX")
+    so3.euler_rate_matrix_inverse([0.1, 0.2, 0.3], "XYZ")
+    assert not so3.euler_axes("ZYX").flags.writeable
+    for kernel in (so3.body_rates_into, so3.rate_matrix):   # called from Python and from the kernels
+        assert len(kernel.signatures) == 1, (kernel.py_func.__name__, kernel.signatures)
+    # called only from kernels: compiled with its first caller, and not at all when the callers come from
+    # numba's cache
+    assert len(so3.rate_matrix_dot.signatures) <= 1, so3.rate_matrix_dot.signatures
