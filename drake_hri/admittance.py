@@ -4,6 +4,10 @@ Both are linear time-invariant systems driven by a signal that is piecewise cons
 estimator's updates (the wrench split is a zero-order hold at period T), so both are discretised exactly:
 ``x_{k+1} = exp(A T) x_k + int_0^T exp(A s) ds B u_k`` (:func:`zoh_discretize`), evaluated once at
 construction. Python runs only at the estimator rate; the continuous plant's integrator never calls them.
+The station adds the thesis' admittances (no limit) as parts of the loop's builder instead:
+:class:`AdmittanceSystems` is a Drake ``LinearSystem`` (update and outputs in C++, no Python per tick) and
+:class:`OrientationAdmittanceSystems` a ``LinearSystem`` update with one Python output (its body rates are
+not linear); each gives its LeafSystem's outputs (tests/test_admittance_systems.py).
 
 Beyond the thesis, both admittances take an optional limit that keeps the reference inside what the
 vehicle can fly (:mod:`drake_hri.wrench_set`): the admittance is then driven by a *limited* force or
@@ -56,6 +60,17 @@ def zoh_discretize(A, B, period_s: float) -> typing.Tuple[np.ndarray, np.ndarray
     for _ in range(squarings):
         E = E @ E
     return E[:n, :n], E[:n, n:]
+
+
+def mass_spring_damper_zoh(M, D, S, period_s: float) -> typing.Tuple[np.ndarray, np.ndarray]:
+    """(A_d, B_d) of ``M e'' + D e' + S e = u`` per axis (M, D, S of 3 axes), state ``[e, e']`` (6), u (3) held
+    over ``period_s`` (:func:`zoh_discretize`): the update of both admittances."""
+    A = np.zeros((6, 6))
+    A[:3, 3:] = np.eye(3)
+    A[3:, :3] = -np.diag(S / M)
+    A[3:, 3:] = -np.diag(D / M)
+    B = np.vstack([np.zeros((3, 3)), np.diag(1.0 / M)])
+    return zoh_discretize(A, B, period_s)
 
 
 @kernel
@@ -279,12 +294,7 @@ class Admittance(LeafSystem):
         self._params = params or AdmittanceParams()
         self._limit = limit
         p = self._params
-        A = np.zeros((6, 6))
-        A[:3, 3:] = np.eye(3)
-        A[3:, :3] = -np.diag(p.stiffness / p.mass)
-        A[3:, 3:] = -np.diag(p.damping / p.mass)
-        B = np.vstack([np.zeros((3, 3)), np.diag(1.0 / p.mass)])
-        self._Ad, self._Bd = zoh_discretize(A, B, p.period_s)
+        self._Ad, self._Bd = mass_spring_damper_zoh(p.mass, p.damping, p.stiffness, p.period_s)
         self._state = self.DeclareDiscreteState(6)
         self.DeclarePeriodicDiscreteUpdateEvent(p.period_s, 0.0, self._update)
         self.position_reference_input = self.DeclareVectorInputPort("position_reference",
@@ -490,12 +500,7 @@ class OrientationAdmittance(LeafSystem):
             raise ValueError(f"OrientationAdmittance tilt_limit = {tilt_limit!r}: must be a TiltLimit or None")
         self._tilt_limit = tilt_limit
         p = self._params
-        A = np.zeros((6, 6))
-        A[:3, 3:] = np.eye(3)
-        A[3:, :3] = -np.diag(p.stiffness / p.inertia)
-        A[3:, 3:] = -np.diag(p.damping / p.inertia)
-        B = np.vstack([np.zeros((3, 3)), np.diag(1.0 / p.inertia)])
-        self._Ad, self._Bd = zoh_discretize(A, B, p.period_s)
+        self._Ad, self._Bd = mass_spring_damper_zoh(p.inertia, p.damping, p.stiffness, p.period_s)
         self._state = self.DeclareDiscreteState(6)
         self.DeclarePeriodicDiscreteUpdateEvent(p.period_s, 0.0, self._update)
         self.attitude_reference_input = self.DeclareVectorInputPort("attitude_reference",
@@ -576,3 +581,130 @@ def _attitude_reference(ref, x, tau, M, D, S, min_cos_pitch, out):
         out[6 + i] = ref[6 + i] + (tau[i] - D[i] * x[3 + i] - S[i] * x[i]) / M[i]
     body_rates_into(out[0:3], out[3:6], out[6:9], _ZYX, out[9:12], out[12:15])
     return abs(math.cos(out[1])) >= min_cos_pitch
+
+
+# --------------------------------------------------------------------------------------------------
+# The thesis' admittances as parts of a loop's builder, with their update in Drake's C++
+# --------------------------------------------------------------------------------------------------
+def deviation_derivatives_gain(M, D, S) -> np.ndarray:
+    """G (15 x 15) with ``[e, e', e'', e''', e''''] = G [e, e', u, u', u'']`` (rows of 3 per axis) for
+    ``M e'' + D e' + S e = u`` and its first two derivatives: the outputs of :class:`Admittance` (without
+    a limit) as a linear map of its state and force."""
+    G = np.zeros((15, 15))
+    for i in range(3):
+        e, e1, u, u1, u2 = (np.eye(15)[3 * k + i] for k in range(5))
+        e2 = (u - D[i] * e1 - S[i] * e) / M[i]
+        e3 = (u1 - D[i] * e2 - S[i] * e1) / M[i]
+        e4 = (u2 - D[i] * e3 - S[i] * e2) / M[i]
+        for k, row in enumerate((e, e1, e2, e3, e4)):
+            G[3 * k + i] = row
+    return G
+
+
+class AdmittanceSystems:
+    """:class:`Admittance` without a limit, (3.21) / (6.15), as Drake's C++ systems added to ``builder``
+    (names ``<prefix>/...``), not a LeafSystem: the update and the outputs are one ``LinearSystem``.
+
+    ::
+
+        F_a ───────────────┐
+        position_reference ┼─► Multiplexer ─u─► LinearSystem ─y─► Demultiplexer ─┬─► admittance_reference (15)
+        F_a_derivatives ───┘  [F_a; ref;       x+ = Ad x + Bd F_a                └─► deviation (6)
+          (with_rates)         rates]          y = [ref + G [x; F_a; rates]; x]
+
+    The state x = [e, e'], Ad and Bd are :class:`Admittance`'s (the exact ZOH update at ``period_s``, offset
+    0), G is :func:`deviation_derivatives_gain` (the rates' columns are dropped without ``with_rates``:
+    unconnected rates mean zero in :class:`Admittance`). Same ports as :class:`Admittance` (``*_input``,
+    ``*_output``); the outputs equal its outputs to round-off (the sums run in Eigen's order). A non-finite
+    F_a is not refused here: it reaches the controller's input check at its next tick.
+    """
+
+    def __init__(self, builder, prefix: str, params: AdmittanceParams = None, *, with_rates: bool = False):
+        from pydrake.systems.primitives import Demultiplexer, LinearSystem, Multiplexer
+        p = params or AdmittanceParams()
+        self.params = p
+        Ad, Bd = mass_spring_damper_zoh(p.mass, p.damping, p.stiffness, p.period_s)
+        G = deviation_derivatives_gain(p.mass, p.damping, p.stiffness)
+        rates = 6 if with_rates else 0
+        sizes = [3, POSITION_REFERENCE_SIZE] + ([rates] if rates else [])
+        B = np.hstack([Bd, np.zeros((6, POSITION_REFERENCE_SIZE + rates))])
+        C = np.vstack([G[:, :6], np.eye(6)])
+        D = np.zeros((POSITION_REFERENCE_SIZE + 6, sum(sizes)))
+        D[:POSITION_REFERENCE_SIZE, :3] = G[:, 6:9]
+        D[:POSITION_REFERENCE_SIZE, 3:3 + POSITION_REFERENCE_SIZE] = np.eye(POSITION_REFERENCE_SIZE)
+        if rates:
+            D[:POSITION_REFERENCE_SIZE, 3 + POSITION_REFERENCE_SIZE:] = G[:, 9:]
+        inputs = builder.AddNamedSystem(f"{prefix}/inputs", Multiplexer(sizes))
+        self.system = builder.AddNamedSystem(f"{prefix}/dynamics", LinearSystem(Ad, B, C, D, p.period_s))
+        outputs = builder.AddNamedSystem(f"{prefix}/outputs", Demultiplexer([POSITION_REFERENCE_SIZE, 6]))
+        builder.Connect(inputs.get_output_port(), self.system.get_input_port())
+        builder.Connect(self.system.get_output_port(), outputs.get_input_port())
+        self.F_a_input = inputs.get_input_port(0)
+        self.position_reference_input = inputs.get_input_port(1)
+        self.F_a_derivatives_input = inputs.get_input_port(2) if rates else None
+        self.admittance_reference_output = outputs.get_output_port(0)
+        self.deviation_output = outputs.get_output_port(1)
+        self.limit = None
+
+
+class _AttitudeOfDeviation(LeafSystem):
+    """The output of :class:`OrientationAdmittance` from its state given as an input (``deviation``, 6),
+    for :class:`OrientationAdmittanceSystems`: inputs ``attitude_reference`` (15), ``deviation`` (6),
+    ``tau_a`` (3); output ``admittance_attitude_reference`` (15)."""
+
+    def __init__(self, params: OrientationAdmittanceParams):
+        super().__init__()
+        from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE
+        self._params = params
+        self.attitude_reference_input = self.DeclareVectorInputPort("attitude_reference", ATTITUDE_REFERENCE_SIZE)
+        self.deviation_input = self.DeclareVectorInputPort("deviation", 6)
+        self.tau_a_input = self.DeclareVectorInputPort("tau_a", 3)
+        self.admittance_attitude_reference_output = self.DeclareVectorOutputPort(
+            "admittance_attitude_reference", ATTITUDE_REFERENCE_SIZE, self._calc)
+
+    def _calc(self, context, output):
+        p = self._params
+        out = output.get_mutable_value()
+        if not _attitude_reference(self.attitude_reference_input.Eval(context), self.deviation_input.Eval(context),
+                                   self.tau_a_input.Eval(context), p.inertia, p.damping, p.stiffness,
+                                   _MIN_COS_PITCH, out):
+            raise ValueError(f"{_singular(out)} at t = {context.get_time()} s")
+
+
+class OrientationAdmittanceSystems:
+    """:class:`OrientationAdmittance` without a tilt limit, (6.16), as systems added to ``builder`` (names
+    ``<prefix>/...``): its update in Drake's C++, its (nonlinear) output in one Python callback.
+
+    ::
+
+        tau_a ──┬─► LinearSystem ─x─► deviation (6)
+                │   x+ = Ad x + Bd tau_a, y = x │
+                │                               ▼
+                └────────────────────────► output ─► admittance_attitude_reference (15)
+        attitude_reference ──────────────────────┘
+
+    Ad, Bd are :class:`OrientationAdmittance`'s and the output is its kernel on the state; each row of the
+    update has at most two products of the state and one of the torque, so Eigen's sums and the kernel's
+    agree and both systems give the same numbers. The same ports as :class:`OrientationAdmittance`, but the
+    torque is connected with :meth:`connect_tau_a` (it feeds the update and the output).
+    """
+
+    def __init__(self, builder, prefix: str, params: OrientationAdmittanceParams = None):
+        from pydrake.systems.primitives import LinearSystem
+        p = params or OrientationAdmittanceParams()
+        self.params = p
+        Ad, Bd = mass_spring_damper_zoh(p.inertia, p.damping, p.stiffness, p.period_s)
+        self.system = builder.AddNamedSystem(f"{prefix}/dynamics",
+                                             LinearSystem(Ad, Bd, np.eye(6), np.zeros((6, 3)), p.period_s))
+        self._output = builder.AddNamedSystem(f"{prefix}/output", _AttitudeOfDeviation(p))
+        builder.Connect(self.system.get_output_port(), self._output.deviation_input)
+        self._builder = builder
+        self.attitude_reference_input = self._output.attitude_reference_input
+        self.admittance_attitude_reference_output = self._output.admittance_attitude_reference_output
+        self.deviation_output = self.system.get_output_port()
+        self.tilt_limit = None
+
+    def connect_tau_a(self, source) -> None:
+        """Connects ``source`` (3, N m, B) to the update and to the output."""
+        self._builder.Connect(source, self.system.get_input_port())
+        self._builder.Connect(source, self._output.tau_a_input)

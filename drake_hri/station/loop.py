@@ -27,7 +27,8 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplex
                                         Multiplexer, TrajectoryAffineSystem, TrajectorySource)
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_hri.admittance import Admittance, InteractionLowPass, OrientationAdmittance, TiltLimit
+from drake_hri.admittance import (Admittance, AdmittanceSystems, InteractionLowPass, OrientationAdmittance,
+                                  OrientationAdmittanceSystems, TiltLimit)
 from drake_hri.control.allocation import add_rotor_allocation
 from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuatedAstcController
 from drake_hri.control.feedback_linearization import FeedbackLinearizationController
@@ -439,7 +440,10 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
         limit = _admittance_limit(config.admittance_limit, params)
         if limit is not None and limit.needs_attitude and observer is None:
             raise ValueError("admittance_limit: !RotorBoxLimit needs an observer (it reads tau_ext_B)")
-        admittance = w.add("admittance", Admittance(config.admittance, limit=limit))
+        if limit is None:   # the thesis' admittance: Drake's C++ LinearSystem
+            admittance = w.add_part("admittance", AdmittanceSystems, config.admittance, with_rates=F_a[1] is not None)
+        else:
+            admittance = w.add("admittance", Admittance(config.admittance, limit=limit))
         w.connect(position, admittance.position_reference_input)
         w.connect(F_a[0], admittance.F_a_input)
         if F_a[1] is not None:
@@ -454,10 +458,15 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
         if config.orientation_tilt_limit is not None:
             spec = config.orientation_tilt_limit
             tilt = TiltLimit(RotorWrenchSet(params, spec.hover_margin).max_hover_tilt_rad(), spec.brake_accel_radps2)
-        orientation = w.add("orientation_admittance", OrientationAdmittance(config.orientation_admittance,
-                                                                            tilt_limit=tilt))
+        if tilt is None:    # the thesis' admittance: its update in Drake's C++
+            orientation = w.add_part("orientation_admittance", OrientationAdmittanceSystems,
+                                     config.orientation_admittance)
+            orientation.connect_tau_a(w.port(observer, "tau_ext_B"))
+        else:
+            orientation = w.add("orientation_admittance", OrientationAdmittance(config.orientation_admittance,
+                                                                                tilt_limit=tilt))
+            w.connect(w.port(observer, "tau_ext_B"), orientation.tau_a_input)
         w.connect(attitude, orientation.attitude_reference_input)
-        w.connect(w.port(observer, "tau_ext_B"), orientation.tau_a_input)
         w.signals["attitude_deviation"] = orientation.deviation_output
         w.signals["torque_input"] = orientation.tau_a_limited_output if tilt is not None else w.port(observer, "tau_ext_B")
         attitude = orientation.admittance_attitude_reference_output

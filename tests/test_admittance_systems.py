@@ -1,0 +1,105 @@
+"""The thesis' admittances as a loop's C++ parts (AdmittanceSystems, OrientationAdmittanceSystems) against the
+LeafSystems they stand for (Admittance, OrientationAdmittance: the oracle, tested against the physics in
+test_admittance.py and test_admittance_orientation.py), driven side by side by the same inputs."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_hri.admittance import (Admittance, AdmittanceParams, AdmittanceSystems, OrientationAdmittance,
+                                  OrientationAdmittanceParams, OrientationAdmittanceSystems,
+                                  deviation_derivatives_gain)
+
+T = 0.008
+TICKS = 40
+
+
+def _signal(builder, rng, size, scale):
+    """A smooth random signal (cubic through random knots every 3 periods), as a TrajectorySource."""
+    times = np.arange(0.0, (TICKS + 3) * T, 3 * T)
+    knots = scale * rng.standard_normal((size, times.size))
+    source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.CubicShapePreserving(times, knots)))
+    return source.get_output_port()
+
+
+def _side_by_side(builder, outputs):
+    """Values of each (leaf port, part port) pair in ``outputs`` between every two ticks."""
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    pairs = []
+    for k in range(TICKS):
+        simulator.AdvanceTo((k + 0.5) * T)
+        pairs.append([(leaf.Eval(leaf.get_system().GetMyContextFromRoot(context)),
+                       part.Eval(part.get_system().GetMyContextFromRoot(context))) for leaf, part in outputs])
+    return pairs
+
+
+@pytest.mark.parametrize("with_rates", [False, True])
+@pytest.mark.parametrize("stiffness", [0.0, [0.5, 2.0, 4.0]])
+def test_admittance_systems_give_the_leaf_systems_outputs(with_rates, stiffness):
+    params = AdmittanceParams(mass_kg=[1.5, 0.7, 2.0], damping_Nspm=[1.0, 0.3, 2.5], stiffness_Npm=stiffness,
+                              period_s=T)
+    rng = np.random.default_rng(3)
+    builder = DiagramBuilder()
+    leaf = builder.AddSystem(Admittance(params))
+    part = AdmittanceSystems(builder, "part", params, with_rates=with_rates)
+    assert (part.F_a_derivatives_input is not None) == with_rates and part.limit is None
+    for port, size, scale in (("position_reference", 15, 1.0), ("F_a", 3, 5.0)) + (
+            (("F_a_derivatives", 6, 20.0),) if with_rates else ()):
+        source = _signal(builder, rng, size, scale)
+        builder.Connect(source, getattr(leaf, f"{port}_input"))
+        builder.Connect(source, getattr(part, f"{port}_input"))
+    pairs = _side_by_side(builder, [(leaf.admittance_reference_output, part.admittance_reference_output),
+                                    (leaf.deviation_output, part.deviation_output)])
+    assert np.abs(pairs[-1][1][0]).max() > 0.1   # the force moved the reference
+    for ticks in pairs:
+        for expected, got in ticks:
+            np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_deviation_gain_is_the_differentiated_mass_spring_damper():
+    """G applied to (e, e', u, u', u'') gives e'' = (u - D e' - S e) / M and the next two derivatives."""
+    M, D, S = np.array([1.5, 0.7, 2.0]), np.array([1.0, 0.3, 2.5]), np.array([0.0, 2.0, 4.0])
+    G = deviation_derivatives_gain(M, D, S)
+    e, e1, u, u1, u2 = np.random.default_rng(5).standard_normal((5, 3))
+    d = G @ np.concatenate([e, e1, u, u1, u2])
+    e2 = (u - D * e1 - S * e) / M
+    e3 = (u1 - D * e2 - S * e1) / M
+    e4 = (u2 - D * e3 - S * e2) / M
+    np.testing.assert_allclose(d, np.concatenate([e, e1, e2, e3, e4]), rtol=1e-14, atol=1e-14)
+
+
+def test_orientation_admittance_systems_give_the_leaf_systems_outputs():
+    params = OrientationAdmittanceParams(inertia_kgm2=[1.0, 0.5, 2.0], damping_Nmsprad=[1.0, 0.2, 3.0],
+                                         stiffness_Nmprad=[0.0, 1.0, 0.5], period_s=T)
+    rng = np.random.default_rng(4)
+    builder = DiagramBuilder()
+    leaf = builder.AddSystem(OrientationAdmittance(params))
+    part = OrientationAdmittanceSystems(builder, "part", params)
+    reference = _signal(builder, rng, 15, 0.2)
+    tau = _signal(builder, rng, 3, 0.5)
+    builder.Connect(reference, leaf.attitude_reference_input)
+    builder.Connect(reference, part.attitude_reference_input)
+    builder.Connect(tau, leaf.tau_a_input)
+    part.connect_tau_a(tau)
+    pairs = _side_by_side(builder, [(leaf.admittance_attitude_reference_output,
+                                     part.admittance_attitude_reference_output),
+                                    (leaf.deviation_output, part.deviation_output)])
+    assert np.abs(pairs[-1][1][0]).max() > 1e-3
+    for ticks in pairs:
+        for expected, got in ticks:
+            np.testing.assert_array_equal(got, expected)
+
+
+def test_a_loop_without_limits_wires_the_parts_and_with_limits_the_leaf_systems():
+    from drake_hri import scenarios
+    from drake_hri.station.scenario import BuildScenario
+    for name, part in (("ch6_hri_fully_actuated", True), ("ch6_hri_fully_actuated_bounded", False)):
+        _, handles = BuildScenario(scenarios.load(name))
+        systems = handles.loops["hexarotor"].systems
+        assert isinstance(systems["admittance"], AdmittanceSystems) == part
+        assert isinstance(systems["orientation_admittance"], OrientationAdmittanceSystems) == part
