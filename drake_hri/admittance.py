@@ -155,12 +155,7 @@ class InteractionLowPass(LeafSystem):
             raise ValueError(f"InteractionLowPass size = {size!r}: must be an integer >= 1")
         self._params = params or InteractionLowPassParams()
         self._size = size
-        wn = 1.0 / self._params.time_constant_s
-        zeta = self._params.damping_ratio
-        self._wn, self._zeta = wn, zeta
-        Ad, Bd = zoh_discretize([[0.0, 1.0], [-wn * wn, -2.0 * zeta * wn]], [[0.0], [wn * wn]],
-                                self._params.period_s)
-        self._Ad, self._Bd = Ad, Bd[:, 0]
+        self._wn, self._zeta, self._Ad, self._Bd = _low_pass_zoh(self._params)
         self._state = self.DeclareDiscreteState(3 * size)  # [F_a, dF_a, u_held]
         self.DeclarePeriodicDiscreteUpdateEvent(self._params.period_s, 0.0, self._update)
         self.F_int_input = self.DeclareVectorInputPort("F_int", size)
@@ -184,6 +179,13 @@ class InteractionLowPass(LeafSystem):
     def _calc_derivatives(self, context, output):
         _low_pass_rates(context.get_discrete_state(self._state).value(), self._wn, self._zeta,
                         output.get_mutable_value())
+
+
+def _low_pass_zoh(params: InteractionLowPassParams):
+    """(w_n, zeta, Ad (2x2), Bd (2)) of (3.20) per channel, state [F_a, F_a'], input held over the period."""
+    wn, zeta = 1.0 / params.time_constant_s, params.damping_ratio
+    Ad, Bd = zoh_discretize([[0.0, 1.0], [-wn * wn, -2.0 * zeta * wn]], [[0.0], [wn * wn]], params.period_s)
+    return wn, zeta, Ad, Bd[:, 0]
 
 
 @kernel
@@ -645,6 +647,41 @@ class AdmittanceSystems:
         self.admittance_reference_output = outputs.get_output_port(0)
         self.deviation_output = outputs.get_output_port(1)
         self.limit = None
+
+
+class InteractionLowPassSystems:
+    """:class:`InteractionLowPass`, (3.20), as Drake's C++ systems added to ``builder`` (names ``<prefix>/...``).
+
+    ::
+
+        F_int ─► LinearSystem ─y─► Demultiplexer ─┬─► F_a (size)
+                 z+ = A z + B F_int                └─► F_a_derivatives (2 size)
+                 y = [F_a; F_a'; w_n^2 (u - F_a) - 2 zeta w_n F_a']
+
+    The state z = [F_a, F_a', u_held] and the update are :class:`InteractionLowPass`'s (its Ad, Bd per
+    channel, the input held), the outputs the same numbers (F_a'' to round-off). Same ports as
+    :class:`InteractionLowPass`.
+    """
+
+    def __init__(self, builder, prefix: str, params: InteractionLowPassParams = None, *, size: int = 3):
+        from pydrake.systems.primitives import Demultiplexer, LinearSystem
+        if not (isinstance(size, (int, np.integer)) and size >= 1):
+            raise ValueError(f"InteractionLowPassSystems size = {size!r}: must be an integer >= 1")
+        p = params or InteractionLowPassParams()
+        self.params = p
+        wn, zeta, Ad, Bd = _low_pass_zoh(p)
+        eye, zero = np.eye(size), np.zeros((size, size))
+        A = np.block([[Ad[0, 0] * eye, Ad[0, 1] * eye, zero], [Ad[1, 0] * eye, Ad[1, 1] * eye, zero],
+                      [zero, zero, zero]])
+        B = np.vstack([Bd[0] * eye, Bd[1] * eye, eye])
+        C = np.block([[eye, zero, zero], [zero, eye, zero], [-wn ** 2 * eye, -2.0 * zeta * wn * eye, wn ** 2 * eye]])
+        self.system = builder.AddNamedSystem(f"{prefix}/dynamics", LinearSystem(A, B, C, np.zeros((3 * size, size)),
+                                                                                  p.period_s))
+        outputs = builder.AddNamedSystem(f"{prefix}/outputs", Demultiplexer([size, 2 * size]))
+        builder.Connect(self.system.get_output_port(), outputs.get_input_port())
+        self.F_int_input = self.system.get_input_port()
+        self.F_a_output = outputs.get_output_port(0)
+        self.F_a_derivatives_output = outputs.get_output_port(1)
 
 
 class _AttitudeOfDeviation(LeafSystem):

@@ -1,6 +1,7 @@
-"""The thesis' admittances as a loop's C++ parts (AdmittanceSystems, OrientationAdmittanceSystems) against the
-LeafSystems they stand for (Admittance, OrientationAdmittance: the oracle, tested against the physics in
-test_admittance.py and test_admittance_orientation.py), driven side by side by the same inputs."""
+"""The thesis' admittances and interaction low-pass as a loop's C++ parts (AdmittanceSystems,
+OrientationAdmittanceSystems, InteractionLowPassSystems) against the LeafSystems they stand for (Admittance,
+OrientationAdmittance, InteractionLowPass: the oracle, tested against the physics in test_admittance.py and
+test_admittance_orientation.py), driven side by side by the same inputs."""
 
 import numpy as np
 import pytest
@@ -9,7 +10,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_hri.admittance import (Admittance, AdmittanceParams, AdmittanceSystems, OrientationAdmittance,
+from drake_hri.admittance import (Admittance, AdmittanceParams, AdmittanceSystems, InteractionLowPass,
+                                  InteractionLowPassParams, InteractionLowPassSystems, OrientationAdmittance,
                                   OrientationAdmittanceParams, OrientationAdmittanceSystems,
                                   deviation_derivatives_gain)
 
@@ -93,6 +95,26 @@ def test_orientation_admittance_systems_give_the_leaf_systems_outputs():
     for ticks in pairs:
         for expected, got in ticks:
             np.testing.assert_array_equal(got, expected)
+
+
+@pytest.mark.parametrize("size", [3, 6])
+def test_interaction_low_pass_systems_give_the_leaf_systems_outputs(size):
+    params = InteractionLowPassParams(time_constant_s=0.05, damping_ratio=0.8, period_s=T)
+    builder = DiagramBuilder()
+    leaf = builder.AddSystem(InteractionLowPass(params, size=size))
+    part = InteractionLowPassSystems(builder, "part", params, size=size)
+    force = _signal(builder, np.random.default_rng(6), size, 5.0)
+    builder.Connect(force, leaf.F_int_input)
+    builder.Connect(force, part.F_int_input)
+    pairs = _side_by_side(builder, [(leaf.F_a_output, part.F_a_output),
+                                    (leaf.F_a_derivatives_output, part.F_a_derivatives_output)])
+    assert np.abs(pairs[-1][0][0]).max() > 0.5
+    for (F_leaf, F_part), (rates_leaf, rates_part) in pairs:
+        np.testing.assert_array_equal(F_part, F_leaf)   # the same update, sums in the same order
+        np.testing.assert_array_equal(rates_part[:size], rates_leaf[:size])
+        np.testing.assert_allclose(rates_part[size:], rates_leaf[size:], rtol=1e-12, atol=1e-10)
+    with pytest.raises(ValueError, match="size = 0"):
+        InteractionLowPassSystems(DiagramBuilder(), "bad", params, size=0)
 
 
 def test_a_loop_without_limits_wires_the_parts_and_with_limits_the_leaf_systems():

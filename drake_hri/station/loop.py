@@ -27,7 +27,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplex
                                         Multiplexer, TrajectoryAffineSystem, TrajectorySource)
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_hri.admittance import (Admittance, AdmittanceSystems, InteractionLowPass, OrientationAdmittance,
+from drake_hri.admittance import (Admittance, AdmittanceSystems, InteractionLowPassSystems, OrientationAdmittance,
                                   OrientationAdmittanceSystems, TiltLimit)
 from drake_hri.control.allocation import add_rotor_allocation
 from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuatedAstcController
@@ -405,7 +405,7 @@ def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human
     w.signals["F_int_W"] = split.get_output_port(0)
     if config.interaction_filter is None:
         return splitter, (split.get_output_port(0), None)
-    lowpass = w.add("interaction_filter", InteractionLowPass(config.interaction_filter))
+    lowpass = w.add_part("interaction_filter", InteractionLowPassSystems, config.interaction_filter)
     w.connect(split.get_output_port(0), lowpass.F_int_input)
     w.signals["F_a"] = lowpass.F_a_output
     return splitter, (lowpass.F_a_output, lowpass.F_a_derivatives_output)
