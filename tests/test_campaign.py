@@ -390,6 +390,35 @@ def test_sweep_refuses_a_bad_file_folder_set_or_scheduler_naming_it(tmp_path, ca
             pass
 
 
+def test_a_scheduler_that_does_not_answer_or_an_unknown_host_is_said_before_dask_waits(tmp_path, capsys,
+                                                                                    monkeypatch):
+    """A listener whose backlog is full drops the handshake (as a firewall that drops packets does): no answer
+    within the probe's time, said before Dask's own 30 s connect timeout and before an output folder; an
+    unknown host is said at once."""
+    from drake_hri.campaign.command import main
+    monkeypatch.setattr(engine, "SCHEDULER_PROBE_S", 0.5)
+    good = write_campaign(tmp_path, TWENTY)
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(0)
+        port = server.getsockname()[1]
+        waiting = [socket.socket() for _ in range(3)]   # never accepted: they fill the backlog
+        for s in waiting:
+            s.setblocking(False)
+            s.connect_ex(("127.0.0.1", port))
+        time.sleep(0.2)
+        start = time.monotonic()
+        assert main(["sweep", str(good), "--out", str(tmp_path / "s"), "--scheduler", f"tcp://127.0.0.1:{port}"]) == 2
+        assert time.monotonic() - start < 5.0
+        for s in waiting:
+            s.close()
+    err = capsys.readouterr().err
+    assert f"scheduler tcp://127.0.0.1:{port}: cannot connect (no answer within 0.5 s)" in err, err
+    assert "Traceback" not in err and not (tmp_path / "s").exists()
+    with pytest.raises(ValueError, match=r"cannot connect \(unknown host 'no-such-host\.invalid'"):
+        engine.check_scheduler("tcp://no-such-host.invalid:8786")
+
+
 def test_a_killed_worker_loses_only_its_run_in_flight(tmp_path):
     cluster = ExternalCluster(2, tmp_path)
     try:

@@ -195,33 +195,43 @@ def check_workers(workers: typing.Optional[int]) -> None:
                          "and give its scheduler")
 
 
+#: How long the scheduler check waits for a TCP connection [s] (a handshake takes milliseconds, even far away).
+SCHEDULER_PROBE_S = 5.0
+
+
 def check_scheduler(address: typing.Optional[str]) -> None:
-    """ValueError when a ``tcp://HOST:PORT`` scheduler address refuses a TCP connection at once (nothing
-    listens there), so that neither Dask's connect timeout nor an output folder waits for it; any other
-    address (unreachable, another scheme) is left to Dask's connect."""
-    if address and _refused(address):
-        raise ValueError(f"scheduler {address}: cannot connect (connection refused: nothing listens there); "
-                         "start one (`dask scheduler`) or leave --scheduler out for a local cluster")
+    """ValueError when a ``tcp://HOST:PORT`` scheduler address takes no TCP connection within
+    :data:`SCHEDULER_PROBE_S` (nothing listens there, the host is unknown or unreachable, or nothing answers),
+    so that neither Dask's connect timeout nor an output folder waits for it; any other address (another
+    scheme, a malformed one) is left to Dask's connect."""
+    reason = _unreachable(address) if address else None
+    if reason:
+        raise ValueError(f"scheduler {address}: cannot connect ({reason}); start one (`dask scheduler`) or "
+                         "leave --scheduler out for a local cluster")
 
 
-def _refused(address: str) -> bool:
-    """True when ``tcp://HOST:PORT`` refuses a TCP connection; False for anything else."""
+def _unreachable(address: str) -> typing.Optional[str]:
+    """Why ``tcp://HOST:PORT`` takes no TCP connection, or None (it does, or the address is not of that form)."""
     import socket
     import urllib.parse
     parts = urllib.parse.urlsplit(address)
     try:
         host, port = parts.hostname, parts.port
     except ValueError:  # a port that is no number: Dask's parser says so
-        return False
+        return None
     if parts.scheme != "tcp" or not host or port is None:
-        return False
+        return None
     try:
-        socket.create_connection((host, port), timeout=2.0).close()
+        socket.create_connection((host, port), timeout=SCHEDULER_PROBE_S).close()
     except ConnectionRefusedError:
-        return True
-    except OSError:  # unreachable, timed out, unknown host: left to Dask's connect and its timeout
-        return False
-    return False
+        return "connection refused: nothing listens there"
+    except socket.gaierror as e:
+        return f"unknown host {host!r}: {e.strerror}"
+    except (socket.timeout, TimeoutError):
+        return f"no answer within {SCHEDULER_PROBE_S:g} s"
+    except OSError as e:
+        return e.strerror or str(e)
+    return None
 
 
 @contextlib.contextmanager
