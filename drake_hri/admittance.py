@@ -151,8 +151,7 @@ class InteractionLowPass(LeafSystem):
 
     def __init__(self, params: InteractionLowPassParams = None, *, size: int = 3):
         super().__init__()
-        if not (isinstance(size, (int, np.integer)) and size >= 1):
-            raise ValueError(f"InteractionLowPass size = {size!r}: must be an integer >= 1")
+        _check_size(size, "InteractionLowPass")
         self._params = params or InteractionLowPassParams()
         self._size = size
         self._wn, self._zeta, self._Ad, self._Bd = _low_pass_zoh(self._params)
@@ -179,6 +178,11 @@ class InteractionLowPass(LeafSystem):
     def _calc_derivatives(self, context, output):
         _low_pass_rates(context.get_discrete_state(self._state).value(), self._wn, self._zeta,
                         output.get_mutable_value())
+
+
+def _check_size(size, owner: str) -> None:
+    if not (isinstance(size, (int, np.integer)) and size >= 1):
+        raise ValueError(f"{owner} size = {size!r}: must be an integer >= 1")
 
 
 def _low_pass_zoh(params: InteractionLowPassParams):
@@ -555,16 +559,21 @@ class OrientationAdmittance(LeafSystem):
         return out
 
     def _calc_reference(self, context, output):
-        p = self._params
-        out = output.get_mutable_value()
-        if not _attitude_reference(self.attitude_reference_input.Eval(context),
-                                   context.get_discrete_state(self._state).value(), self._torque(context),
-                                   p.inertia, p.damping, p.stiffness, _MIN_COS_PITCH, out):
-            raise ValueError(f"{_singular(out)} at t = {context.get_time()} s")
+        _output_attitude_reference(self._params, self.attitude_reference_input.Eval(context),
+                                   context.get_discrete_state(self._state).value(), self._torque(context), context,
+                                   output)
 
 
 _MIN_COS_PITCH = math.sin(PITCH_SINGULARITY_MARGIN)
 _ZYX = euler_axes("ZYX")
+
+
+def _output_attitude_reference(p: OrientationAdmittanceParams, reference, x, tau, context, output) -> None:
+    """Writes the orientation admittance's output for state x and torque tau into ``output``; ValueError at
+    the Euler singularity, at the context's time."""
+    out = output.get_mutable_value()
+    if not _attitude_reference(reference, x, tau, p.inertia, p.damping, p.stiffness, _MIN_COS_PITCH, out):
+        raise ValueError(f"{_singular(out)} at t = {context.get_time()} s")
 
 
 def _singular(reference) -> str:
@@ -624,7 +633,6 @@ class AdmittanceSystems:
     def __init__(self, builder, prefix: str, params: AdmittanceParams = None, *, with_rates: bool = False):
         from pydrake.systems.primitives import Demultiplexer, LinearSystem, Multiplexer
         p = params or AdmittanceParams()
-        self.params = p
         Ad, Bd = mass_spring_damper_zoh(p.mass, p.damping, p.stiffness, p.period_s)
         G = deviation_derivatives_gain(p.mass, p.damping, p.stiffness)
         rates = 6 if with_rates else 0
@@ -665,10 +673,8 @@ class InteractionLowPassSystems:
 
     def __init__(self, builder, prefix: str, params: InteractionLowPassParams = None, *, size: int = 3):
         from pydrake.systems.primitives import Demultiplexer, LinearSystem
-        if not (isinstance(size, (int, np.integer)) and size >= 1):
-            raise ValueError(f"InteractionLowPassSystems size = {size!r}: must be an integer >= 1")
+        _check_size(size, "InteractionLowPassSystems")
         p = params or InteractionLowPassParams()
-        self.params = p
         wn, zeta, Ad, Bd = _low_pass_zoh(p)
         eye, zero = np.eye(size), np.zeros((size, size))
         A = np.block([[Ad[0, 0] * eye, Ad[0, 1] * eye, zero], [Ad[1, 0] * eye, Ad[1, 1] * eye, zero],
@@ -700,12 +706,8 @@ class _AttitudeOfDeviation(LeafSystem):
             "admittance_attitude_reference", ATTITUDE_REFERENCE_SIZE, self._calc)
 
     def _calc(self, context, output):
-        p = self._params
-        out = output.get_mutable_value()
-        if not _attitude_reference(self.attitude_reference_input.Eval(context), self.deviation_input.Eval(context),
-                                   self.tau_a_input.Eval(context), p.inertia, p.damping, p.stiffness,
-                                   _MIN_COS_PITCH, out):
-            raise ValueError(f"{_singular(out)} at t = {context.get_time()} s")
+        _output_attitude_reference(self._params, self.attitude_reference_input.Eval(context),
+                                   self.deviation_input.Eval(context), self.tau_a_input.Eval(context), context, output)
 
 
 class OrientationAdmittanceSystems:
@@ -729,7 +731,6 @@ class OrientationAdmittanceSystems:
     def __init__(self, builder, prefix: str, params: OrientationAdmittanceParams = None):
         from pydrake.systems.primitives import LinearSystem
         p = params or OrientationAdmittanceParams()
-        self.params = p
         Ad, Bd = mass_spring_damper_zoh(p.inertia, p.damping, p.stiffness, p.period_s)
         self.system = builder.AddNamedSystem(f"{prefix}/dynamics",
                                              LinearSystem(Ad, Bd, np.eye(6), np.zeros((6, 3)), p.period_s))
@@ -739,7 +740,6 @@ class OrientationAdmittanceSystems:
         self.attitude_reference_input = self._output.attitude_reference_input
         self.admittance_attitude_reference_output = self._output.admittance_attitude_reference_output
         self.deviation_output = self.system.get_output_port()
-        self.tilt_limit = None
 
     def connect_tau_a(self, source) -> None:
         """Connects ``source`` (3, N m, B) to the update and to the output."""

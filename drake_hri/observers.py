@@ -119,9 +119,10 @@ _PARAMS_SIZE = 25
 
 
 @kernel
-def _residual(Q, R, gyro, f, memory, estimate, k):
+def _residual(Q, R, gyro, f, memory, estimate, k, new_estimate):
     """r_{k+1} = a r_k + (1 - a) ((Q - Q_prev) / T - b) with b of (2.17) averaged over the two samples
-    (trapezoid rule for R_WB f_B and the gyroscopic term), as a 6-array [F_ext_W; tau_ext_B]."""
+    (trapezoid rule for R_WB f_B and the gyroscopic term), written to its slots of ``new_estimate``:
+    F_ext_W to [12:15], tau_ext_B to [3:6]."""
     mg = k[2]
     b = (0.5 * ((memory[6] + R[0]) * f[0] + (memory[7] + R[1]) * f[1] + (memory[8] + R[2]) * f[2]),
          0.5 * ((memory[9] + R[3]) * f[0] + (memory[10] + R[4]) * f[1] + (memory[11] + R[5]) * f[2]),
@@ -129,10 +130,8 @@ def _residual(Q, R, gyro, f, memory, estimate, k):
          f[3] - 0.5 * (memory[15] + gyro[0]), f[4] - 0.5 * (memory[16] + gyro[1]),
          f[5] - 0.5 * (memory[17] + gyro[2]))
     previous = (estimate[12], estimate[13], estimate[14], estimate[3], estimate[4], estimate[5])
-    r = np.empty(6)
     for i in range(6):  # i a run-time integer: one compiled _filtered, not one per literal index
-        r[i] = _filtered(i, Q, b, previous, memory, k)
-    return r
+        new_estimate[12 + i if i < 3 else i] = _filtered(i, Q, b, previous, memory, k)
 
 
 @kernel
@@ -169,16 +168,14 @@ def _step(x, wrench, memory, estimate, k, new_memory, new_estimate):
     count = memory[24]
     if count >= 2.0:
         f = memory[18:24] if k[3] != 0.0 else wrench  # the rotor wrench paired with this increment
-        r = _residual(Q, R, gyro, f, memory, estimate, k)
-        F0, F1, F2 = r[0], r[1], r[2]
+        _residual(Q, R, gyro, f, memory, estimate, k, new_estimate)
+        F0, F1, F2 = new_estimate[12], new_estimate[13], new_estimate[14]
         new_estimate[0] = cy * F0 + sy * F1  # F_ext_H = Rz(psi)^T F_ext_W
         new_estimate[1] = -sy * F0 + cy * F1
         new_estimate[2] = F2
         for j in range(3):
             new_estimate[6 + j] = R[j] * F0 + R[3 + j] * F1 + R[6 + j] * F2  # F_ext_B = R_WB^T F_ext_W
-            new_estimate[12 + j] = r[j]
-            new_estimate[3 + j] = r[3 + j]
-            new_estimate[9 + j] = r[3 + j]
+            new_estimate[9 + j] = new_estimate[3 + j]
     for i in range(6):
         new_memory[i] = Q[i]
         new_memory[18 + i] = wrench[i]

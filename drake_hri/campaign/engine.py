@@ -227,7 +227,7 @@ def _unreachable(address: str) -> typing.Optional[str]:
         return "connection refused: nothing listens there"
     except socket.gaierror as e:
         return f"unknown host {host!r}: {e.strerror}"
-    except (socket.timeout, TimeoutError):
+    except TimeoutError:   # socket.timeout is TimeoutError
         return f"no answer within {SCHEDULER_PROBE_S:g} s"
     except OSError as e:
         return e.strerror or str(e)
