@@ -175,55 +175,62 @@ def _switches(windows):
     return times, [[w for w in windows if w.t_start_s <= t < w.t_end_s] for t in [-math.inf] + times]
 
 
-#: Size of :class:`FrameRotations`' output: R_WH = Rz(psi), then R_WB, each column by column.
-ROTATIONS_SIZE = 18
+class StepsForce(typing.NamedTuple):
+    """The generalized force of wrench steps at the centre of mass, ``[tau_W; f_W] = world(t) + A(x) local(t)``
+    (:func:`generalized_force_of_steps`).
+
+    ``world`` (6): the W steps' sum, or None if there is none. ``local`` (6 per frame of ``frames``): the
+    sum ``[tau_F; f_F]`` of the steps in each frame F, in F; None when every step is in W. ``A(x)``
+    (:class:`FrameRotations` of ``frames``) rotates each frame's block into W. ``world`` and ``local`` are
+    zero-order-hold PiecewisePolynomials over the steps' switch times, for Drake's ``TrajectorySource``.
+    """
+
+    world: typing.Optional[PiecewisePolynomial]
+    local: typing.Optional[PiecewisePolynomial]
+    frames: typing.Tuple[str, ...]
 
 
-def generalized_force_of_steps(steps: typing.Sequence[WrenchStep], attitude_held: bool):
-    """``(y0, D)``: the free body's generalized force of ``steps`` as ``[tau_W; f_W] = y0(t) + D(t) r``, with
-    ``r`` the :class:`FrameRotations` of the attitude the H- and B-frame steps are rotated by; ``D`` is None
-    when every step is in W. None when the steps are not of that form: one acts off the centre of mass (the
-    plant shifts it by its own, continuous attitude), or one is in H or B and ``attitude_held`` is False
-    (r would change at every integrator stage).
+def generalized_force_of_steps(steps: typing.Sequence[WrenchStep], attitude_held: bool
+                               ) -> typing.Optional[StepsForce]:
+    """The free body's generalized force of ``steps`` (:class:`StepsForce`), or None when the steps are not
+    of that form: one acts off the centre of mass (the plant shifts it by its own, continuous attitude), or
+    one is in H or B and ``attitude_held`` is False (A would change at every integrator stage).
 
-    ``y0`` (6) and ``D`` (6 x 18) are zero-order-hold PiecewisePolynomials over the steps' switch times
-    (the sum of the active steps, windows half open as in :class:`ExternalWrenchSchedule`), for Drake's
-    ``TrajectorySource`` (``D`` None) or ``TrajectoryAffineSystem`` (no state, output ``y0 + D r``). The
-    order is the velocity order of the vehicle's floating joint, ``[w_WB; v_WB]`` with Bo at the centre of
-    mass (``Multirotor.generalized_force_input``): the steps' dynamics, evaluated in C++ at every stage.
+    The order is the velocity order of the vehicle's floating joint, ``[w_WB; v_WB]`` with Bo at the centre
+    of mass (``Multirotor.generalized_force_input``); windows are half open as in
+    :class:`ExternalWrenchSchedule`. The station evaluates ``world(t) + A local(t)`` in C++ at every stage:
+    two ``TrajectorySource`` s and Drake's ``LinearTransformDensity`` (``w_out = A w_in + b``, the one C++
+    primitive that multiplies two signals), with A from the held sample, computed once per sample.
     """
     if not steps or any(any(s.point_B_m) for s in steps):
         return None
-    rotated = any(s.frame != "W" for s in steps)
-    if rotated and not attitude_held:
+    frames = tuple(f for f in ("H", "B") if any(s.frame == f for s in steps))
+    if frames and not attitude_held:
         return None
     for s in steps:
         s.validate()
     times, actives = _switches(steps)
-    offsets = {"H": 0, "B": 9}
-    y0s, Ds = [], []
-    for active in actives:
-        y0, D = np.zeros(6), np.zeros((6, ROTATIONS_SIZE))
-        for s in active:
-            wrench = np.concatenate([s.torque_Nm, s.force_N])
-            if s.frame == "W":
-                y0 += wrench
-                continue
-            for j in range(3):  # R c = sum_j c_j R[:, j]
-                block = slice(offsets[s.frame] + 3 * j, offsets[s.frame] + 3 * j + 3)
-                D[0:3, block] += s.torque_Nm[j] * np.eye(3)
-                D[3:6, block] += s.force_N[j] * np.eye(3)
-        y0s.append(y0)
-        Ds.append(D)
     breaks = [times[0] - max(1.0, abs(times[0]))] + times + [times[-1] + max(1.0, abs(times[-1]))]
     if not math.isfinite(breaks[0] + breaks[-1]):
         return None  # switch times within a factor 2 of the largest float: the schedule's own lookup
-    y0 = PiecewisePolynomial.ZeroOrderHold(breaks, np.array(y0s + y0s[-1:]).T)
-    return y0, (PiecewisePolynomial.ZeroOrderHold(breaks, Ds + Ds[-1:]) if rotated else None)
+    columns = {frame: np.zeros((6, len(actives) + 1)) for frame in ("W",) + frames}
+    for k, active in enumerate(actives):
+        for s in active:
+            columns[s.frame][:, k] += np.concatenate([s.torque_Nm, s.force_N])
+    for c in columns.values():
+        c[:, -1] = c[:, -2]
+
+    def hold(values):
+        return PiecewisePolynomial.ZeroOrderHold(breaks, values)
+
+    world = hold(columns["W"]) if any(s.frame == "W" for s in steps) else None
+    local = hold(np.vstack([columns[f] for f in frames])) if frames else None
+    return StepsForce(world, local, frames)
 
 
 class FrameRotations(LeafSystem):
-    """The rotations of the load frames at the attitude of the thesis state (:func:`generalized_force_of_steps`).
+    """The rotation A into W of wrenches given in the load frames, at the attitude of the thesis state
+    (:func:`generalized_force_of_steps`).
 
     .. pydrake_system::
 
@@ -234,30 +241,40 @@ class FrameRotations(LeafSystem):
         - rotations
 
     ``x`` (12): thesis state (only its rpy is read; the station feeds the held disturbance-frame sample).
-    ``rotations`` (18): ``[R_WH; R_WB]``, each 3x3 column by column, R_WH = Rz(psi) and R_WB = Rz Ry Rx
-    (the entries of :func:`_rotation_WF`). Direct feedthrough from ``x`` only: with a held sample it is
-    computed once per sample, not at every integrator stage.
+    ``rotations`` (36 per frame): A = [blockdiag(R_WF, R_WF) for F in ``frames``] (6 x 6 per frame), column
+    by column -- the ``A`` input of ``LinearTransformDensity``; R_WH = Rz(psi), R_WB = Rz Ry Rx (the entries
+    of :func:`_rotation_WF`). Direct feedthrough from ``x`` only: with a held sample it is computed once per
+    sample, not at every integrator stage.
+
+    Args:
+        frames: some of ``"H"``, ``"B"``, in the order of the wrench blocks A multiplies.
     """
 
-    def __init__(self):
+    def __init__(self, frames: typing.Sequence[str] = ("H", "B")):
         super().__init__()
+        if not frames or any(f not in ("H", "B") for f in frames):
+            raise ValueError(f"FrameRotations.frames = {frames!r}: need some of 'H', 'B'")
+        self.frames = tuple(frames)
+        self._codes = np.array([_FRAME_CODE[f] for f in self.frames], dtype=np.int64)
         self._R = np.empty((3, 3))
         self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
         self.rotations_output = self.DeclareVectorOutputPort(
-            "rotations", ROTATIONS_SIZE, self._calc, prerequisites_of_calc={self.x_input.ticket()})
+            "rotations", 36 * len(self.frames), self._calc, prerequisites_of_calc={self.x_input.ticket()})
 
     def _calc(self, context, output):
-        _frame_rotations(self.x_input.Eval(context), self._R, output.get_mutable_value())
+        _frame_rotations(self._codes, self.x_input.Eval(context), self._R, output.get_mutable_value())
 
 
 @kernel
-def _frame_rotations(x, R, out):
-    """``out`` = [R_WH; R_WB] column by column at the attitude x[3:6]; R (3x3) is scratch."""
-    for k in range(2):
-        _rotation_WF(1 + k, x[3:6], R)
-        for j in range(3):
-            for i in range(3):
-                out[9 * k + 3 * j + i] = R[i, j]
+def _frame_rotations(codes, x, R, out):
+    """``out`` = [blockdiag(R_WF, R_WF) for F in codes] (6 x 6 each) column by column at the attitude
+    x[3:6]; R (3x3) is scratch."""
+    for k in range(codes.shape[0]):
+        _rotation_WF(codes[k], x[3:6], R)
+        for col in range(6):
+            for row in range(6):
+                same_block = (row < 3) == (col < 3)
+                out[36 * k + 6 * col + row] = R[row % 3, col % 3] if same_block else 0.0
 
 
 def _applied(body_index, p_B, wrench_W) -> ExternallyAppliedSpatialForce:

@@ -401,39 +401,52 @@ def test_generalized_force_input_is_a_world_wrench_at_the_centre_of_mass():
 
 
 def test_generalized_force_of_steps_at_the_centre_of_mass_in_every_frame():
-    """y0(t) + D(t) r(x) of W, H and B steps at the CoM (r: FrameRotations of x) equals the sum of the steps'
-    wrenches rotated with Drake's RotationMatrix (:func:`_schedule_oracle`), at every switch time, just
-    before it and far after the last; W steps alone need no rotation (D None). None for a step off the
-    centre of mass, or for H / B steps whose attitude is not a held sample."""
+    """world(t) + A(x) local(t) of W, H and B steps at the CoM (A: FrameRotations of x), through Drake's
+    LinearTransformDensity as the station wires it, equals the sum of the steps' wrenches rotated with
+    Drake's RotationMatrix (:func:`_schedule_oracle`), at every switch time, just before it and far after
+    the last; W steps alone need no rotation (local None), H or B steps alone no world part. None for a step
+    off the centre of mass, or for H / B steps whose attitude is not a held sample."""
+    from pydrake.common import RandomDistribution
+    from pydrake.systems.primitives import LinearTransformDensity
     from drake_hri.disturbances import FrameRotations, WrenchStep, generalized_force_of_steps
     steps = [WrenchStep(-0.5, 2.0, force_N=[1.0, -2.0, 0.5]),
              WrenchStep(1.0, 3.0, force_N=[0.0, 0.3, -1.0], torque_Nm=[0.1, 0.0, -0.2], frame="H"),
              WrenchStep(1.0, math.inf, force_N=[0.4, 0.0, 3.0], torque_Nm=[0.0, 0.05, 0.1], frame="B"),
              WrenchStep(2.5, 2.75, torque_Nm=[0.3, -0.1, 0.2], frame="B")]
-    y0, D = generalized_force_of_steps(steps, attitude_held=True)
-    rotations = FrameRotations()
-    context = rotations.CreateDefaultContext()
-    for rpy in ((0.3, -0.2, 1.1), (-0.4, 0.1, -2.0)):
-        x = np.zeros(STATE_SIZE)
-        x[RPY] = rpy
-        rotations.x_input.FixValue(context, x)
-        r = rotations.rotations_output.Eval(context)
-        for t in (-10.0, -0.5 - 1e-12, -0.5, 0.0, 1.0 - 1e-12, 1.0, 2.0, 2.5, 2.75, 3.0, 1e4):
-            applied, _ = _schedule_oracle(steps, t, rpy)
-            f_W = sum((f for _, f, _ in applied), np.zeros(3))
-            tau_W = sum((tau for _, _, tau in applied), np.zeros(3))
-            np.testing.assert_allclose(y0.value(t).ravel() + D.value(t) @ r, np.concatenate([tau_W, f_W]),
-                                       rtol=1e-14, atol=1e-15, err_msg=f"t = {t}, rpy = {rpy}")
+    for chosen in (steps, steps[2:], steps[1:2]):
+        force = generalized_force_of_steps(chosen, attitude_held=True)
+        assert force.frames == tuple(f for f in ("H", "B") if any(s.frame == f for s in chosen))
+        assert (force.world is None) == all(s.frame != "W" for s in chosen)
+        rotations = FrameRotations(force.frames)
+        rotate = LinearTransformDensity(RandomDistribution.kGaussian, force.local.rows(), 6)
+        rotations_context, context = rotations.CreateDefaultContext(), rotate.CreateDefaultContext()
+        for rpy in ((0.3, -0.2, 1.1), (-0.4, 0.1, -2.0)):
+            x = np.zeros(STATE_SIZE)
+            x[RPY] = rpy
+            rotations.x_input.FixValue(rotations_context, x)
+            rotate.get_input_port_A().FixValue(context, rotations.rotations_output.Eval(rotations_context))
+            for t in (-10.0, -0.5 - 1e-12, -0.5, 0.0, 1.0 - 1e-12, 1.0, 2.0, 2.5, 2.75, 3.0, 1e4):
+                rotate.get_input_port_w_in().FixValue(context, force.local.value(t).ravel())
+                if force.world is not None:
+                    rotate.get_input_port_b().FixValue(context, force.world.value(t).ravel())
+                applied, _ = _schedule_oracle(chosen, t, rpy)
+                f_W = sum((f for _, f, _ in applied), np.zeros(3))
+                tau_W = sum((tau for _, _, tau in applied), np.zeros(3))
+                np.testing.assert_allclose(rotate.get_output_port_w_out().Eval(context),
+                                           np.concatenate([tau_W, f_W]), rtol=1e-14, atol=1e-15,
+                                           err_msg=f"t = {t}, rpy = {rpy}")
     world = [s for s in steps if s.frame == "W"]
-    y0_W, D_W = generalized_force_of_steps(world, attitude_held=False)
-    assert D_W is None
-    np.testing.assert_array_equal(y0_W.value(0.0).ravel(), [0.0, 0.0, 0.0, 1.0, -2.0, 0.5])
-    np.testing.assert_array_equal(y0_W.value(2.0).ravel(), np.zeros(6))
+    force_W = generalized_force_of_steps(world, attitude_held=False)
+    assert force_W.local is None and force_W.frames == ()
+    np.testing.assert_array_equal(force_W.world.value(0.0).ravel(), [0.0, 0.0, 0.0, 1.0, -2.0, 0.5])
+    np.testing.assert_array_equal(force_W.world.value(2.0).ravel(), np.zeros(6))
     assert generalized_force_of_steps(steps, attitude_held=False) is None
     for frame in ("W", "H", "B"):
         off = WrenchStep(0.0, 1.0, force_N=[1.0, 0.0, 0.0], frame=frame, point_B_m=[0.0, 0.0, 0.1])
         assert generalized_force_of_steps(world + [off], attitude_held=True) is None
     assert generalized_force_of_steps([], attitude_held=True) is None
+    with pytest.raises(ValueError, match="FrameRotations.frames"):
+        FrameRotations(("W",))
 
 
 def test_generalized_force_of_steps_at_extreme_switch_times():
@@ -444,8 +457,8 @@ def test_generalized_force_of_steps_at_extreme_switch_times():
              ([WrenchStep(1e300, math.inf, [1.0, 0.0, 0.0])], {0.0: 0.0, 1e300: 1.0, 1e308: 1.0}),
              ([WrenchStep(-1e300, 2.0, [1.0, 0.0, 0.0])], {-1e301: 0.0, 0.0: 1.0, 2.0: 0.0})]
     for steps, expected in cases:
-        y0, D = generalized_force_of_steps(steps, attitude_held=False)
-        assert D is None
+        force = generalized_force_of_steps(steps, attitude_held=False)
+        assert force.local is None
         for t, f_x in expected.items():
-            assert y0.value(t)[3, 0] == f_x, (steps, t)
+            assert force.world.value(t)[3, 0] == f_x, (steps, t)
     assert generalized_force_of_steps([WrenchStep(1.7e308, math.inf, [1.0, 0.0, 0.0])], attitude_held=False) is None

@@ -276,19 +276,22 @@ def test_the_integrator_steps_from_tick_to_tick_without_slivers():
 
 def test_steps_at_the_centre_of_mass_drive_the_generalized_force_from_cxx():
     # ch4's steps are in W at the CoM: a TrajectorySource feeds the plant. ch5_reorient_hover's are in B,
-    # rotated by the held 1 kHz attitude sample: FrameRotations into a stateless TrajectoryAffineSystem. An
-    # H step without a held sample sends them all back through the schedule's spatial forces. Either way the
-    # schedule gives the logged truth.
-    from pydrake.systems.primitives import TrajectoryAffineSystem, TrajectorySource
+    # rotated by the held 1 kHz attitude sample: FrameRotations (of B only) is the A of a
+    # LinearTransformDensity. An H step without a held sample sends them all back through the schedule's
+    # spatial forces. Either way the schedule gives the logged truth.
+    from pydrake.systems.primitives import LinearTransformDensity, TrajectorySource
     from drake_hri.disturbances import FrameRotations
     _, handles = BuildScenario(scenarios.load("ch4_astc_robustness"))
     systems = handles.loops["quadrotor"].systems
-    assert isinstance(systems["wrench_steps_force"], TrajectorySource) and "wrench_steps" in systems
+    assert isinstance(systems["wrench_steps_world"], TrajectorySource) and "wrench_steps" in systems
+    assert "wrench_steps_force" not in systems and "wrench_steps_frames" not in systems
     _, handles = BuildScenario(scenarios.load("ch5_reorient_hover"))
     systems = handles.loops["hexarotor"].systems
-    assert isinstance(systems["wrench_steps_force"], TrajectoryAffineSystem)
+    assert isinstance(systems["wrench_steps_force"], LinearTransformDensity)
+    assert isinstance(systems["wrench_steps_local"], TrajectorySource) and "wrench_steps_world" not in systems
     assert isinstance(systems["wrench_steps_frames"], FrameRotations)
+    assert systems["wrench_steps_frames"].frames == ("B",)
     mixed = scenarios.load("ch4_astc_robustness", overrides_yaml=(
         "{vehicles: {quadrotor: {disturbances: [!WrenchStep {t_start_s: 8.0, force_N: [2.0, 0.0, 0.0], frame: H}]}}}"))
     _, handles = BuildScenario(mixed)
-    assert "wrench_steps_force" not in handles.loops["quadrotor"].systems
+    assert not {"wrench_steps_force", "wrench_steps_world"} & set(handles.loops["quadrotor"].systems)

@@ -23,9 +23,9 @@ import typing
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplexer, LogVectorOutput, MatrixGain,
-                                        Multiplexer, TrajectoryAffineSystem, TrajectorySource)
-from pydrake.trajectories import PiecewisePolynomial
+from pydrake.common import RandomDistribution
+from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplexer, LinearTransformDensity,
+                                        LogVectorOutput, MatrixGain, Multiplexer, TrajectorySource)
 
 from drake_hri.admittance import (Admittance, AdmittanceSystems, InteractionLowPassSystems, OrientationAdmittance,
                                   OrientationAdmittanceSystems, TiltLimit)
@@ -34,7 +34,7 @@ from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuate
 from drake_hri.control.feedback_linearization import FeedbackLinearizationController
 from drake_hri.control.geometric import GeometricController
 from drake_hri.control.near_hover import NearHoverController
-from drake_hri.disturbances import (ROTATIONS_SIZE, ExternalWrenchSchedule, FrameRotations, HumanContact, WindGust,
+from drake_hri.disturbances import (ExternalWrenchSchedule, FrameRotations, HumanContact, StepsForce, WindGust,
                                     generalized_force_of_steps)
 from drake_hri.geometry import allocation_properties, hover_command
 from drake_hri.observers import MomentumObserver
@@ -311,8 +311,8 @@ def _add_observer(w: _Wiring, config, params, x_est, allocation):
 
 def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pushes, presses, random_seed):
     """Wrench steps, gusts and the human, in that order on the plant's force inputs (the steps on its
-    generalized force instead, from ``steps_force`` = (y0, D) of ``generalized_force_of_steps`` when it is
-    not None); returns the human."""
+    generalized force instead, from ``steps_force`` (``generalized_force_of_steps``) when it is not None);
+    returns the human."""
     x = vehicle.state_output
     if config.disturbance_frame_sample_s > 0:
         sample = w.systems.get("observer_sample")
@@ -331,7 +331,7 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pu
         if steps_force is None:
             force_sources.append(schedule)
         else:
-            w.connect(_add_steps_force(w, x, *steps_force), vehicle.generalized_force_input)
+            w.connect(_add_steps_force(w, x, steps_force), vehicle.generalized_force_input)
     for k, gust in enumerate(gusts):
         seeded = dataclasses.replace(gust, seed=int(gust.seed) + int(random_seed))
         sources.append(w.add(f"gust{k}", WindGust(body, seeded)))
@@ -360,19 +360,23 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pu
     return human
 
 
-def _add_steps_force(w: _Wiring, x, y0, D):
-    """The steps' generalized force: ``y0(t)`` (TrajectorySource), or ``y0(t) + D(t) r`` with r the
-    FrameRotations of ``x`` (TrajectoryAffineSystem without state); returns its output port."""
-    if D is None:
-        return w.add("wrench_steps_force", TrajectorySource(y0)).get_output_port()
-    rotations = w.add("wrench_steps_frames", FrameRotations())
+def _add_steps_force(w: _Wiring, x, force: StepsForce):
+    """The steps' generalized force (:class:`~drake_hri.disturbances.StepsForce`): ``world(t)`` alone
+    (TrajectorySource), or ``A(x) local(t) + world(t)`` in Drake's LinearTransformDensity, with A the
+    FrameRotations of ``x``; returns its output port."""
+    world = None if force.world is None else w.add("wrench_steps_world", TrajectorySource(force.world))
+    if force.local is None:
+        return world.get_output_port()
+    rotations = w.add("wrench_steps_frames", FrameRotations(force.frames))
     w.connect(x, rotations.x_input)
-    none = PiecewisePolynomial(np.zeros((0, 0)))
-    affine = w.add("wrench_steps_force", TrajectoryAffineSystem(
-        none, PiecewisePolynomial(np.zeros((0, ROTATIONS_SIZE))), PiecewisePolynomial(np.zeros((0, 1))),
-        PiecewisePolynomial(np.zeros((6, 0))), D, y0, 0.0))
-    w.connect(rotations.rotations_output, affine.get_input_port())
-    return affine.get_output_port()
+    local = w.add("wrench_steps_local", TrajectorySource(force.local))
+    rotate = w.add("wrench_steps_force", LinearTransformDensity(RandomDistribution.kGaussian,
+                                                                force.local.rows(), 6))
+    w.connect(local.get_output_port(), rotate.get_input_port_w_in())
+    w.connect(rotations.rotations_output, rotate.get_input_port_A())
+    if world is not None:
+        w.connect(world.get_output_port(), rotate.get_input_port_b())
+    return rotate.get_output_port_w_out()
 
 
 def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human):
