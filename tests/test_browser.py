@@ -27,6 +27,10 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 DOCS_IMG = pathlib.Path(__file__).resolve().parents[1] / "docs" / "img"
 #: A canvas is blank when fewer than this fraction of its pixels differ from its corner's colour.
 MIN_DRAWN_FRACTION = 0.01
+#: The README's screenshots are taken at 1280 x 800; the checks alone run at a quarter of the pixels, since
+#: Chromium draws WebGL in software here and every frame takes CPU from the simulation and the other tests.
+UPDATE_SCREENSHOTS = os.environ.get("DRAKE_HRI_UPDATE_SCREENSHOTS") == "1"
+VIEWPORT = {"width": 1280, "height": 800} if UPDATE_SCREENSHOTS else {"width": 640, "height": 400}
 
 #: One report per chapter (run briefly): scenario -> --set overrides.
 CHAPTER_REPORTS = {
@@ -45,7 +49,7 @@ def browser():
     profile = tempfile.mkdtemp(prefix="drake_hri_chromium_")
     with sync_playwright() as p:
         context = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=FLAGS,
-                                                       headless=True, viewport={"width": 1280, "height": 800})
+                                                       headless=True, viewport=VIEWPORT)
         yield context
         context.close()
     shutil.rmtree(profile, ignore_errors=True)
@@ -81,7 +85,7 @@ def _canvas_drawn(canvas, path: pathlib.Path, timeout_s: float = 60.0) -> float:
 
 
 def _keep(path: pathlib.Path, name: str) -> None:
-    if os.environ.get("DRAKE_HRI_UPDATE_SCREENSHOTS") == "1":
+    if UPDATE_SCREENSHOTS:
         DOCS_IMG.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(path, DOCS_IMG / name)
 
@@ -128,18 +132,19 @@ def _press_push_in_browser(url, shots: pathlib.Path, result: dict) -> None:
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=FLAGS,
-                                                           headless=True, viewport={"width": 1280, "height": 800})
+                                                           headless=True, viewport=VIEWPORT)
             page, errors = _open(browser, url)
             canvas = page.locator("canvas").first
             canvas.wait_for(state="visible", timeout=60_000)
             opener = page.get_by_text("Open Controls", exact=True)
             if opener.count() and opener.is_visible():
                 opener.click()
-            page.wait_for_timeout(1500)
-            page.get_by_text(PUSH, exact=True).click()
+            push = page.get_by_text(PUSH, exact=True)
+            push.wait_for(state="visible", timeout=60_000)
+            push.click()
             page.wait_for_timeout(2500)
             page.screenshot(path=str(shots / "interact.png"))
-            page.get_by_text(PUSH, exact=True).click()
+            push.click()
             page.wait_for_timeout(300)
             result["drawn"] = _drawn_fraction(canvas.screenshot())
             result["errors"] = errors
