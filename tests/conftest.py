@@ -10,9 +10,14 @@ running on several pytest-xdist workers (``-n 2 --dist loadgroup``) needs:
 - a test marked ``serial`` (it times itself against the wall clock or needs every core) runs with no other
   test running: every test holds a machine lock shared, a serial test holds it exclusively (below);
 - the controller compiles the numba kernels into their on-disk cache before the workers start (below), so
-  the workers, and the processes the tests start, read them instead of each compiling the same ones.
+  the workers, and the processes the tests start, read them instead of each compiling the same ones;
+- the session first writes the package's bytecode (``__pycache__``, as Python does unless
+  ``PYTHONDONTWRITEBYTECODE`` is set): the dozens of Python processes the tests start (the CLI, Dask
+  workers, notebook kernels, diagram scripts) then load it instead of each compiling every module again.
+  The installed packages' bytecode is ``uv pip install --compile-bytecode``'s (the README's commands).
 """
 
+import compileall
 import contextlib
 import fcntl
 import pathlib
@@ -70,9 +75,12 @@ for name in sys.argv[1:]:  # a renamed scenario fails the warm-up, which says so
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_sessionstart(session):
-    """On the controller of an xdist run (``-n``), before xdist's own ``pytest_sessionstart`` (trylast)
-    starts the workers: compiles the kernels of :data:`_WARM_UP`, one half per process, into numba's
-    on-disk cache. A failed warm-up is reported and the run goes on (the kernels compile at first use)."""
+    """Writes the bytecode of ``drake_hri`` (a no-op where it is up to date). Then, on the controller of an
+    xdist run (``-n``), before xdist's own ``pytest_sessionstart`` (trylast) starts the workers: compiles
+    the kernels of :data:`_WARM_UP`, one half per process, into numba's on-disk cache. A failed warm-up is
+    reported and the run goes on (the kernels compile at first use)."""
+    if not hasattr(session.config, "workerinput"):
+        compileall.compile_dir(pathlib.Path(__file__).resolve().parents[1] / "drake_hri", quiet=1)
     if not session.config.pluginmanager.has_plugin("dsession"):
         return
     procs = [subprocess.Popen([sys.executable, "-c", _WARM_UP_CODE, *names], stdout=subprocess.DEVNULL,
