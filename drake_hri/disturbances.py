@@ -472,12 +472,7 @@ class WindGust(ExternalWrenchSchedule):
         config.validate()
         super().__init__(body_index, [])
         self._config = config
-        rng = np.random.default_rng(config.seed)
-        n = config.num_components
-        weights = rng.uniform(0.2, 1.0, size=(3, n))
-        self._weights = weights / weights.sum(axis=1, keepdims=True)
-        self._omega = 2 * np.pi * rng.uniform(config.min_frequency_hz, config.max_frequency_hz, size=(3, n))
-        self._phase = rng.uniform(0.0, 2 * np.pi, size=(3, n))
+        self._weights, self._omega, self._phase = _gust_draws(config)
         self._lo = np.asarray(config.min_force_N, dtype=float)
         self._hi = np.asarray(config.max_force_N, dtype=float)
         self._gust_times, self._gust_segments = _segments(
@@ -499,6 +494,64 @@ class WindGust(ExternalWrenchSchedule):
         c = self._config
         _gust_force(t - c.t_start_s, self._weights, self._omega, self._phase, self._lo, self._hi, seg.local[0])
         return self._to_world(context, seg)
+
+
+class GustForce(typing.NamedTuple):
+    """A :class:`WindGust`'s generalized force ``[0; f_W]`` at the centre of mass as Drake's C++ systems compute
+    it at every integrator stage (:func:`gust_generalized_force`): the time-based ``Sine(amplitudes,
+    frequencies, phases)`` gives the n sinusoids of each axis; ``D`` (6 x 3 n) and ``y0`` (6) map them to
+    ``[0; f_F]`` in an ``AffineSystem``; the frame's ``FrameRotations`` into a ``LinearTransformDensity``
+    rotate it into W, and a second one multiplies it by ``window`` (a PiecewisePolynomial, for a
+    ``TrajectorySource``)."""
+
+    amplitudes: np.ndarray
+    frequencies: np.ndarray
+    phases: np.ndarray
+    D: np.ndarray
+    y0: np.ndarray
+    window: PiecewisePolynomial
+    frame: str
+
+
+def _gust_draws(config: WindGustConfig):
+    """(weights, omega [rad/s], phases), each (3, n), of ``config``'s sinusoids, drawn from its seed."""
+    rng = np.random.default_rng(config.seed)
+    n = config.num_components
+    weights = rng.uniform(0.2, 1.0, size=(3, n))
+    omega = 2 * np.pi * rng.uniform(config.min_frequency_hz, config.max_frequency_hz, size=(3, n))
+    return weights / weights.sum(axis=1, keepdims=True), omega, rng.uniform(0.0, 2 * np.pi, size=(3, n))
+
+
+def gust_generalized_force(config: WindGustConfig) -> typing.Optional[GustForce]:
+    """The C++ form of the force of a :class:`WindGust` of ``config`` (:class:`GustForce`): ``f_i = lo_i +
+    (hi_i - lo_i) (1 + sum_k w_ik sin(nu_ik (t - t_start) + phi_ik)) / 2`` in the gust's frame while
+    ``t_start <= t < t_end``, else 0; None for a window too close to the largest float to tabulate.
+
+    The Sine's phases are ``phi_ik - nu_ik t_start`` (the Python force takes the sine of
+    ``nu_ik (t - t_start) + phi_ik``); that, the sums and Eigen's ``sin`` round differently, by about one
+    unit in the last place of the phase."""
+    config.validate()
+    c = config
+    weights, omega, phase = _gust_draws(c)
+    n = c.num_components
+    breaks = [c.t_start_s - max(1.0, abs(c.t_start_s)), c.t_start_s]
+    values = [0.0, 1.0]
+    if math.isfinite(c.t_end_s + max(1.0, abs(c.t_end_s))):  # an end beyond 8e307 s is never reached
+        breaks.append(c.t_end_s)
+        values.append(0.0)
+    breaks.append(breaks[-1] + max(1.0, abs(breaks[-1])))
+    values.append(values[-1])
+    phases = phase - omega * c.t_start_s
+    if not (math.isfinite(breaks[-1]) and np.all(np.isfinite(phases))):
+        return None
+    lo, hi = np.asarray(c.min_force_N, dtype=float), np.asarray(c.max_force_N, dtype=float)
+    half = 0.5 * (hi - lo)
+    D = np.zeros((6, 3 * n))
+    for i in range(3):
+        D[3 + i, i * n:(i + 1) * n] = half[i]
+    return GustForce(weights.ravel(), omega.ravel(), phases.ravel(), D,
+                     np.concatenate([np.zeros(3), lo + half]),
+                     PiecewisePolynomial.ZeroOrderHold(breaks, np.array([values])), c.frame)
 
 
 @kernel

@@ -295,3 +295,19 @@ def test_steps_at_the_centre_of_mass_drive_the_generalized_force_from_cxx():
         "{vehicles: {quadrotor: {disturbances: [!WrenchStep {t_start_s: 8.0, force_N: [2.0, 0.0, 0.0], frame: H}]}}}"))
     _, handles = BuildScenario(mixed)
     assert not {"wrench_steps_force", "wrench_steps_world"} & set(handles.loops["quadrotor"].systems)
+
+
+def test_gusts_drive_the_generalized_force_from_cxx_where_their_frame_is_held_or_w():
+    # ch2's gusts are in H, rotated by the held 8 ms sample: Drake's Sine through LinearTransformDensity,
+    # summed with nothing else into the plant's generalized force; the WindGust gives the logged truth only.
+    # Without the held sample they are the WindGust's spatial forces again.
+    from pydrake.systems.primitives import LinearTransformDensity, Sine
+    _, handles = BuildScenario(scenarios.load("ch2_hover_varying_wind"))
+    systems = handles.loops["compensated"].systems
+    assert isinstance(systems["gust0_force"], LinearTransformDensity) and isinstance(systems["gust0_sine"], Sine)
+    assert systems["gust0_frames"].frames == ("H",) and "gust0" in systems
+    unheld = scenarios.load("ch2_hover_varying_wind", overrides_yaml=(
+        "{vehicles: {compensated: {disturbance_frame_sample_s: 0.0}}}"))
+    _, handles = BuildScenario(unheld)
+    assert "gust0_force" not in handles.loops["compensated"].systems
+    assert "gust0_force" in handles.loops["uncompensated"].systems

@@ -95,3 +95,32 @@ def test_force_reaches_the_plant_rotated_into_W(frame, seed, t, rpy):
     context.SetTime(-1.0)
     assert g.spatial_forces_output.Eval(context) == []
     np.testing.assert_array_equal(g.wrench_true_output.Eval(context), 0.0)
+
+
+@pytest.mark.parametrize("frame, t_start_s, t_end_s", [("H", 38.5, float("inf")), ("B", 2.5, 6.0), ("W", 2.5, 6.0)])
+def test_the_plants_cxx_gust_force_is_the_gusts(frame, t_start_s, t_end_s):
+    """The station's C++ gust (``gust_generalized_force``: Drake's Sine, AffineSystem, LinearTransformDensity,
+    the held sample's FrameRotations) gives ``[0; R_WF force(t)]`` of the Python WindGust at times across
+    its window (0 before t_start and from t_end on), to the rounding of the sines' phases."""
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+    from drake_hri.disturbances import gust_generalized_force
+    from drake_hri.station.loop import _Wiring, _add_gust_force
+    config = WindGustConfig(**{**THESIS, "t_start_s": t_start_s, "t_end_s": t_end_s, "frame": frame, "seed": 4,
+                               "min_force_N": [0.2, -0.5, 0.0], "max_force_N": [1.5, 0.5, 0.4]})
+    rpy = [0.25, -0.3, 0.7]
+    x = np.zeros(12)
+    x[3:6] = rpy
+    builder = DiagramBuilder()
+    state = builder.AddSystem(ConstantVectorSource(x))
+    port = _add_gust_force(_Wiring(builder, "v"), state.get_output_port(), gust_generalized_force(config), "gust0")
+    builder.ExportOutput(port, "force")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    g = WindGust(BodyIndex(1), config)
+    R_WF = {"W": RollPitchYaw(0, 0, 0), "H": RollPitchYaw(0, 0, rpy[2]), "B": RollPitchYaw(rpy)}[frame]
+    for t in (0.0, t_start_s - 1e-9, t_start_s, t_start_s + 1e-9, 4.0, 6.0 - 1e-12, 6.0, 7.0, 40.0, 120.0, 1e4):
+        context.SetTime(t)
+        f_W = R_WF.ToRotationMatrix().multiply(g.force(t))
+        np.testing.assert_allclose(diagram.GetOutputPort("force").Eval(context), np.concatenate([np.zeros(3), f_W]),
+                                   rtol=1e-12, atol=1e-12, err_msg=f"t = {t}")

@@ -24,8 +24,9 @@ import typing
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.common import RandomDistribution
-from pydrake.systems.primitives import (Adder, ConstantVectorSource, Demultiplexer, LinearTransformDensity,
-                                        LogVectorOutput, MatrixGain, Multiplexer, TrajectorySource)
+from pydrake.systems.primitives import (Adder, AffineSystem, ConstantVectorSource, Demultiplexer,
+                                        LinearTransformDensity, LogVectorOutput, MatrixGain, Multiplexer, Sine,
+                                        TrajectorySource)
 
 from drake_hri.admittance import (Admittance, AdmittanceSystems, InteractionLowPassSystems, OrientationAdmittance,
                                   OrientationAdmittanceSystems, TiltLimit)
@@ -34,8 +35,8 @@ from drake_hri.control.astc import AdaptiveSuperTwistingController, FullyActuate
 from drake_hri.control.feedback_linearization import FeedbackLinearizationController
 from drake_hri.control.geometric import GeometricController
 from drake_hri.control.near_hover import NearHoverController
-from drake_hri.disturbances import (ExternalWrenchSchedule, FrameRotations, HumanContact, StepsForce, WindGust,
-                                    generalized_force_of_steps)
+from drake_hri.disturbances import (ExternalWrenchSchedule, FrameRotations, GustForce, HumanContact, StepsForce,
+                                    WindGust, generalized_force_of_steps, gust_generalized_force)
 from drake_hri.geometry import allocation_properties, hover_command
 from drake_hri.observers import MomentumObserver
 from drake_hri.params import MultirotorParams
@@ -200,7 +201,11 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     # generalized force through Drake's C++ trajectory systems.
     sample_s = non_negative(config.disturbance_frame_sample_s, "disturbance_frame_sample_s")
     steps_force = generalized_force_of_steps(steps, attitude_held=sample_s > 0)
-    num_sources = int(bool(steps) and steps_force is None) + len(gusts) + int(human_needed)
+    # Gusts in W, or rotated by the held sample, too: Drake's Sine of the elapsed time, rotated in C++.
+    gusts = [_seeded(gust, random_seed) for gust in gusts]
+    gust_forces = [gust_generalized_force(gust) if sample_s > 0 or gust.frame == "W" else None for gust in gusts]
+    num_sources = (int(bool(steps) and steps_force is None) + sum(force is None for force in gust_forces)
+                   + int(human_needed))
     vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
                             rotor_time_constant_s=config.rotor_time_constant_s, visual=meshcat is not None)
     x = vehicle.state_output
@@ -225,7 +230,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
         w.logged_as["saturation"] = (allocation.unclipped_command_output, allocation.saturation_flags.of_samples)
 
     observer = _add_observer(w, config, params, x_est, allocation)
-    human = _add_disturbances(w, config, vehicle, steps, steps_force, gusts, pushes, presses, random_seed)
+    human = _add_disturbances(w, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses)
     splitter, F_a = _add_ring_and_splitter(w, config, params, x, x_est, observer, human)
     position_reference = attitude_reference = None
     if open_loop:
@@ -309,10 +314,10 @@ def _add_observer(w: _Wiring, config, params, x_est, allocation):
     return observer
 
 
-def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pushes, presses, random_seed):
-    """Wrench steps, gusts and the human, in that order on the plant's force inputs (the steps on its
-    generalized force instead, from ``steps_force`` (``generalized_force_of_steps``) when it is not None);
-    returns the human."""
+def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses):
+    """Wrench steps, gusts (seeded) and the human, in that order on the plant's force inputs; the steps and
+    each gust on its generalized force instead, summed, where ``steps_force`` (``generalized_force_of_steps``)
+    and the gust's entry of ``gust_forces`` (``gust_generalized_force``) are not None. Returns the human."""
     x = vehicle.state_output
     if config.disturbance_frame_sample_s > 0:
         sample = w.systems.get("observer_sample")
@@ -325,17 +330,27 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, pu
         x = sample.output
     body = vehicle.body.index()
     sources, force_sources = [], []  # all give the logged wrench_true; force_sources drive the plant
+    generalized = []  # C++ generalized forces, summed into the plant's
     if steps:
         schedule = w.add("wrench_steps", ExternalWrenchSchedule(body, steps))
         sources.append(schedule)
         if steps_force is None:
             force_sources.append(schedule)
         else:
-            w.connect(_add_steps_force(w, x, steps_force), vehicle.generalized_force_input)
-    for k, gust in enumerate(gusts):
-        seeded = dataclasses.replace(gust, seed=int(gust.seed) + int(random_seed))
-        sources.append(w.add(f"gust{k}", WindGust(body, seeded)))
-        force_sources.append(sources[-1])
+            generalized.append(_add_steps_force(w, x, steps_force))
+    for k, (gust, force) in enumerate(zip(gusts, gust_forces)):
+        sources.append(w.add(f"gust{k}", WindGust(body, gust)))
+        if force is None:
+            force_sources.append(sources[-1])
+        else:
+            generalized.append(_add_gust_force(w, x, force, f"gust{k}"))
+    if len(generalized) == 1:
+        w.connect(generalized[0], vehicle.generalized_force_input)
+    elif generalized:
+        total = w.add("generalized_force", Adder(len(generalized), 6))
+        for k, port in enumerate(generalized):
+            w.connect(port, total.get_input_port(k))
+        w.connect(total.get_output_port(), vehicle.generalized_force_input)
     for source in sources:
         w.connect(x, source.x_input)
     for source, port in zip(force_sources, vehicle.external_force_inputs):
@@ -377,6 +392,28 @@ def _add_steps_force(w: _Wiring, x, force: StepsForce):
     if world is not None:
         w.connect(world.get_output_port(), rotate.get_input_port_b())
     return rotate.get_output_port_w_out()
+
+
+def _add_gust_force(w: _Wiring, x, force: GustForce, role: str):
+    """A gust's generalized force (:class:`~drake_hri.disturbances.GustForce`) in Drake's C++: Sine of time
+    -> AffineSystem ``[0; f_F]`` -> (LinearTransformDensity by the FrameRotations of ``x``, for H or B) ->
+    LinearTransformDensity by ``window(t)``; returns its output port (``<role>_force``)."""
+    sine = w.add(f"{role}_sine", Sine(force.amplitudes, force.frequencies, force.phases))
+    local = w.add(f"{role}_local", AffineSystem(D=force.D, y0=force.y0))
+    w.connect(sine.get_output_port(0), local.get_input_port())
+    wrench = local.get_output_port()
+    if force.frame != "W":
+        rotations = w.add(f"{role}_frames", FrameRotations((force.frame,)))
+        w.connect(x, rotations.x_input)
+        rotate = w.add(f"{role}_rotate", LinearTransformDensity(RandomDistribution.kGaussian, 6, 6))
+        w.connect(wrench, rotate.get_input_port_w_in())
+        w.connect(rotations.rotations_output, rotate.get_input_port_A())
+        wrench = rotate.get_output_port_w_out()
+    window = w.add(f"{role}_window", TrajectorySource(force.window))
+    windowed = w.add(f"{role}_force", LinearTransformDensity(RandomDistribution.kGaussian, 1, 6))
+    w.connect(window.get_output_port(), windowed.get_input_port_w_in())
+    w.connect(wrench, windowed.get_input_port_A())
+    return windowed.get_output_port_w_out()
 
 
 def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human):
