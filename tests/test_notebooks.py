@@ -10,7 +10,7 @@ import nbformat
 import pytest
 
 #: The notebooks with a live cell: the simulated time their ``run`` reaches under DRAKE_HRI_FAST [s].
-LIVE = {"03_sensor_ring_hri": 3.0, "06_fully_actuated_hri": 3.0}
+LIVE = {"03_sensor_ring_hri": 1.0, "06_fully_actuated_hri": 1.0}
 NOTEBOOKS = sorted((pathlib.Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 
 
