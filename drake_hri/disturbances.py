@@ -306,7 +306,8 @@ class ExternalWrenchSchedule(LeafSystem):
     an output call looks its segment up. A segment of world-frame steps only hands the plant a force list
     built once; one with H or B steps rotates them by the attitude in a compiled kernel, and reuses its
     last list while neither the segment nor the attitude changed. Without H or B steps ``spatial_forces``
-    depends on time alone (not on ``x``). Subclasses with other sources override :meth:`_active`.
+    depends on time alone (not on ``x``). Subclasses with other sources override :meth:`_active_at` (or
+    :meth:`_active`, for sources in their own state).
 
     Args:
         body_index: the vehicle body's BodyIndex (``Multirotor.body.index()``).
@@ -343,10 +344,30 @@ class ExternalWrenchSchedule(LeafSystem):
         The state is read only when an active step is in H or B: with nothing active (or only world-frame
         steps) the plant's force input does not pull the state adapter at every integrator stage. The
         segment's buffers are overwritten by the next call."""
-        seg = self._segment(context.get_time())
-        if not seg.items:
+        seg = self._active_at(context.get_time())
+        if seg is None:
             return None
         return self._to_world(context, seg) if seg.forces is None else seg
+
+    def _active_at(self, t: float) -> typing.Optional[_Segment]:
+        """The segment of the sources active at ``t`` with its wrenches in their frames (``local``, ``scales``)
+        set, or None if none is (subclasses with other sources override it, or :meth:`_active`)."""
+        seg = self._segment(t)
+        return seg if seg.items else None
+
+    def wrench_true_of_samples(self, t, x) -> np.ndarray:
+        """``wrench_true`` (k, 6) at the times ``t`` (k) and thesis states ``x`` (k, 12) its input holds then:
+        the same kernels on the same numbers as the output, for logs that record ``x`` and derive the truth
+        after the run (no Python at a log sample)."""
+        out = np.zeros((len(t), 6))
+        for k in range(len(t)):
+            seg = self._active_at(float(t[k]))
+            if seg is None:
+                continue
+            if seg.forces is None:
+                _world_wrenches(x[k], seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
+            _true_wrench(x[k], seg.points_B, seg.wrenches_W, self._R, out[k])
+        return out
 
     def _to_world(self, context, seg: _Segment) -> _Segment:
         """Fills ``seg.wrenches_W`` at the attitude of the context's state and returns ``seg``."""
@@ -486,14 +507,13 @@ class WindGust(ExternalWrenchSchedule):
             _gust_force(t - c.t_start_s, self._weights, self._omega, self._phase, self._lo, self._hi, f)
         return f
 
-    def _active(self, context):
-        t = context.get_time()
+    def _active_at(self, t):
         seg = self._gust_segments[bisect.bisect_right(self._gust_times, t)]
         if not seg.items:
             return None
         c = self._config
         _gust_force(t - c.t_start_s, self._weights, self._omega, self._phase, self._lo, self._hi, seg.local[0])
-        return self._to_world(context, seg)
+        return seg
 
 
 class GustForce(typing.NamedTuple):
@@ -712,14 +732,13 @@ class HumanContact(ExternalWrenchSchedule):
             "buttons_override", num_sensors, self._calc_buttons_override,
             prerequisites_of_calc={self.time_ticket()})
 
-    def _active(self, context):
-        t = context.get_time()
+    def _active_at(self, t):
         seg = self._push_segments[bisect.bisect_right(self._push_times, t)]
         if not seg.items:
             return None
         for k, push in enumerate(seg.items):
             seg.scales[k] = push.envelope(t)
-        return self._to_world(context, seg)
+        return seg
 
     def _calc_buttons_override(self, context, output):
         t = context.get_time()

@@ -400,6 +400,36 @@ def test_generalized_force_input_is_a_world_wrench_at_the_centre_of_mass():
     np.testing.assert_allclose(R.inverse().multiply(vdot[:3]), wdot_ref, atol=1e-10)
 
 
+def test_wrench_true_of_samples_is_the_output_at_each_sample():
+    """``wrench_true_of_samples(t, x)`` (what the station's logs derive the truth with) equals the
+    ``wrench_true`` output evaluated at each (t, x), bit for bit, for steps in every frame and off the centre
+    of mass, a gust and ring pushes, across their windows."""
+    from pydrake.multibody.tree import BodyIndex
+    from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, RingPush, WindGust, WindGustConfig, WrenchStep
+    sources = [
+        ExternalWrenchSchedule(BodyIndex(1), [
+            WrenchStep(0.5, 2.0, force_N=[1.0, -2.0, 0.5]),
+            WrenchStep(1.0, 3.0, force_N=[0.0, 0.3, -1.0], torque_Nm=[0.1, 0.0, -0.2], frame="H",
+                       point_B_m=[0.2, 0.0, 0.1]),
+            WrenchStep(2.0, math.inf, force_N=[0.4, 0.0, 3.0], torque_Nm=[0.2, -0.1, 0.3], frame="B")]),
+        WindGust(BodyIndex(1), WindGustConfig(t_start_s=1.0, t_end_s=2.5, frame="B", seed=3)),
+        HumanContact(BodyIndex(1), ring_radius_m=0.3, pushes=[
+            RingPush(1.0, 2.0, angle_deg=45.0, inward_N=2.0, ramp_s=0.3),
+            RingPush(1.5, 2.8, angle_deg=200.0, inward_N=1.0, tangential_N=0.5, ramp_s=0.2, frame="B")])]
+    rng = np.random.default_rng(4)
+    t = np.sort(np.concatenate([rng.uniform(0.0, 4.0, 40), [0.5, 1.0, 1.5, 2.0, 2.5, 2.8, 3.0]]))
+    x = rng.uniform(-0.4, 0.4, (len(t), STATE_SIZE))
+    for source in sources:
+        derived = source.wrench_true_of_samples(t, x)
+        context = source.CreateDefaultContext()
+        for k in range(len(t)):
+            context.SetTime(t[k])
+            source.x_input.FixValue(context, x[k])
+            np.testing.assert_array_equal(derived[k], source.wrench_true_output.Eval(context),
+                                          err_msg=f"{type(source).__name__} at t = {t[k]}")
+        assert np.count_nonzero(np.abs(derived).sum(axis=1)) > 10
+
+
 def test_generalized_force_of_steps_at_the_centre_of_mass_in_every_frame():
     """world(t) + A(x) local(t) of W, H and B steps at the CoM (A: FrameRotations of x), through Drake's
     LinearTransformDensity as the station wires it, equals the sum of the steps' wrenches rotated with

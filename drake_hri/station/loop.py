@@ -69,16 +69,17 @@ class LogSpec:
     unit: str
     columns: slice = dataclasses.field(default_factory=lambda: slice(None))
     input_port: typing.Any = None
-    #: Maps the logged samples (k, columns) to the signal's (the saturation flags are logged as the
-    #: unclipped command, a C++ output, and derived from it here); None: the samples are the signal.
+    #: ``derive(t, samples)`` maps the sample times (k) and the logged samples (k, columns) to the signal's
+    #: (the saturation flags are logged as the unclipped command, a C++ output, and the disturbances' truth
+    #: as the state their sources read, and derived from them here); None: the samples are the signal.
     derive: typing.Optional[typing.Callable] = None
 
     def read(self, context):
         """The samples logged so far in ``context``, as a :class:`~drake_hri.analysis.TimeSeries`."""
         from drake_hri.analysis import TimeSeries
         log = self.sink.FindLog(context)
-        values = log.data()[self.columns].T.copy()
-        return TimeSeries(t=log.sample_times().copy(), values=values if self.derive is None else self.derive(values),
+        t, values = log.sample_times().copy(), log.data()[self.columns].T.copy()
+        return TimeSeries(t=t, values=values if self.derive is None else self.derive(t, values),
                           labels=self.labels, unit=self.unit)
 
 
@@ -227,7 +228,8 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
         w.signals.update(rotor_command=allocation.rotor_command_output,
                          saturation=allocation.saturation_output,
                          produced_wrench_B=allocation.produced_wrench_output)
-        w.logged_as["saturation"] = (allocation.unclipped_command_output, allocation.saturation_flags.of_samples)
+        flags = allocation.saturation_flags
+        w.logged_as["saturation"] = (allocation.unclipped_command_output, lambda t, raw: flags.of_samples(raw))
 
     observer = _add_observer(w, config, params, x_est, allocation)
     human = _add_disturbances(w, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses)
@@ -355,6 +357,8 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
         w.connect(x, source.x_input)
     for source, port in zip(force_sources, vehicle.external_force_inputs):
         w.connect(source.spatial_forces_output, port)
+    if sources:  # the logs record the state the sources read and derive the truth from it after the run
+        w.logged_as["disturbance_true"] = (x, lambda t, samples: _truth_of_samples(sources, t, samples))
     if len(sources) == 1:
         w.signals["disturbance_true"] = sources[0].wrench_true_output
     elif sources:
@@ -392,6 +396,15 @@ def _add_steps_force(w: _Wiring, x, force: StepsForce):
     if world is not None:
         w.connect(world.get_output_port(), rotate.get_input_port_b())
     return rotate.get_output_port_w_out()
+
+
+def _truth_of_samples(sources, t, x) -> np.ndarray:
+    """The sum of ``sources``' ``wrench_true`` at the samples ``(t, x)``, added in the order of the truth's
+    Adder (from zero)."""
+    total = np.zeros((len(t), 6))
+    for source in sources:
+        total += source.wrench_true_of_samples(t, x)
+    return total
 
 
 def _add_gust_force(w: _Wiring, x, force: GustForce, role: str):
@@ -672,7 +685,8 @@ def _add_logs(w: _Wiring, params, log_period_s: float, log_periods_s: dict, fast
         for k, ((log_name, signal), port) in enumerate(zip(members, ports)):
             w.connect(port, mux.get_input_port(k))
             derive = w.logged_as[signal][1] if signal in w.logged_as else None
-            logs[log_name] = LogSpec(sink=sink, labels=_labels(signal, port.size(), params), unit=_UNITS.get(signal, "-"),
+            logs[log_name] = LogSpec(sink=sink, labels=_labels(signal, w.signals[signal].size(), params),
+                                     unit=_UNITS.get(signal, "-"),
                                      columns=slice(start, start + port.size()), input_port=mux.get_input_port(k),
                                      derive=derive)
             start += port.size()
