@@ -358,7 +358,10 @@ class ExternalWrenchSchedule(LeafSystem):
     def wrench_true_of_samples(self, t, x) -> np.ndarray:
         """``wrench_true`` (k, 6) at the times ``t`` (k) and thesis states ``x`` (k, 12) its input holds then:
         the same kernels on the same numbers as the output, for logs that record ``x`` and derive the truth
-        after the run (no Python at a log sample)."""
+        after the run (no Python at a log sample). Only for sources that are functions of time and ``x``."""
+        if type(self)._active is not ExternalWrenchSchedule._active:
+            raise TypeError(f"{type(self).__name__}.wrench_true_of_samples: its sources are in its own state; "
+                            "evaluate wrench_true_output in a context instead")
         out = np.zeros((len(t), 6))
         for k in range(len(t)):
             seg = self._active_at(float(t[k]))

@@ -202,7 +202,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     # generalized force through Drake's C++ trajectory systems.
     sample_s = non_negative(config.disturbance_frame_sample_s, "disturbance_frame_sample_s")
     steps_force = generalized_force_of_steps(steps, attitude_held=sample_s > 0)
-    # Gusts in W, or rotated by the held sample, too: Drake's Sine of the elapsed time, rotated in C++.
+    # Gusts in W, or rotated by the held sample, too: Drake's Sine of time, rotated in C++.
     gusts = [_seeded(gust, random_seed) for gust in gusts]
     gust_forces = [gust_generalized_force(gust) if sample_s > 0 or gust.frame == "W" else None for gust in gusts]
     num_sources = (int(bool(steps) and steps_force is None) + sum(force is None for force in gust_forces)
