@@ -429,6 +429,12 @@ def test_wrench_true_of_samples_is_the_output_at_each_sample():
                                           err_msg=f"{type(source).__name__} at t = {t[k]}")
         assert np.count_nonzero(np.abs(derived).sum(axis=1)) > 10
 
+    class InItsState(ExternalWrenchSchedule):  # like the workbench's hand: its wrench is in its context
+        def _active(self, context):
+            return None
+    with pytest.raises(TypeError, match="InItsState.wrench_true_of_samples: its sources are in its own state"):
+        InItsState(BodyIndex(1), []).wrench_true_of_samples(t, x)
+
 
 def test_generalized_force_of_steps_at_the_centre_of_mass_in_every_frame():
     """world(t) + A(x) local(t) of W, H and B steps at the CoM (A: FrameRotations of x), through Drake's
