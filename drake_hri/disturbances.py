@@ -199,7 +199,7 @@ def generalized_force_of_steps(steps: typing.Sequence[WrenchStep], attitude_held
     The order is the velocity order of the vehicle's floating joint, ``[w_WB; v_WB]`` with Bo at the centre
     of mass (``Multirotor.generalized_force_input``); windows are half open as in
     :class:`ExternalWrenchSchedule`. The station evaluates ``world(t) + A local(t)`` in C++ at every stage:
-    two ``TrajectorySource`` s and Drake's ``LinearTransformDensity`` (``w_out = A w_in + b``, the one C++
+    two TrajectorySources and Drake's ``LinearTransformDensity`` (``w_out = A w_in + b``, the one C++
     primitive that multiplies two signals), with A from the held sample, computed once per sample.
     """
     if not steps or any(any(s.point_B_m) for s in steps):

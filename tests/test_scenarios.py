@@ -302,6 +302,7 @@ def test_gusts_drive_the_generalized_force_from_cxx_where_their_frame_is_held_or
     # summed with nothing else into the plant's generalized force; the WindGust gives the logged truth only.
     # Without the held sample they are the WindGust's spatial forces again.
     from pydrake.systems.primitives import LinearTransformDensity, Sine
+    from drake_hri.disturbances import FrameRotations
     _, handles = BuildScenario(scenarios.load("ch2_hover_varying_wind"))
     systems = handles.loops["compensated"].systems
     assert isinstance(systems["gust0_force"], LinearTransformDensity) and isinstance(systems["gust0_sine"], Sine)
@@ -311,3 +312,11 @@ def test_gusts_drive_the_generalized_force_from_cxx_where_their_frame_is_held_or
     _, handles = BuildScenario(unheld)
     assert "gust0_force" not in handles.loops["compensated"].systems
     assert "gust0_force" in handles.loops["uncompensated"].systems
+    # A step and a gust in H read the same held sample: one FrameRotations (one callback per sample) for both.
+    both = scenarios.load("ch2_hover_varying_wind", overrides_yaml=(
+        "{vehicles: {compensated: {disturbances: [!WrenchStep {t_start_s: 1.0, force_N: [1.0, 0.0, 0.0], frame: H},"
+        " !Gust {t_start_s: 2.0, frame: H, seed: 2}]}}}"))
+    _, handles = BuildScenario(both)
+    systems = handles.loops["compensated"].systems
+    assert systems["wrench_steps_frames"] is systems["gust0_frames"]
+    assert len({id(s) for s in systems.values() if isinstance(s, FrameRotations)}) == 1

@@ -381,20 +381,30 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
 
 def _add_steps_force(w: _Wiring, x, force: StepsForce):
     """The steps' generalized force (:class:`~drake_hri.disturbances.StepsForce`): ``world(t)`` alone
-    (TrajectorySource), or ``A(x) local(t) + world(t)`` in Drake's LinearTransformDensity, with A the
-    FrameRotations of ``x``; returns its output port."""
+    (TrajectorySource), or ``A(x) local(t) + world(t)`` (:func:`_rotated`); returns its output port."""
     world = None if force.world is None else w.add("wrench_steps_world", TrajectorySource(force.world))
     if force.local is None:
         return world.get_output_port()
-    rotations = w.add("wrench_steps_frames", FrameRotations(force.frames))
-    w.connect(x, rotations.x_input)
     local = w.add("wrench_steps_local", TrajectorySource(force.local))
-    rotate = w.add("wrench_steps_force", LinearTransformDensity(RandomDistribution.kGaussian,
-                                                                force.local.rows(), 6))
-    w.connect(local.get_output_port(), rotate.get_input_port_w_in())
+    return _rotated(w, x, force.frames, "wrench_steps_frames", "wrench_steps_force", local.get_output_port(),
+                    None if world is None else world.get_output_port())
+
+
+def _rotated(w: _Wiring, x, frames, frames_role: str, role: str, local, world=None):
+    """``A local + world`` in Drake's LinearTransformDensity (``role``; no ``world``: b = 0), with A the
+    FrameRotations of ``frames`` at ``x`` (``frames_role``). The loop's sources in the same frames share one
+    FrameRotations (they all read the held sample): one Python callback per sample. Returns its output."""
+    rotations = next((s for s in w.systems.values() if isinstance(s, FrameRotations) and s.frames == tuple(frames)),
+                     None)
+    if rotations is None:
+        rotations = w.add(frames_role, FrameRotations(frames))
+        w.connect(x, rotations.x_input)
+    w.systems[frames_role] = rotations
+    rotate = w.add(role, LinearTransformDensity(RandomDistribution.kGaussian, local.size(), 6))
+    w.connect(local, rotate.get_input_port_w_in())
     w.connect(rotations.rotations_output, rotate.get_input_port_A())
     if world is not None:
-        w.connect(world.get_output_port(), rotate.get_input_port_b())
+        w.connect(world, rotate.get_input_port_b())
     return rotate.get_output_port_w_out()
 
 
@@ -409,19 +419,14 @@ def _truth_of_samples(sources, t, x) -> np.ndarray:
 
 def _add_gust_force(w: _Wiring, x, force: GustForce, role: str):
     """A gust's generalized force (:class:`~drake_hri.disturbances.GustForce`) in Drake's C++: Sine of time
-    -> AffineSystem ``[0; f_F]`` -> (LinearTransformDensity by the FrameRotations of ``x``, for H or B) ->
+    -> AffineSystem ``[0; f_F]`` -> (:func:`_rotated` into W, for H or B) ->
     LinearTransformDensity by ``window(t)``; returns its output port (``<role>_force``)."""
     sine = w.add(f"{role}_sine", Sine(force.amplitudes, force.frequencies, force.phases))
     local = w.add(f"{role}_local", AffineSystem(D=force.D, y0=force.y0))
     w.connect(sine.get_output_port(0), local.get_input_port())
     wrench = local.get_output_port()
     if force.frame != "W":
-        rotations = w.add(f"{role}_frames", FrameRotations((force.frame,)))
-        w.connect(x, rotations.x_input)
-        rotate = w.add(f"{role}_rotate", LinearTransformDensity(RandomDistribution.kGaussian, 6, 6))
-        w.connect(wrench, rotate.get_input_port_w_in())
-        w.connect(rotations.rotations_output, rotate.get_input_port_A())
-        wrench = rotate.get_output_port_w_out()
+        wrench = _rotated(w, x, (force.frame,), f"{role}_frames", f"{role}_rotate", wrench)
     window = w.add(f"{role}_window", TrajectorySource(force.window))
     windowed = w.add(f"{role}_force", LinearTransformDensity(RandomDistribution.kGaussian, 1, 6))
     w.connect(window.get_output_port(), windowed.get_input_port_w_in())
