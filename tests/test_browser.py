@@ -31,6 +31,11 @@ MIN_DRAWN_FRACTION = 0.01
 #: Chromium draws WebGL in software here and every frame takes CPU from the simulation and the other tests.
 UPDATE_SCREENSHOTS = os.environ.get("DRAKE_HRI_UPDATE_SCREENSHOTS") == "1"
 VIEWPORT = {"width": 1280, "height": 800} if UPDATE_SCREENSHOTS else {"width": 640, "height": 400}
+#: For the same reason the pages draw at most 10 frames a second (Meshcat's render loop asks for 60).
+THROTTLE_FRAMES = "" if UPDATE_SCREENSHOTS else """
+    const raf = window.requestAnimationFrame.bind(window);
+    window.requestAnimationFrame = (callback) => setTimeout(() => raf(callback), 100);
+"""
 
 #: One report per chapter (run briefly): scenario -> --set overrides.
 CHAPTER_REPORTS = {
@@ -50,9 +55,25 @@ def browser():
     with sync_playwright() as p:
         context = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=FLAGS,
                                                        headless=True, viewport=VIEWPORT)
+        context.add_init_script(THROTTLE_FRAMES)
         yield context
         context.close()
     shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.fixture
+def open_page(browser):
+    """``open_page(url)``: (page, console errors) in the module's browser; the page is closed after the test
+    (an open replay page keeps drawing WebGL in software, taking CPU from the tests after it)."""
+    pages = []
+
+    def open_(url):
+        page, errors = _open(browser, url)
+        pages.append(page)
+        return page, errors
+    yield open_
+    for page in pages:
+        page.close()
 
 
 def _open(browser, url):
@@ -90,10 +111,10 @@ def _keep(path: pathlib.Path, name: str) -> None:
         shutil.copyfile(path, DOCS_IMG / name)
 
 
-def test_hover_replay_renders(browser, tmp_path):
+def test_hover_replay_renders(open_page, tmp_path):
     from drake_hri import scenarios
     scenarios.run("hover", tmp_path, overrides_yaml="{duration_s: 2.0}", progress=False)
-    page, errors = _open(browser, (tmp_path / "replay.html").as_uri())
+    page, errors = open_page((tmp_path / "replay.html").as_uri())
     drawn = _canvas_drawn(page.locator("canvas").first, tmp_path / "hover_replay.png")
     page.screenshot(path=str(tmp_path / "hover_replay_page.png"))
     assert errors == []
@@ -102,13 +123,13 @@ def test_hover_replay_renders(browser, tmp_path):
 
 
 @pytest.mark.parametrize("name", sorted(CHAPTER_REPORTS))
-def test_chapter_report_renders_and_lists_every_metric(browser, tmp_path, name):
+def test_chapter_report_renders_and_lists_every_metric(open_page, tmp_path, name):
     from drake_hri import scenarios
     from drake_hri.report import write_report
     result = scenarios.run(name, tmp_path, overrides_yaml=CHAPTER_REPORTS[name], progress=False)
     write_report(result, tmp_path)
     metrics = json.loads((tmp_path / "metrics.json").read_text())
-    page, errors = _open(browser, (tmp_path / "report.html").as_uri())
+    page, errors = open_page((tmp_path / "report.html").as_uri())
     for key in metrics:
         row = page.locator(f'[id="metric-{key}"]')
         assert row.count() == 1, key
@@ -133,6 +154,7 @@ def _press_push_in_browser(url, shots: pathlib.Path, result: dict) -> None:
         with sync_playwright() as p:
             browser = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=FLAGS,
                                                            headless=True, viewport=VIEWPORT)
+            browser.add_init_script(THROTTLE_FRAMES)
             page, errors = _open(browser, url)
             canvas = page.locator("canvas").first
             canvas.wait_for(state="visible", timeout=60_000)
