@@ -4,10 +4,12 @@ environment, run from another folder, lists every scenario and runs one.
 The fresh environment borrows the test environment's dependencies (drake, numpy, ...) through a .pth file
 naming every site-packages folder the test interpreter reads, so nothing is downloaded; it adds the folders
 to sys.path without running the .pth hooks in them (the editable install's among them), so drake_hri itself
-can only come from the wheel."""
+can only come from the wheel. The wheel is built and installed with uv where the test environment has it (the
+README's install does), else with pip; uv writes the bytecode of the installed copy."""
 
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import venv
@@ -22,8 +24,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def wheel_env(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("wheel")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w",
-                    str(tmp / "dist"), str(ROOT)], check=True, capture_output=True, text=True)
+    uv = shutil.which("uv", path=str(pathlib.Path(sys.executable).parent))
+    build = ([uv, "build", "--wheel", "-q", "-o"] if uv
+             else [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w"])
+    subprocess.run([*build, str(tmp / "dist"), str(ROOT)], check=True, capture_output=True, text=True)
     wheel = next((tmp / "dist").glob("drake_hri-*.whl"))
     env_dir = tmp / "venv"
     venv.EnvBuilder(with_pip=False).create(env_dir)
@@ -33,8 +37,9 @@ def wheel_env(tmp_path_factory):
     # every site-packages folder this interpreter reads (a venv's own, and one a .pth of it chains to)
     borrowed = [p for p in sys.path if pathlib.Path(p).name in ("site-packages", "dist-packages")]
     pathlib.Path(site, "borrowed_dependencies.pth").write_text("".join(f"{p}\n" for p in borrowed))
-    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "-q",
-                    str(wheel)], check=True, capture_output=True, text=True)
+    install = ([uv, "pip", "install", "--compile-bytecode"] if uv else [sys.executable, "-m", "pip", "install"])
+    subprocess.run([*install, "--python", str(python), "--no-deps", "-q", str(wheel)], check=True,
+                   capture_output=True, text=True)
     return env_dir, tmp
 
 
