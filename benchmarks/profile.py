@@ -2,23 +2,27 @@
 """Where a scenario's time goes, per Drake system class and callback.
 
     python benchmarks/profile.py SCENARIO [--duration S] [--top N] [--clock cpu|wall] [--cprofile N]
-                                          [--no-warm-up]
 
-Runs a catalogue scenario (``drake_hri.scenarios.run``) with every Python callback of every LeafSystem
-timed: periodic and initialization updates, output-port and cache-entry calculations, time derivatives.
-Each callback's time is *exclusive*: a callback that evaluates an input port runs the upstream systems'
-callbacks inside it, and their time is charged to them, not to it. Times are this thread's CPU time
+Simulates a catalogue scenario (``drake_hri.station.Simulate``, no analysis) with every Python callback of
+every LeafSystem timed: periodic and initialization updates, output-port and cache-entry calculations, time
+derivatives. Each callback's time is *exclusive*: a callback that evaluates an input port runs the upstream
+systems' callbacks inside it, and their time is charged to them, not to it. Times are this thread's CPU time
 (robust to other jobs on a shared machine; ``--clock wall`` for elapsed time). The table prints, per
 system class and callback, the calls, the microseconds per call and the share of the run; what no Python
-callback accounts for is Drake's C++ (plant dynamics, integrator, framework) plus the scenario's own
-Python (building the diagram, metrics, figures).
+callback accounts for is Drake's C++ (plant dynamics, integrator, framework), with the calls from C++ into
+the callbacks.
+
+Before the timers are installed, the same simulation runs twice untimed. The faster one's time less the timed
+callbacks' gives the **ceiling**: the real-time factor the scenario would reach if every Python callback took
+no time at all, with the diagram, the integrator's steps and Drake's framework as they are. The timers'
+own share of each record (:func:`timer_floor`, what a call that does nothing records) is taken off first;
+the rest of their cost is still counted as the callbacks', so the ceiling stays an upper bound.
 
 ``--cprofile N`` also runs the scenario under cProfile and prints, after the per-system table, the N
 functions of largest internal time (cProfile slows Python code by about x1.5-2, so the table's shares are
-then those of a slower run). Before the run, one update of every thesis system (``bench_systems.py``)
+then those of a slower run). Before both runs, one update of every thesis system (``bench_systems.py``)
 and one evaluation of every benchmarked output load the compiled kernels from numba's disk cache, a
-once-per-process cost that is printed
-(``--no-warm-up`` leaves it in the run).
+once-per-process cost that is printed.
 """
 
 from __future__ import annotations
@@ -70,6 +74,17 @@ def _timed(cls: str, label: str, function):
                 _STACK[-1] += elapsed
 
     return timed
+
+
+def timer_floor(samples: int = 20000) -> float:
+    """The time [s] a timed callback records for a call that does nothing: the timer's own share of each
+    record (two clock reads and the wrapped call), subtracted per call for the ceiling."""
+    key = ("(timer floor)", "no-op")
+    noop = _timed(*key, lambda: None)
+    for _ in range(samples):
+        noop()
+    calls, seconds = RECORDS.pop(key)
+    return seconds / calls
 
 
 def instrument():
@@ -142,6 +157,24 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
+def simulate(name: str, duration, profiler=None):
+    """``Simulate`` of catalogue scenario ``name`` (``duration`` [s] or as configured), built first, with the
+    callback records cleared just before it (and ``profiler`` enabled around it); its SimulationResult."""
+    from drake_hri import scenarios
+    from drake_hri.station import BuildScenario, Simulate
+    overrides = {} if duration is None else {"duration_s": duration}
+    scenario = scenarios.load_checked(name, **overrides)
+    diagram, handles = BuildScenario(scenario)
+    RECORDS.clear()
+    if profiler:
+        profiler.enable()
+    try:
+        return Simulate(scenario, diagram, handles, progress=False)
+    finally:
+        if profiler:
+            profiler.disable()
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario")
@@ -149,8 +182,6 @@ def main(argv=None):
     parser.add_argument("--top", type=positive_int, default=14, help="system classes to print")
     parser.add_argument("--cprofile", type=int, default=0, metavar="N",
                         help="run under cProfile and print its N functions of largest internal time")
-    parser.add_argument("--no-warm-up", action="store_true",
-                        help="leave the compiled kernels' first load from disk in the run")
     parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
                         help="cpu: this thread's CPU time (default); wall: elapsed time")
     args = parser.parse_args(argv)
@@ -165,24 +196,19 @@ def main(argv=None):
     for module in pkgutil.walk_packages(drake_hri.__path__, "drake_hri."):
         if not module.name.endswith(("cli", "viz")):
             importlib.import_module(module.name)
+    print(f"warm-up (first load of the compiled kernels): {warm_up():.2f} s")
+    # The faster of two untimed runs: the first also loads any kernel the warm-up did not.
+    untimed = min((simulate(args.scenario, args.duration) for _ in range(2)),
+                  key=lambda r: r.cpu_time_s if args.clock == "cpu" else r.wall_time_s)
     instrument()
-    if not args.no_warm_up:
-        print(f"warm-up (first load of the compiled kernels): {warm_up():.2f} s")
-    from drake_hri import scenarios
-    overrides = f"duration_s: {args.duration}" if args.duration is not None else ""
     profiler = cProfile.Profile() if args.cprofile else None
-    t0 = CLOCK[0]()
-    if profiler:
-        profiler.enable()
-    scenarios.run(args.scenario, overrides_yaml=overrides)
-    if profiler:
-        profiler.disable()
-    total = CLOCK[0]() - t0
+    result = simulate(args.scenario, args.duration, profiler)
+    total = result.cpu_time_s if args.clock == "cpu" else result.wall_time_s
 
     by_class = collections.defaultdict(list)
     for (cls, label), (calls, seconds) in RECORDS.items():
         by_class[cls].append((label, calls, seconds))
-    print(f"{args.scenario} (duration_s {args.duration or 'as configured'}): {total:.1f} s "
+    print(f"{args.scenario} (duration_s {args.duration or 'as configured'}): Simulate {total:.2f} s "
           + ("CPU" if args.clock == "cpu" else "wall") + (" under cProfile" if profiler else ""))
     print(f"{'system class / callback':58s} {'calls':>8s} {'us/call':>8s} {'share':>6s}")
     ranked = sorted(by_class.items(), key=lambda item: -sum(r[2] for r in item[1]))
@@ -193,8 +219,12 @@ def main(argv=None):
                 print(f"  {label:56s} {calls:8d} {1e6 * seconds / calls:8.1f} {100 * seconds / total:5.1f}%")
     covered = sum(seconds for _, seconds in RECORDS.values())
     print(f"{'all Python system callbacks':58s} {'':8s} {'':8s} {100 * covered / total:5.1f}%")
-    print(f"{'the rest (Drake C++: plant, integrator, framework; scenario)':58s} {'':8s} {'':8s} "
+    print(f"{'the rest (Drake C++: plant, integrator, framework)':58s} {'':8s} {'':8s} "
           f"{100 * (1 - covered / total):5.1f}%")
+    spent = untimed.cpu_time_s if args.clock == "cpu" else untimed.wall_time_s
+    callbacks = covered - timer_floor() * sum(calls for calls, _ in RECORDS.values())
+    print(f"untimed run: {spent:.2f} s, {untimed.simulated_s / spent:.1f}x real time; with no time in any Python "
+          f"callback: at most {untimed.simulated_s / max(spent - callbacks, 1e-9):.1f}x (the ceiling)")
     if profiler:
         print()
         pstats.Stats(profiler).sort_stats("tottime").print_stats(args.cprofile)
