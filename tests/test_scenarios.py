@@ -297,6 +297,33 @@ def test_steps_at_the_centre_of_mass_drive_the_generalized_force_from_cxx():
     assert not {"wrench_steps_force", "wrench_steps_world"} & set(handles.loops["quadrotor"].systems)
 
 
+def test_a_scenario_diagram_leaves_out_the_systems_nothing_in_it_reads():
+    # The saturation flags (read only by a super-twisting law that freezes its gains) and the disturbances
+    # whose force goes through C++ (kept for their truth, which the logs derive after the run) are not in
+    # BuildScenario's diagram when nothing reads them; a loop on one's own builder keeps them for its ports.
+    from pydrake.systems.framework import DiagramBuilder
+    from drake_hri.station import AddVehicleLoop
+
+    def leaves(diagram):
+        return {system.get_name() for system in diagram.GetSystems()}
+    scenario = scenarios.load("ch2_hover_varying_wind")
+    diagram, handles = BuildScenario(scenario)
+    systems = handles.loops["compensated"].systems
+    assert "compensated/gust0_force" in leaves(diagram) and "gust0" in systems
+    assert not {"compensated/gust0", "compensated/allocation/flags"} & leaves(diagram)
+    builder = DiagramBuilder()
+    AddVehicleLoop(builder, scenario.vehicles["compensated"], name="compensated")
+    assert {"compensated/gust0", "compensated/allocation/flags"} <= {s.get_name() for s in builder.GetSystems()}
+    freezing = scenarios.load("ch4_astc_nominal", overrides_yaml=(
+        "{vehicles: {quadrotor: {controller: !Astc {params: {super_twisting: {freeze_on_saturation: true}}}}}}"))
+    assert "quadrotor/allocation/flags" in leaves(BuildScenario(freezing)[0])
+    # ... and a held attitude sample for the disturbances' frames is made only where a disturbance reads it.
+    _, handles = BuildScenario(scenarios.load("ch5_6dof_square"))
+    assert "disturbance_frame_sample" not in handles.loops["hexarotor"].systems
+    _, handles = BuildScenario(scenarios.load("ch5_reorient_hover"))
+    assert "disturbance_frame_sample" in handles.loops["hexarotor"].systems
+
+
 def test_gusts_drive_the_generalized_force_from_cxx_where_their_frame_is_held_or_w():
     # ch2's gusts are in H, rotated by the held 8 ms sample: Drake's Sine through LinearTransformDensity,
     # summed with nothing else into the plant's generalized force; the WindGust gives the logged truth only.

@@ -98,6 +98,9 @@ class VehicleLoop:
         logs: the log sinks by signal name.
         x0: the initial thesis state (4.5).
         tilt_optimization: the result of an optimised tilt (``TiltedHexarotor``), else None.
+        optional_systems: the systems added only for their ports (``signals``, e.g. the saturation flags
+            and the disturbances' truth, which the logs derive from logged samples instead), for a closed
+            diagram to leave out when nothing in it reads them (:func:`~drake_hri.station.BuildScenario`).
     """
 
     name: str
@@ -111,6 +114,7 @@ class VehicleLoop:
     logs: typing.Dict[str, LogSpec]
     x0: np.ndarray
     tilt_optimization: typing.Any = None
+    optional_systems: typing.List[typing.Any] = dataclasses.field(default_factory=list)
 
     def set_initial_state(self, root_context) -> None:
         """Puts the vehicle at ``x0`` (and its motors, if lagged, at the hover command), restarts each
@@ -143,6 +147,7 @@ class _Wiring:
         self.builder = builder
         self.name = name
         self.systems: typing.Dict[str, typing.Any] = {}
+        self.optional: typing.List[typing.Any] = []  # VehicleLoop.optional_systems
         self.signals: typing.Dict[str, typing.Any] = {}
         #: signal -> (the port its log samples, the function of those samples that gives the signal)
         self.logged_as: typing.Dict[str, typing.Tuple[typing.Any, typing.Callable]] = {}
@@ -230,6 +235,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
                          produced_wrench_B=allocation.produced_wrench_output)
         flags = allocation.saturation_flags
         w.logged_as["saturation"] = (allocation.unclipped_command_output, lambda t, raw: flags.of_samples(raw))
+        w.optional.append(flags)  # read in the loop only by a super-twisting law that freezes its gains
 
     observer = _add_observer(w, config, params, x_est, allocation)
     human = _add_disturbances(w, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses)
@@ -260,7 +266,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     x0[RPY] = reference.attitude(0.0)[0]
     return VehicleLoop(name=name, config=config, params=params, physical_params=physical_params(config.vehicle),
                        multirotor=vehicle, reference=reference, systems=w.systems, signals=w.signals, logs=logs,
-                       x0=x0, tilt_optimization=tilt_result)
+                       x0=x0, tilt_optimization=tilt_result, optional_systems=w.optional)
 
 
 def _with_ring(params: MultirotorParams, ring: cfg.RingSpec) -> MultirotorParams:
@@ -321,7 +327,7 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
     each gust on its generalized force instead, summed, where ``steps_force`` (``generalized_force_of_steps``)
     and the gust's entry of ``gust_forces`` (``gust_generalized_force``) are not None. Returns the human."""
     x = vehicle.state_output
-    if config.disturbance_frame_sample_s > 0:
+    if config.disturbance_frame_sample_s > 0 and (steps or gusts or pushes or presses or config.ring is not None):
         sample = w.systems.get("observer_sample")
         if sample is not None and sample.period_s == config.disturbance_frame_sample_s:
             w.systems["disturbance_frame_sample"] = sample  # the same hold of the same state: share it
@@ -357,6 +363,7 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
         w.connect(x, source.x_input)
     for source, port in zip(force_sources, vehicle.external_force_inputs):
         w.connect(source.spatial_forces_output, port)
+    w.optional.extend(source for source in sources if source not in force_sources)  # the truth's alone
     if sources:  # the logs record the state the sources read and derive the truth from it after the run
         w.logged_as["disturbance_true"] = (x, lambda t, samples: _truth_of_samples(sources, t, samples))
     if len(sources) == 1:
@@ -366,6 +373,7 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
         for k, source in enumerate(sources):
             w.connect(source.wrench_true_output, truth.get_input_port(k))
         w.signals["disturbance_true"] = truth.get_output_port()
+        w.optional.insert(0, truth)
     else:
         w.signals["disturbance_true"] = w.zeros("disturbance_truth", 6)
     if not (pushes or presses or config.ring is not None):

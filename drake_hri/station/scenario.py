@@ -106,7 +106,9 @@ class ScenarioHandles:
 
 
 def BuildScenario(scenario: Scenario, meshcat=None):
-    """``(diagram, ScenarioHandles)`` of ``scenario``: every vehicle loop in one diagram (None without vehicles)."""
+    """``(diagram, ScenarioHandles)`` of ``scenario``: every vehicle loop in one diagram (None without vehicles),
+    less the loops' optional systems that nothing in it reads (their ports in the handles' ``signals`` are then
+    not the diagram's)."""
     builder = DiagramBuilder()
     loops = {}
     for name, loop_config in scenario.vehicles.items():
@@ -119,9 +121,27 @@ def BuildScenario(scenario: Scenario, meshcat=None):
             raise ValueError(f"vehicles.{name}.{e}" if not str(e).startswith("vehicles.") else str(e)) from None
     if not loops:  # a design study (no vehicles): nothing to simulate
         return None, ScenarioHandles(loops=loops)
+    _remove_unread(builder, [system for loop in loops.values() for system in loop.optional_systems])
     diagram = builder.Build()
     diagram.set_name("scenario")
     return diagram, ScenarioHandles(loops=loops)
+
+
+def _remove_unread(builder, systems) -> None:
+    """Removes from ``builder`` each of ``systems`` whose outputs nothing reads, until none is left (a removed
+    truth Adder leaves its sources unread). Every leaf system costs about 1 % of a run's time whatever it
+    computes (Drake pushes each integrator stage's time into every leaf's context): a closed scenario diagram
+    does not pay for the loops' :attr:`~drake_hri.station.VehicleLoop.optional_systems`, which stay usable
+    as Python objects (the logs' truth and saturation flags are derived by them after the run)."""
+    pending = list(systems)
+    while True:
+        read = {system.get_name() for system, _ in builder.connection_map().values()}
+        unread = [system for system in pending if system.get_name() not in read]
+        if not unread:
+            return
+        for system in unread:
+            builder.RemoveSystem(system)
+            pending.remove(system)
 
 
 @dataclasses.dataclass
