@@ -29,10 +29,10 @@ the shortest duration meeting velocity and acceleration limits in closed form (:
 **Evaluation.** Each reference type has one ``numba`` kernel (:func:`drake_hri.systems_util.kernel`) that
 writes, for a time t, the position block, the attitude block and the defining Euler angles with their two
 rates in one pass; ``position``, ``attitude`` and ``euler_angles`` read that block, and
-:class:`ReferenceSource` publishes it without Python arithmetic per tick: from Drake's C++ systems where they
-reproduce the reference (a constant reference is a ``ConstantVectorSource``; the position of waypoints
-flown at a constant attitude is a ``TrajectorySource`` of the same degree-9 ``PiecewisePolynomial``), else
-from the kernel, evaluated once per time into one output that a ``Demultiplexer`` splits.
+:class:`ReferenceSource` publishes it without Python arithmetic per tick: a constant reference from one
+system whose outputs are computed once, the position of waypoints flown at a constant attitude from a
+``TrajectorySource`` of the same degree-9 ``PiecewisePolynomial`` (the attitude a ``ConstantVectorSource``),
+else from the kernel, evaluated once per time into one output that a ``Demultiplexer`` splits.
 """
 
 import abc
@@ -677,6 +677,31 @@ class _CompiledReferenceOutput(LeafSystem):
         self._evaluate_into(context.get_time(), output.get_mutable_value())
 
 
+class _ConstantReference(LeafSystem):
+    """A constant reference's two outputs, computed at their first evaluation and never invalidated (no
+    prerequisites): one leaf system instead of two ``ConstantVectorSource``\ s, whose outputs every time
+    change invalidates.
+
+    .. pydrake_system::
+
+        name: _ConstantReference
+        output_ports:
+        - position_reference
+        - attitude_reference
+    """
+
+    def __init__(self, position: np.ndarray, attitude: np.ndarray):
+        super().__init__()
+        self._values = (np.array(position, dtype=float), np.array(attitude, dtype=float))
+        for k, name in enumerate(("position_reference", "attitude_reference")):
+            self.DeclareVectorOutputPort(name, self._values[k].size,
+                                         lambda context, output, k=k: self._write(k, output),
+                                         prerequisites_of_calc={self.nothing_ticket()})
+
+    def _write(self, k: int, output) -> None:
+        output.SetFromVector(self._values[k])
+
+
 class ReferenceSystems:
     """The Drake systems of a :class:`ReferenceSource`, added to a builder (``AddVehicleLoop`` adds them to the
     loop's builder: a nested Diagram adds its own dependency tracking to every integrator stage), with its
@@ -700,6 +725,9 @@ class ReferenceSystems:
             split = builder.AddNamedSystem(name("split"), Demultiplexer([_A0, _E0 - _A0, _BLOCK_SIZE - _E0]))
             builder.Connect(block.get_output_port(), split.get_input_port())
             ports = split.get_output_port(0), split.get_output_port(1)
+        elif not any(isinstance(value, PiecewisePolynomial) for value in sources):
+            constant = builder.AddNamedSystem(name("constant"), _ConstantReference(*sources))
+            ports = constant.get_output_port(0), constant.get_output_port(1)
         else:
             ports = []
             for role, value in zip(("position", "attitude"), sources):
@@ -724,8 +752,9 @@ class ReferenceSource(Diagram):
     * ``position_reference`` (15): [p_d, pdot_d, pddot_d, jerk_d, snap_d], W frame, m and s.
     * ``attitude_reference`` (15): [rpy_d (ZYX), rpydot_d, rpyddot_d, w_d_D, wdot_d_D], rad and s.
 
-    Inside, ``ConstantVectorSource`` / ``TrajectorySource`` (derivatives 0..4) where they reproduce the
-    reference, else the type's kernel evaluated once per time into one output split by a ``Demultiplexer``.
+    Inside, one system of two constant outputs (computed once), ``TrajectorySource`` (derivatives 0..4) and
+    ``ConstantVectorSource`` where they reproduce the reference, else the type's kernel evaluated once per
+    time into one output split by a ``Demultiplexer``.
 
     Args:
         reference: the :class:`HoverReference`, :class:`WaypointReference`, :class:`SinusoidReference` or

@@ -365,21 +365,22 @@ def _python_systems(source):
 @pytest.mark.parametrize("name", list(_references()) + ["waypoints_constant_attitude"])
 def test_reference_source_publishes_the_reference(name):
     """Both ports equal Reference.position / attitude at every time (the kernel's path bit for bit, Drake's
-    PiecewisePolynomial to round-off), a constant reference and the position of waypoints flown at a constant
-    attitude have no Python system, and the kernel runs once per time for both ports."""
+    PiecewisePolynomial to round-off); a constant reference's ports are computed once in all, the position of
+    waypoints flown at a constant attitude has no Python system, and the kernel runs once per time for both
+    ports."""
     reference = _constant_attitude_waypoints() if name == "waypoints_constant_attitude" else _references()[name]
     source = tr.ReferenceSource(reference)
     python = _python_systems(source)
     moving_attitude = isinstance(reference, tr.WaypointReference) and np.ptp(reference.waypoint_angles) > 0
-    if isinstance(reference, tr.HoverReference) or name == "waypoints_constant_attitude":
-        assert python == []
-        kinds = {type(s) for s in source.GetSystems()}
-        assert kinds == ({ConstantVectorSource} if isinstance(reference, tr.HoverReference)
-                         else {ConstantVectorSource, TrajectorySource})
+    constant = isinstance(reference, tr.HoverReference)
+    calls = []
+    if constant:
+        assert [type(s) for s in source.GetSystems()] == [tr._ConstantReference]
+        python[0]._write = lambda k, output, f=python[0]._write: (calls.append(k), f(k, output))
+    elif name == "waypoints_constant_attitude":
+        assert python == [] and {type(s) for s in source.GetSystems()} == {ConstantVectorSource, TrajectorySource}
     else:
         assert len(python) == 1 and (not isinstance(reference, tr.WaypointReference) or moving_attitude)
-    calls = []
-    if python:
         kernel_system = python[0]
         kernel_system._evaluate_into = lambda t, out, f=kernel_system._evaluate_into: (calls.append(t), f(t, out))
     context = source.CreateDefaultContext()
@@ -394,7 +395,7 @@ def test_reference_source_publishes_the_reference(name):
         else:
             np.testing.assert_allclose(position, reference.position(t).reshape(-1), rtol=1e-12, atol=1e-12)
         np.testing.assert_array_equal(attitude, reference.attitude(t).reshape(-1))
-    assert len(calls) == (len(times) if python else 0)
+    assert calls == [0, 1] if constant else len(calls) == (len(times) if python else 0)
 
 
 def test_attitude_at_the_zyx_singularity_raises():
