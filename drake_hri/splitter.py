@@ -308,6 +308,7 @@ class WrenchSplitter(LeafSystem):
         - wrench_dis_H
         - wrench_int_sensors_B
         - wrench_int_W
+        - F_int_W
         - wrench_int_H
         - solver_failures
         - published_state
@@ -326,7 +327,7 @@ class WrenchSplitter(LeafSystem):
     * ``wrench_int_sensors_B`` (6 n): ``[F_1; tau_1; ...; F_n; tau_n]``, each sensor's Lambda_int_i^B at its
       point, B frame; zeros for inactive sensors.
     * ``wrench_int_W`` (6): the resultant ``[F_int_W (N); tau_int_W (N m, about the CoM)]`` of the
-      interaction wrenches in W (the input of (3.20)).
+      interaction wrenches in W; ``F_int_W`` (3) its force, the input of (3.20).
     * ``wrench_int_H`` (6): ``[F_int_H; tau_int_B]``, the resultant as the thesis plots it.
     * ``solver_failures`` (1): number of failed solves so far.
 
@@ -394,10 +395,10 @@ class WrenchSplitter(LeafSystem):
         self._state, ports = declare_published_state(
             self, np.zeros(self._state_size), self._params.period_s, self._update,
             wrench_dis_B=self._dis_B, wrench_dis_H=self._dis_H, wrench_int_sensors_B=self._int_sensors,
-            wrench_int_W=self._int_W, wrench_int_H=self._int_H,
-            solver_failures=slice(self._failures, self._failures + 1))
+            wrench_int_W=self._int_W, F_int_W=slice(self._int_W.start, self._int_W.start + 3),
+            wrench_int_H=self._int_H, solver_failures=slice(self._failures, self._failures + 1))
         (self.wrench_dis_B_output, self.wrench_dis_H_output, self.wrench_int_sensors_B_output,
-         self.wrench_int_W_output, self.wrench_int_H_output, self.solver_failures_output) = ports
+         self.wrench_int_W_output, self.F_int_W_output, self.wrench_int_H_output, self.solver_failures_output) = ports
 
     # ---------------------------------------------------------------------------------------------
     @property

@@ -175,7 +175,7 @@ def make_context(splitter, r, buttons, rpy=(0.0, 0.0, 0.0)):
 def test_system_outputs_and_frames():
     splitter = WrenchSplitter(LAYOUT)
     assert [splitter.get_output_port(i).get_name() for i in range(splitter.num_output_ports())] == [
-        "wrench_dis_B", "wrench_dis_H", "wrench_int_sensors_B", "wrench_int_W", "wrench_int_H",
+        "wrench_dis_B", "wrench_dis_H", "wrench_int_sensors_B", "wrench_int_W", "F_int_W", "wrench_int_H",
         "solver_failures", "published_state"]
     assert splitter.wrench_int_sensors_B_output.size() == 48
     for i in range(splitter.num_input_ports()):
@@ -191,6 +191,7 @@ def test_system_outputs_and_frames():
     F_s3 = W / (W + 1) * np.array([0.0, -2.0, 0.0])
     np.testing.assert_allclose(splitter.wrench_int_H_output.Eval(context)[:3], F_s3, atol=1e-9)
     np.testing.assert_allclose(splitter.wrench_int_W_output.Eval(context)[:3], [-F_s3[1], 0, 0], atol=1e-9)
+    np.testing.assert_array_equal(splitter.F_int_W_output.Eval(context), splitter.wrench_int_W_output.Eval(context)[:3])
     np.testing.assert_allclose(splitter.wrench_dis_B_output.Eval(context)[:3], r[:3] - F_s3, atol=1e-9)
     np.testing.assert_allclose(splitter.wrench_int_sensors_B_output.Eval(context)[12:15], F_s3, atol=1e-9)
     assert splitter.solver_failures_output.Eval(context)[0] == 0.0

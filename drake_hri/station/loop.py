@@ -24,9 +24,8 @@ import typing
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.common import RandomDistribution
-from pydrake.systems.primitives import (Adder, AffineSystem, ConstantVectorSource, Demultiplexer,
-                                        LinearTransformDensity, LogVectorOutput, MatrixGain, Multiplexer, Sine,
-                                        TrajectorySource)
+from pydrake.systems.primitives import (Adder, AffineSystem, ConstantVectorSource, LinearTransformDensity,
+                                        LogVectorOutput, MatrixGain, Multiplexer, Sine, TrajectorySource)
 
 from drake_hri.admittance import (Admittance, AdmittanceSystems, InteractionLowPassSystems, OrientationAdmittance,
                                   OrientationAdmittanceSystems, TiltLimit)
@@ -467,13 +466,11 @@ def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human
     w.signals.update(wrench_dis_B=w.port(splitter, "wrench_dis_B"), wrench_dis_H=w.port(splitter, "wrench_dis_H"),
                      wrench_int_H=w.port(splitter, "wrench_int_H"), wrench_int_W=w.port(splitter, "wrench_int_W"),
                      solver_failures=w.port(splitter, "solver_failures"))
-    split = w.add("interaction_force_torque", Demultiplexer([3, 3]))
-    w.connect(w.port(splitter, "wrench_int_W"), split.get_input_port())
-    w.signals["F_int_W"] = split.get_output_port(0)
+    F_int_W = w.signals["F_int_W"] = w.port(splitter, "F_int_W")
     if config.interaction_filter is None:
-        return splitter, (split.get_output_port(0), None)
+        return splitter, (F_int_W, None)
     lowpass = w.add_part("interaction_filter", InteractionLowPassSystems, config.interaction_filter)
-    w.connect(split.get_output_port(0), lowpass.F_int_input)
+    w.connect(F_int_W, lowpass.F_int_input)
     w.signals["F_a"] = lowpass.F_a_output
     return splitter, (lowpass.F_a_output, lowpass.F_a_derivatives_output)
 
