@@ -679,7 +679,7 @@ class _CompiledReferenceOutput(LeafSystem):
 
 class _ConstantReference(LeafSystem):
     """A constant reference's two outputs, computed at their first evaluation and never invalidated (no
-    prerequisites): one leaf system instead of two ``ConstantVectorSource``\ s, whose outputs every time
+    prerequisites): one leaf system instead of two ``ConstantVectorSource`` systems, whose outputs every time
     change invalidates.
 
     .. pydrake_system::

@@ -129,10 +129,11 @@ def BuildScenario(scenario: Scenario, meshcat=None):
 
 def _remove_unread(builder, systems) -> None:
     """Removes from ``builder`` each of ``systems`` whose outputs nothing reads, until none is left (a removed
-    truth Adder leaves its sources unread). Every leaf system costs about 1 % of a run's time whatever it
-    computes (Drake pushes each integrator stage's time into every leaf's context): a closed scenario diagram
-    does not pay for the loops' :attr:`~drake_hri.station.VehicleLoop.optional_systems`, which stay usable
-    as Python objects (the logs' truth and saturation flags are derived by them after the run)."""
+    truth Adder leaves its sources unread). Every leaf system costs time at every integrator stage whatever it
+    computes (Drake pushes each stage's time into every leaf's context; benchmarks/README.md measures it): a
+    closed scenario diagram does not pay for the loops' :attr:`~drake_hri.station.VehicleLoop.optional_systems`,
+    which stay usable as Python objects (the logs' truth and saturation flags are derived by them after the
+    run)."""
     pending = list(systems)
     while True:
         read = {system.get_name() for system, _ in builder.connection_map().values()}
