@@ -326,7 +326,8 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
     each gust on its generalized force instead, summed, where ``steps_force`` (``generalized_force_of_steps``)
     and the gust's entry of ``gust_forces`` (``gust_generalized_force``) are not None. Returns the human."""
     x = vehicle.state_output
-    if config.disturbance_frame_sample_s > 0 and (steps or gusts or pushes or presses or config.ring is not None):
+    human_needed = bool(pushes or presses or config.ring is not None)
+    if config.disturbance_frame_sample_s > 0 and (steps or gusts or human_needed):
         sample = w.systems.get("observer_sample")
         if sample is not None and sample.period_s == config.disturbance_frame_sample_s:
             w.systems["disturbance_frame_sample"] = sample  # the same hold of the same state: share it
@@ -372,10 +373,10 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
         for k, source in enumerate(sources):
             w.connect(source.wrench_true_output, truth.get_input_port(k))
         w.signals["disturbance_true"] = truth.get_output_port()
-        w.optional.insert(0, truth)
+        w.optional.append(truth)
     else:
         w.signals["disturbance_true"] = w.zeros("disturbance_truth", 6)
-    if not (pushes or presses or config.ring is not None):
+    if not human_needed:
         return None
     human = w.add("human", HumanContact(body, ring_radius_m=vehicle.params.ring_radius_m, pushes=pushes,
                                         button_presses=presses,
