@@ -311,15 +311,14 @@ def _drain(fd, chunks):
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_keeps_what_was_simulated(signum, tmp_path):
-    """SIGINT (or SIGTERM) 5 s into ``ch5_6dof_square`` (once it simulates): exit 130, metrics over the
+    """SIGINT (or SIGTERM) 1 s after ``ch5_6dof_square`` starts simulating: exit 130, metrics over the
     partial logs with ``partial: true`` and ``simulated_s`` > 0, the figures written."""
     out = tmp_path / "o"
     proc = subprocess.Popen(CLI + ["run", "ch5_6dof_square", "--no-replay", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    started = time.perf_counter()
-    first = proc.stderr.readline()  # the first progress line: the simulation runs
+    first = proc.stderr.readline()  # the first progress line: Simulate has begun
     assert "%" in first, first + proc.stderr.read()
-    time.sleep(max(0.0, 5.0 - (time.perf_counter() - started)))
+    time.sleep(1.0)
     proc.send_signal(signum)
     stdout, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr
