@@ -105,10 +105,10 @@ def _world_wrenches(x, codes, scales, local, R, out):
 
 
 @kernel
-def _true_wrench(x, points_B, wrenches_W, R, out):
-    """``out = [sum f_W; R_WB^T sum (tau_W + (R_WB p_B) x f_W)]``: the total at the centre of mass of the
-    wrenches ``wrenches_W[k] = [f_W; tau_W]`` applied at the body points ``points_B[k]``; R (3x3) is
-    scratch."""
+def _wrench_at_com_W(x, points_B, wrenches_W, R, out):
+    """``out = [sum f_W; sum (tau_W + (R_WB p_B) x f_W)]``: the total at the centre of mass, in W, of the
+    wrenches ``wrenches_W[k] = [f_W; tau_W]`` applied at the body points ``points_B[k]``; R (3x3) is left
+    holding R_WB at the attitude ``x[3:6]``."""
     _rotation_WF(2, x[3:6], R)
     f0 = f1 = f2 = 0.0
     t0 = t1 = t2 = 0.0
@@ -124,8 +124,25 @@ def _true_wrench(x, points_B, wrenches_W, R, out):
         t1 += wrenches_W[k, 4] + (p2 * g0 - p0 * g2)
         t2 += wrenches_W[k, 5] + (p0 * g1 - p1 * g0)
     out[0], out[1], out[2] = f0, f1, f2
+    out[3], out[4], out[5] = t0, t1, t2
+
+
+@kernel
+def _true_wrench(x, points_B, wrenches_W, R, out):
+    """``out = [f_W; tau_B]``: the :func:`_wrench_at_com_W` total with its torque in B; R is scratch."""
+    _wrench_at_com_W(x, points_B, wrenches_W, R, out)
+    t0, t1, t2 = out[3], out[4], out[5]
     for i in range(3):
         out[3 + i] = R[0, i] * t0 + R[1, i] * t1 + R[2, i] * t2
+
+
+@kernel
+def _generalized_wrench(x, points_B, wrenches_W, R, out):
+    """``out = [tau_W; f_W]``: the :func:`_wrench_at_com_W` total in the floating joint's velocity order
+    ``[w_WB; v_WB]`` (Bo at the centre of mass), the generalized force it makes; R is scratch."""
+    _wrench_at_com_W(x, points_B, wrenches_W, R, out)
+    for i in range(3):
+        out[i], out[3 + i] = out[3 + i], out[i]
 
 
 class _Segment:
@@ -297,10 +314,15 @@ class ExternalWrenchSchedule(LeafSystem):
         output_ports:
         - spatial_forces
         - wrench_true
+        - generalized_force
 
     ``x`` (12): thesis state, for the H and B frames (direct feedthrough). ``spatial_forces``: list of
     ExternallyAppliedSpatialForce on ``body_index``. ``wrench_true`` (6): ``[f_W; tau_B]`` about the centre
-    of mass. Windows are half open, ``[t_start, t_end)``; overlapping steps add.
+    of mass. ``generalized_force`` (6): the same wrench as the free body's generalized force ``[tau_W; f_W]``
+    (``Multirotor.generalized_force_input``), with the lever arms of the body points rotated by the attitude
+    of ``x``: equal to what the plant makes of ``spatial_forces`` when ``x`` is the vehicle's own state, one
+    vector instead of a list of force objects. Windows are half open, ``[t_start, t_end)``; overlapping
+    steps add.
 
     The switch times cut time into segments with a fixed set of active steps, tabulated at construction;
     an output call looks its segment up. A segment of world-frame steps only hands the plant a force list
@@ -332,7 +354,10 @@ class ExternalWrenchSchedule(LeafSystem):
         self.spatial_forces_output = self.DeclareAbstractOutputPort(
             "spatial_forces", lambda: Value[list[ExternallyAppliedSpatialForce]](),
             self._calc_spatial_forces, prerequisites_of_calc=forces_depend)
-        self.wrench_true_output = self.DeclareVectorOutputPort("wrench_true", 6, self._calc_wrench_true)
+        self.wrench_true_output = self.DeclareVectorOutputPort(
+            "wrench_true", 6, lambda context, output: self._write_total(context, output, _true_wrench))
+        self.generalized_force_output = self.DeclareVectorOutputPort(
+            "generalized_force", 6, lambda context, output: self._write_total(context, output, _generalized_wrench))
 
     def _segment(self, t) -> _Segment:
         return self._segments[bisect.bisect_right(self._times, t)]
@@ -406,13 +431,15 @@ class ExternalWrenchSchedule(LeafSystem):
         else:
             output.set_value(active.applied())
 
-    def _calc_wrench_true(self, context, output):
+    def _write_total(self, context, output, total):
+        """Writes ``total`` (:func:`_true_wrench` or :func:`_generalized_wrench`) of the active sources, or
+        zeros."""
         active = self._active(context)
         value = output.get_mutable_value()
         if active is None:
             value[:] = 0.0
             return
-        _true_wrench(self.x_input.Eval(context), active.points_B, active.wrenches_W, self._R, value)
+        total(self.x_input.Eval(context), active.points_B, active.wrenches_W, self._R, value)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -482,10 +509,12 @@ class WindGust(ExternalWrenchSchedule):
         output_ports:
         - spatial_forces
         - wrench_true
+        - generalized_force
 
     Ports as :class:`ExternalWrenchSchedule`: ``x`` (12) thesis state (for the H and B frames),
     ``spatial_forces`` (list of ExternallyAppliedSpatialForce on ``body_index``), ``wrench_true`` (6):
-    ``[f_W (N); tau_B (N m)]`` (the torque is zero: the force acts at the centre of mass).
+    ``[f_W (N); tau_B (N m)]`` (the torque is zero: the force acts at the centre of mass),
+    ``generalized_force`` (6): ``[tau_W; f_W]``.
 
     Args:
         body_index: the vehicle body's BodyIndex.
@@ -694,12 +723,16 @@ class HumanContact(ExternalWrenchSchedule):
         output_ports:
         - spatial_forces
         - wrench_true
+        - generalized_force
         - buttons_override
 
     * ``x`` (12): thesis state (the pushes are given in H or B; the plant wants them in W).
     * ``spatial_forces``: one ExternallyAppliedSpatialForce per active push, at its ring point, for the
       plant and for :class:`drake_hri.sensors.SensorRing` (which derives the button states from them).
     * ``wrench_true`` (6): ground truth ``[f_W (N); tau_B (N m, about the CoM)]`` of all pushes.
+    * ``generalized_force`` (6): the pushes as the free body's generalized force ``[tau_W; f_W]``
+      (:class:`ExternalWrenchSchedule`): what the plant makes of ``spatial_forces`` when ``x`` is the
+      vehicle's own state.
     * ``buttons_override`` (n): 1.0 for sensors pressed by a :class:`ButtonPress`, else 0.0 (for
       ``SensorRing.buttons_override``; reproduces the hardware-in-the-loop test of sec 3.7, where buttons
       were pressed by hand while the simulated force acted elsewhere).

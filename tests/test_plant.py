@@ -400,13 +400,11 @@ def test_generalized_force_input_is_a_world_wrench_at_the_centre_of_mass():
     np.testing.assert_allclose(R.inverse().multiply(vdot[:3]), wdot_ref, atol=1e-10)
 
 
-def test_wrench_true_of_samples_is_the_output_at_each_sample():
-    """``wrench_true_of_samples(t, x)`` (what the station's logs derive the truth with) equals the
-    ``wrench_true`` output evaluated at each (t, x), bit for bit, for steps in every frame and off the centre
-    of mass, a gust and ring pushes, across their windows."""
+def _wrench_sources():
+    """Steps in every frame and off the centre of mass, a gust and ring pushes (two at once, H and B)."""
     from pydrake.multibody.tree import BodyIndex
     from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, RingPush, WindGust, WindGustConfig, WrenchStep
-    sources = [
+    return [
         ExternalWrenchSchedule(BodyIndex(1), [
             WrenchStep(0.5, 2.0, force_N=[1.0, -2.0, 0.5]),
             WrenchStep(1.0, 3.0, force_N=[0.0, 0.3, -1.0], torque_Nm=[0.1, 0.0, -0.2], frame="H",
@@ -416,6 +414,15 @@ def test_wrench_true_of_samples_is_the_output_at_each_sample():
         HumanContact(BodyIndex(1), ring_radius_m=0.3, pushes=[
             RingPush(1.0, 2.0, angle_deg=45.0, inward_N=2.0, ramp_s=0.3),
             RingPush(1.5, 2.8, angle_deg=200.0, inward_N=1.0, tangential_N=0.5, ramp_s=0.2, frame="B")])]
+
+
+def test_wrench_true_of_samples_is_the_output_at_each_sample():
+    """``wrench_true_of_samples(t, x)`` (what the station's logs derive the truth with) equals the
+    ``wrench_true`` output evaluated at each (t, x), bit for bit, for steps in every frame and off the centre
+    of mass, a gust and ring pushes, across their windows."""
+    from pydrake.multibody.tree import BodyIndex
+    from drake_hri.disturbances import ExternalWrenchSchedule
+    sources = _wrench_sources()
     rng = np.random.default_rng(4)
     t = np.sort(np.concatenate([rng.uniform(0.0, 4.0, 40), [0.5, 1.0, 1.5, 2.0, 2.5, 2.8, 3.0]]))
     x = rng.uniform(-0.4, 0.4, (len(t), STATE_SIZE))
@@ -434,6 +441,40 @@ def test_wrench_true_of_samples_is_the_output_at_each_sample():
             return None
     with pytest.raises(TypeError, match="InItsState.wrench_true_of_samples: its sources are in its own state"):
         InItsState(BodyIndex(1), []).wrench_true_of_samples(t, x)
+
+
+def test_generalized_force_output_is_what_the_plant_makes_of_the_force_list():
+    """A source's ``generalized_force`` (what the station's loop without a held sample feeds the plant)
+    drives the plant to the same accelerations as its ``spatial_forces`` list, which Drake shifts to the
+    centre of mass by the body's own pose: both wired to the vehicle's state, tilted and yawed, at times
+    inside and across the windows (ramps, two pushes at once, a step off the centre of mass in H)."""
+    params = MultirotorParams.thesis_table_6_1()
+    x = np.zeros(STATE_SIZE)
+    x[RPY] = [0.25, -0.15, 0.8]
+    x[W_B] = [0.3, -0.2, 0.5]
+    for make in range(3):
+        vdot = {}
+        for path in ("spatial_forces", "generalized_force"):
+            builder = DiagramBuilder()
+            m = AddMultirotor(builder, params, num_external_force_inputs=int(path == "spatial_forces"))
+            source = builder.AddSystem(_wrench_sources()[make])
+            builder.Connect(m.state_output, source.x_input)
+            builder.Connect(getattr(source, f"{path}_output"), m.external_force_inputs[0]
+                            if path == "spatial_forces" else m.generalized_force_input)
+            builder.ExportInput(m.rotor_command_input, "u")
+            builder.ExportOutput(m.plant.get_generalized_acceleration_output_port(), "vdot")
+            diagram = builder.Build()
+            context = diagram.CreateDefaultContext()
+            m.set_thesis_state(context, x)
+            diagram.get_input_port(0).FixValue(context, hover_command(params))
+            vdot[path] = []
+            for t in (0.2, 0.6, 1.1, 1.25, 1.6, 1.9, 2.1, 2.6, 3.5):
+                context.SetTime(t)
+                vdot[path].append(diagram.GetOutputPort("vdot").Eval(context).copy())
+        moved = np.abs(np.array(vdot["spatial_forces"]) - vdot["spatial_forces"][0]).max()
+        assert moved > 0.1, type(source).__name__  # the windows do change the accelerations
+        np.testing.assert_allclose(vdot["generalized_force"], vdot["spatial_forces"], rtol=1e-12, atol=1e-12,
+                                   err_msg=type(source).__name__)
 
 
 def test_generalized_force_of_steps_at_the_centre_of_mass_in_every_frame():
