@@ -82,6 +82,7 @@ class MeshcatHand(HumanContact):
         output_ports:
         - spatial_forces
         - wrench_true
+        - generalized_force
         - buttons_override
 
     Every ``period_s`` a discrete update reads the controls into the state ``[held, point a [deg],
@@ -176,6 +177,7 @@ class MeshcatGust(ExternalWrenchSchedule):
         output_ports:
         - spatial_forces
         - wrench_true
+        - generalized_force
 
     Every ``period_s`` a discrete update reads the button into the state ``[on]``; while on, the gust's
     force ``f(t)`` (in its config's frame) acts. Ports as :class:`~drake_hri.disturbances.WindGust`.
@@ -363,12 +365,18 @@ def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = 
                                    resist=RotorWrenchSet(loop.params, resist_margin)
                                    if _fully_actuated(loop.params) else TiltedHoverSet(loop.params, resist_margin)))
     wind = add("gust", MeshcatGust(body, meshcat=meshcat, gust=gust or default_gust(), period_s=control_period_s))
-    mux = add("applied_forces", ExternallyAppliedSpatialForceMultiplexer(2))
     ring = loop.systems["ring"]
+    # As the loop's own Python sources: force lists with a held sample, else generalized forces.
+    if frame_source is not None:
+        total = add("applied_forces", ExternallyAppliedSpatialForceMultiplexer(2))
+        port_name, plant_input = ("spatial_forces_output", loop.multirotor.external_force_inputs[-1])
+    else:
+        total = add("applied_forces", Adder(2, 6))
+        port_name, plant_input = ("generalized_force_output", loop.multirotor.generalized_force_input)
     for k, source in enumerate((hand, wind)):
         builder.Connect(x, source.x_input)
-        builder.Connect(source.spatial_forces_output, mux.get_input_port(k))
-    builder.Connect(mux.get_output_port(), loop.multirotor.external_force_inputs[-1])
+        builder.Connect(getattr(source, port_name), total.get_input_port(k))
+    builder.Connect(total.get_output_port(), plant_input)
     builder.Connect(hand.spatial_forces_output, ring.contact_forces_input)
     builder.Connect(hand.buttons_override_output, ring.buttons_override_input)
     builder.Connect(hand.wrench_true_output, loop.logs["human_true"].input_port)

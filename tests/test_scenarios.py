@@ -324,6 +324,47 @@ def test_a_scenario_diagram_leaves_out_the_systems_nothing_in_it_reads():
     assert "disturbance_frame_sample" in handles.loops["hexarotor"].systems
 
 
+def test_python_sources_drive_the_generalized_force_without_a_held_sample():
+    # Chapter 3 holds no disturbance-frame sample: the ring pushes (and ch3_hil's step in H) read the
+    # vehicle's own state and drive the plant's generalized force, with no force multiplexer; ch3_hil's
+    # button presses alone apply no force, so its human is not wired to the plant. With a held sample
+    # (ring_on_hexarotor) the pushes stay a force list for the plant to shift by its continuous attitude.
+    diagram, handles = BuildScenario(scenarios.load("ch3_push_hover"))
+    loop = handles.loops["quadrotor"]
+    assert loop.multirotor.force_mux is None
+    human = loop.systems["human"]
+    assert _connected_to(diagram, human.generalized_force_output, loop.multirotor.generalized_force_input)
+    diagram, handles = BuildScenario(scenarios.load("ch3_hil"))
+    loop = handles.loops["quadrotor"]
+    assert loop.multirotor.force_mux is None
+    assert _connected_to(diagram, loop.systems["wrench_steps"].generalized_force_output,
+                         loop.multirotor.generalized_force_input)
+    assert not _feeds_plant(diagram, loop.systems["human"], loop.multirotor)
+    diagram, handles = BuildScenario(scenarios.load("ring_on_hexarotor"))
+    loop = handles.loops["hexarotor"]
+    assert loop.multirotor.force_mux is not None
+    assert _connected_to(diagram, loop.systems["human"].spatial_forces_output, loop.multirotor.external_force_inputs[0])
+
+
+def _connected_to(diagram, output, input_port) -> bool:
+    """Whether ``output`` feeds ``input_port`` in ``diagram``, directly or through one Adder."""
+    sources = {(s.get_name(), i): (src.get_name(), o) for (s, i), (src, o) in diagram.connection_map().items()}
+    feeding = sources.get((input_port.get_system().get_name(), input_port.get_index()))
+    here = (output.get_system().get_name(), output.get_index())
+    if feeding == here:
+        return True
+    adder = next((s for s in diagram.GetSystems() if s.get_name() == feeding[0]), None) if feeding else None
+    return adder is not None and any(sources.get((adder.get_name(), k)) == here
+                                     for k in range(adder.num_input_ports()))
+
+
+def _feeds_plant(diagram, system, multirotor) -> bool:
+    """Whether any output of ``system`` is connected to the plant's force inputs (directly or via one Adder)."""
+    ports = list(multirotor.external_force_inputs) + [multirotor.generalized_force_input]
+    return any(_connected_to(diagram, system.get_output_port(k), port)
+               for k in range(system.num_output_ports()) for port in ports)
+
+
 def test_gusts_drive_the_generalized_force_from_cxx_where_their_frame_is_held_or_w():
     # ch2's gusts are in H, rotated by the held 8 ms sample: Drake's Sine through LinearTransformDensity,
     # summed with nothing else into the plant's generalized force; the WindGust gives the logged truth only.

@@ -201,7 +201,6 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     if config.ring is not None:
         params = _with_ring(params, config.ring)
     gusts, pushes, presses = config.gusts(), config.pushes(), config.presses()
-    human_needed = bool(pushes or presses or config.ring is not None)
     # Steps at the centre of mass (in W, or in H / B rotated by the held sample) drive the plant's
     # generalized force through Drake's C++ trajectory systems.
     sample_s = non_negative(config.disturbance_frame_sample_s, "disturbance_frame_sample_s")
@@ -209,8 +208,10 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     # Gusts in W, or rotated by the held sample, too: Drake's Sine of time, rotated in C++.
     gusts = [_seeded(gust, random_seed) for gust in gusts]
     gust_forces = [gust_generalized_force(gust) if sample_s > 0 or gust.frame == "W" else None for gust in gusts]
-    num_sources = (int(bool(steps) and steps_force is None) + sum(force is None for force in gust_forces)
-                   + int(human_needed))
+    # The Python sources' force lists, with a held sample only (_add_disturbances).
+    num_sources = 0 if sample_s == 0 else (int(bool(steps) and steps_force is None)
+                                           + sum(force is None for force in gust_forces)
+                                           + int(bool(pushes or presses or config.ring is not None)))
     vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
                             rotor_time_constant_s=config.rotor_time_constant_s, visual=meshcat is not None)
     x = vehicle.state_output
@@ -322,12 +323,18 @@ def _add_observer(w: _Wiring, config, params, x_est, allocation):
 
 
 def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses):
-    """Wrench steps, gusts (seeded) and the human, in that order on the plant's force inputs; the steps and
-    each gust on its generalized force instead, summed, where ``steps_force`` (``generalized_force_of_steps``)
-    and the gust's entry of ``gust_forces`` (``gust_generalized_force``) are not None. Returns the human."""
+    """Wrench steps, gusts (seeded) and the human; returns the human. The steps and each gust drive the
+    plant's generalized force in C++ where ``steps_force`` (``generalized_force_of_steps``) and the gust's
+    entry of ``gust_forces`` (``gust_generalized_force``) are not None. The rest, and the human's pushes, are
+    Python sources: with a held disturbance-frame sample they hand the plant their force lists, in that order
+    on its force inputs (the plant shifts the forces to the centre of mass by its own, continuous attitude;
+    the human's input is there even without pushes, for a hand wired in its place); without one they read
+    the vehicle's own state and drive its generalized force too (the same shift, one vector instead of a
+    list of force objects). All generalized forces are summed."""
     x = vehicle.state_output
     human_needed = bool(pushes or presses or config.ring is not None)
-    if config.disturbance_frame_sample_s > 0 and (steps or gusts or human_needed):
+    held = config.disturbance_frame_sample_s > 0
+    if held and (steps or gusts or human_needed):
         sample = w.systems.get("observer_sample")
         if sample is not None and sample.period_s == config.disturbance_frame_sample_s:
             w.systems["disturbance_frame_sample"] = sample  # the same hold of the same state: share it
@@ -337,33 +344,24 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
             w.connect(x, sample.input)
         x = sample.output
     body = vehicle.body.index()
-    sources, force_sources = [], []  # all give the logged wrench_true; force_sources drive the plant
-    generalized = []  # C++ generalized forces, summed into the plant's
+    sources, python_sources = [], []  # all give the logged wrench_true; the Python ones drive the plant
+    generalized = []  # generalized forces, summed into the plant's
     if steps:
         schedule = w.add("wrench_steps", ExternalWrenchSchedule(body, steps))
         sources.append(schedule)
         if steps_force is None:
-            force_sources.append(schedule)
+            python_sources.append(schedule)
         else:
             generalized.append(_add_steps_force(w, x, steps_force))
     for k, (gust, force) in enumerate(zip(gusts, gust_forces)):
         sources.append(w.add(f"gust{k}", WindGust(body, gust)))
         if force is None:
-            force_sources.append(sources[-1])
+            python_sources.append(sources[-1])
         else:
             generalized.append(_add_gust_force(w, x, force, f"gust{k}"))
-    if len(generalized) == 1:
-        w.connect(generalized[0], vehicle.generalized_force_input)
-    elif generalized:
-        total = w.add("generalized_force", Adder(len(generalized), 6))
-        for k, port in enumerate(generalized):
-            w.connect(port, total.get_input_port(k))
-        w.connect(total.get_output_port(), vehicle.generalized_force_input)
     for source in sources:
         w.connect(x, source.x_input)
-    for source, port in zip(force_sources, vehicle.external_force_inputs):
-        w.connect(source.spatial_forces_output, port)
-    w.optional.extend(source for source in sources if source not in force_sources)  # the truth's alone
+    w.optional.extend(source for source in sources if source not in python_sources)  # the truth's alone
     if sources:  # the logs record the state the sources read and derive the truth from it after the run
         w.logged_as["disturbance_true"] = (x, lambda t, samples: _truth_of_samples(sources, t, samples))
     if len(sources) == 1:
@@ -376,14 +374,27 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
         w.optional.append(truth)
     else:
         w.signals["disturbance_true"] = w.zeros("disturbance_truth", 6)
-    if not human_needed:
-        return None
-    human = w.add("human", HumanContact(body, ring_radius_m=vehicle.params.ring_radius_m, pushes=pushes,
-                                        button_presses=presses,
-                                        num_sensors=config.ring.num_sensors if config.ring else 8))
-    w.connect(x, human.x_input)
-    w.connect(human.spatial_forces_output, vehicle.external_force_inputs[len(force_sources)])
-    w.signals["human_true"] = human.wrench_true_output
+    human = None
+    if human_needed:
+        human = w.add("human", HumanContact(body, ring_radius_m=vehicle.params.ring_radius_m, pushes=pushes,
+                                            button_presses=presses,
+                                            num_sensors=config.ring.num_sensors if config.ring else 8))
+        w.connect(x, human.x_input)
+        w.signals["human_true"] = human.wrench_true_output
+        if held or pushes:  # without a held sample, button presses alone need no force input
+            python_sources.append(human)
+    if held:
+        for source, port in zip(python_sources, vehicle.external_force_inputs):
+            w.connect(source.spatial_forces_output, port)
+    else:
+        generalized.extend(source.generalized_force_output for source in python_sources)
+    if len(generalized) == 1:
+        w.connect(generalized[0], vehicle.generalized_force_input)
+    elif generalized:
+        total = w.add("generalized_force", Adder(len(generalized), 6))
+        for k, port in enumerate(generalized):
+            w.connect(port, total.get_input_port(k))
+        w.connect(total.get_output_port(), vehicle.generalized_force_input)
     return human
 
 
