@@ -13,9 +13,12 @@ gives the numbers behind that choice.
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import typing
 
 import numba
+from numba.core import event
 from pydrake.systems.framework import BasicVector
 from pydrake.systems.primitives import Selector, SelectorParams
 
@@ -29,6 +32,36 @@ def kernel(function):
     error-message formatting), and arguments of one type per kernel (an integer literal, a writable and a
     read-only array each give a kernel another compilation)."""
     return numba.njit(cache=True, fastmath=False)(function)
+
+
+class _FirstCompile(event.Listener):
+    """Says once, on stderr, that a compile started (:func:`compile_notice`)."""
+
+    def __init__(self, label: str):
+        self._label = label
+        self.said = False
+
+    def on_start(self, _event):
+        if not self.said:
+            self.said = True
+            print(f"{self._label}: compiling its kernels at their first use on this machine (numba keeps them "
+                  "in its disk cache: later runs skip this)", file=sys.stderr, flush=True)
+
+    def on_end(self, _event):
+        pass
+
+
+@contextlib.contextmanager
+def compile_notice(label: str, enabled: bool = True):
+    """Within the context, the first numba compile (a kernel called for the first time with no entry in
+    numba's disk cache: the first run on a machine, or after the kernel's code changed) prints one line
+    naming ``label`` to stderr, so that the seconds of compiling before the first step are not silent.
+    Loading a cached kernel says nothing. ``enabled=False``: no line."""
+    if not enabled:
+        yield
+        return
+    with event.install_listener("numba:compile", _FirstCompile(label)):
+        yield
 
 
 def declare_published_state(system, initial, period_s: float, update, **blocks):

@@ -1,5 +1,6 @@
 """The published state read in C++: every Selector output equals the system's own block port, and is
-recomputed only when the state changes (not at each new time, as a Demultiplexer's outputs would be)."""
+recomputed only when the state changes (not at each new time, as a Demultiplexer's outputs would be). The
+compile notice: one line when kernels compile, none when they load from the cache."""
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
@@ -65,3 +66,28 @@ def test_a_selector_output_is_not_recomputed_when_only_time_moves():
     system.GetMyContextFromRoot(context).get_mutable_discrete_state(0).get_mutable_value()[12] = 1.0
     np.testing.assert_array_equal(counter.get_output_port().Eval(sub), [1.0, 0.0, 0.0])
     assert counter.calls == 2
+
+
+def test_compile_notice_says_once_that_kernels_compile_and_nothing_for_a_cached_one(capsys):
+    """The first numba compile inside ``compile_notice`` prints one line naming the run; a second compile,
+    a call of an already compiled kernel, a disabled notice and code outside the context print nothing."""
+    import numba
+    from drake_hri.systems_util import compile_notice
+
+    def fresh():  # a kernel numba has not compiled in this process (no disk cache: cache=False)
+        return numba.njit(cache=False)(lambda x: x + 1.0)
+
+    compiled = fresh()
+    compiled(1.0)
+    capsys.readouterr()
+    with compile_notice("my_run"):
+        compiled(2.0)  # compiled already: no compile
+        assert capsys.readouterr().err == ""
+        fresh()(1.0)
+        fresh()(1.0)
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("my_run: compiling its kernels at their first use"), err
+    with compile_notice("quiet_run", enabled=False):
+        fresh()(1.0)
+    fresh()(1.0)
+    assert capsys.readouterr().err == ""

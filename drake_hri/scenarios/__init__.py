@@ -17,6 +17,7 @@ import typing
 from drake_hri.analysis.series import RunData, TimeSeries
 from drake_hri.scenarios.loading import ScenarioEntry, catalog, find, load, scenario_dirs  # noqa: F401
 from drake_hri.scenarios.outputs import write_outputs
+from drake_hri.systems_util import compile_notice
 
 
 @dataclasses.dataclass
@@ -85,12 +86,13 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
     :func:`run`)."""
     from drake_hri.station import BuildScenario, Simulate
     check(scenario)
-    diagram, handles = BuildScenario(scenario, meshcat=meshcat)
     sim = None
     logs, rtf = {}, math.nan
-    if handles.loops:
-        sim = Simulate(scenario, diagram, handles, progress=progress, label=name)
-        logs, rtf = sim.logs, sim.real_time_factor
+    with compile_notice(name, enabled=progress is not False):
+        diagram, handles = BuildScenario(scenario, meshcat=meshcat)
+        if handles.loops:
+            sim = Simulate(scenario, diagram, handles, progress=progress, label=name)
+            logs, rtf = sim.logs, sim.real_time_factor
     analysed = scenario
     if sim is not None and sim.partial:  # the analysis sees the run that was simulated, as a shorter scenario
         analysed = dataclasses.replace(scenario, duration_s=sim.simulated_s)
