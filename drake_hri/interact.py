@@ -32,6 +32,7 @@ disturbance part (blue), the admittance reference as a ghost frame and the trail
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import sys
@@ -47,6 +48,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_hri.disturbances import ExternalWrenchSchedule, HumanContact, WindGust, WindGustConfig
 from drake_hri.plant import P_W, RPY, STATE_SIZE
+from drake_hri.systems_util import CompileNotice
 
 #: The vehicles ``interact`` flies: (catalogue scenario, vehicle in it) whose loop is taken.
 VEHICLES = {"quadrotor": ("ch3_push_hover", "quadrotor"), "hexarotor": ("ring_on_hexarotor", "hexarotor")}
@@ -451,13 +453,17 @@ class InteractiveSession:
         self.chunk_s = float(chunk_s)
         self._gust = gust or default_gust()
         self.stiffness_Npm = float(np.max(self.config.admittance.stiffness))
-        self._build(context_from=None)
-        self._resets = 0
-        self.behind = False
-        self._behind_label = ""
-        self._scale_label = ""
-        self.rebuilds = 0
-        self.simulator.Initialize()
+        # The first build, Initialize and advance compile the loop's kernels on a new machine: said once.
+        self._compile_notice = CompileNotice(f"drake-hri interact ({vehicle})")
+        with self._compile_notice.watching():
+            self._build(context_from=None)
+            self._resets = 0
+            self.behind = False
+            self._behind_label = ""
+            self._scale_label = ""
+            self.rebuilds = 0
+            self.simulator.Initialize()
+        self._advanced = False
 
     @property
     def fully_actuated(self) -> bool:
@@ -511,7 +517,9 @@ class InteractiveSession:
         the sum of the chunks cannot round short of ``end_s`` (the simulator lands on it exactly)."""
         while self.context.get_time() < end_s:
             self._apply_session_controls()
-            self.simulator.AdvanceTo(min(end_s, self.context.get_time() + self.chunk_s))
+            with contextlib.nullcontext() if self._advanced else self._compile_notice.watching():
+                self.simulator.AdvanceTo(min(end_s, self.context.get_time() + self.chunk_s))
+            self._advanced = True
 
     def push_scale(self) -> float:
         """The hand's scale s of the controls now (:class:`MeshcatHand`: 1 unless the push they set exceeds

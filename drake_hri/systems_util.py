@@ -34,12 +34,20 @@ def kernel(function):
     return numba.njit(cache=True, fastmath=False)(function)
 
 
-class _FirstCompile(event.Listener):
-    """Says once, on stderr, that a compile started (:func:`compile_notice`)."""
+class CompileNotice(event.Listener):
+    """Says once, on stderr, that numba is compiling: at the first compile (a kernel called for the first
+    time with no entry in numba's disk cache: the first run on a machine, or after the kernel's code changed)
+    while :meth:`watching`, one line naming ``label``, so that the seconds of compiling before a first step
+    are not silent. Loading a cached kernel says nothing."""
 
     def __init__(self, label: str):
         self._label = label
         self.said = False
+
+    @contextlib.contextmanager
+    def watching(self):
+        with event.install_listener("numba:compile", self):
+            yield self
 
     def on_start(self, _event):
         if not self.said:
@@ -53,14 +61,11 @@ class _FirstCompile(event.Listener):
 
 @contextlib.contextmanager
 def compile_notice(label: str, enabled: bool = True):
-    """Within the context, the first numba compile (a kernel called for the first time with no entry in
-    numba's disk cache: the first run on a machine, or after the kernel's code changed) prints one line
-    naming ``label`` to stderr, so that the seconds of compiling before the first step are not silent.
-    Loading a cached kernel says nothing. ``enabled=False``: no line."""
+    """A :class:`CompileNotice` of ``label`` watching within the context (``enabled=False``: none)."""
     if not enabled:
         yield
         return
-    with event.install_listener("numba:compile", _FirstCompile(label)):
+    with CompileNotice(label).watching():
         yield
 
 

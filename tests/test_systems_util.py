@@ -91,3 +91,15 @@ def test_compile_notice_says_once_that_kernels_compile_and_nothing_for_a_cached_
         fresh()(1.0)
     fresh()(1.0)
     assert capsys.readouterr().err == ""
+
+
+def test_one_compile_notice_watching_twice_says_once(capsys):
+    """The live workbench watches its build and its first advance with one notice: one line in all."""
+    import numba
+    from drake_hri.systems_util import CompileNotice
+    notice = CompileNotice("drake-hri interact (quadrotor)")
+    for _ in range(2):
+        with notice.watching():
+            numba.njit(cache=False)(lambda x: x * 2.0)(1.0)
+    err = capsys.readouterr().err.splitlines()
+    assert notice.said and len(err) == 1 and err[0].startswith("drake-hri interact (quadrotor): compiling"), err
