@@ -453,17 +453,17 @@ class InteractiveSession:
         self.chunk_s = float(chunk_s)
         self._gust = gust or default_gust()
         self.stiffness_Npm = float(np.max(self.config.admittance.stiffness))
+        self._resets = 0
+        self.behind = False
+        self._behind_label = ""
+        self._scale_label = ""
+        self.rebuilds = 0
         # The first build, Initialize and advance compile the loop's kernels on a new machine: said once.
         self._compile_notice = CompileNotice(f"drake-hri interact ({vehicle})")
+        self._advanced = False
         with self._compile_notice.watching():
             self._build(context_from=None)
-            self._resets = 0
-            self.behind = False
-            self._behind_label = ""
-            self._scale_label = ""
-            self.rebuilds = 0
             self.simulator.Initialize()
-        self._advanced = False
 
     @property
     def fully_actuated(self) -> bool:
