@@ -59,16 +59,6 @@ class CompileNotice(event.Listener):
         pass
 
 
-@contextlib.contextmanager
-def compile_notice(label: str, enabled: bool = True):
-    """A :class:`CompileNotice` of ``label`` watching within the context (``enabled=False``: none)."""
-    if not enabled:
-        yield
-        return
-    with CompileNotice(label).watching():
-        yield
-
-
 def declare_published_state(system, initial, period_s: float, update, **blocks):
     """Declares one discrete state group, initialised to ``initial`` and updated every ``period_s`` by
     ``update(context, discrete_state)``, one output port per keyword ``name=slice`` that copies that

@@ -68,11 +68,12 @@ def test_a_selector_output_is_not_recomputed_when_only_time_moves():
     assert counter.calls == 2
 
 
-def test_compile_notice_says_once_that_kernels_compile_and_nothing_for_a_cached_one(capsys):
-    """The first numba compile inside ``compile_notice`` prints one line naming the run; a second compile,
-    a call of an already compiled kernel, a disabled notice and code outside the context print nothing."""
+def test_compile_notice_says_once_that_kernels_compile_and_nothing_for_a_compiled_one(capsys):
+    """The first numba compile while a ``CompileNotice`` watches prints one line naming the run; later
+    compiles (in the same or a second watch, as the workbench's build and first advance), a call of an
+    already compiled kernel and code outside the watch print nothing."""
     import numba
-    from drake_hri.systems_util import compile_notice
+    from drake_hri.systems_util import CompileNotice
 
     def fresh():  # a kernel numba has not compiled in this process (no disk cache: cache=False)
         return numba.njit(cache=False)(lambda x: x + 1.0)
@@ -80,26 +81,15 @@ def test_compile_notice_says_once_that_kernels_compile_and_nothing_for_a_cached_
     compiled = fresh()
     compiled(1.0)
     capsys.readouterr()
-    with compile_notice("my_run"):
+    notice = CompileNotice("my_run")
+    with notice.watching():
         compiled(2.0)  # compiled already: no compile
-        assert capsys.readouterr().err == ""
+        assert capsys.readouterr().err == "" and not notice.said
         fresh()(1.0)
+        fresh()(1.0)
+    with notice.watching():
         fresh()(1.0)
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and err[0].startswith("my_run: compiling its kernels at their first use"), err
-    with compile_notice("quiet_run", enabled=False):
-        fresh()(1.0)
+    assert notice.said and len(err) == 1 and err[0].startswith("my_run: compiling its kernels at their first use"), err
     fresh()(1.0)
     assert capsys.readouterr().err == ""
-
-
-def test_one_compile_notice_watching_twice_says_once(capsys):
-    """The live workbench watches its build and its first advance with one notice: one line in all."""
-    import numba
-    from drake_hri.systems_util import CompileNotice
-    notice = CompileNotice("drake-hri interact (quadrotor)")
-    for _ in range(2):
-        with notice.watching():
-            numba.njit(cache=False)(lambda x: x * 2.0)(1.0)
-    err = capsys.readouterr().err.splitlines()
-    assert notice.said and len(err) == 1 and err[0].startswith("drake-hri interact (quadrotor): compiling"), err

@@ -10,6 +10,7 @@ catalogue.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import typing
@@ -17,7 +18,7 @@ import typing
 from drake_hri.analysis.series import RunData, TimeSeries
 from drake_hri.scenarios.loading import ScenarioEntry, catalog, find, load, scenario_dirs  # noqa: F401
 from drake_hri.scenarios.outputs import write_outputs
-from drake_hri.systems_util import compile_notice
+from drake_hri.systems_util import CompileNotice
 
 
 @dataclasses.dataclass
@@ -88,7 +89,7 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
     check(scenario)
     sim = None
     logs, rtf = {}, math.nan
-    with compile_notice(name, enabled=progress is not False):
+    with CompileNotice(name).watching() if progress is not False else contextlib.nullcontext():
         diagram, handles = BuildScenario(scenario, meshcat=meshcat)
         if handles.loops:
             sim = Simulate(scenario, diagram, handles, progress=progress, label=name)

@@ -208,10 +208,10 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     # Gusts in W, or rotated by the held sample, too: Drake's Sine of time, rotated in C++.
     gusts = [_seeded(gust, random_seed) for gust in gusts]
     gust_forces = [gust_generalized_force(gust) if sample_s > 0 or gust.frame == "W" else None for gust in gusts]
+    human_needed = bool(pushes or presses or config.ring is not None)
     # The Python sources' force lists, with a held sample only (_add_disturbances).
     num_sources = 0 if sample_s == 0 else (int(bool(steps) and steps_force is None)
-                                           + sum(force is None for force in gust_forces)
-                                           + int(bool(pushes or presses or config.ring is not None)))
+                                           + sum(force is None for force in gust_forces) + int(human_needed))
     vehicle = AddMultirotor(builder, params, num_external_force_inputs=num_sources, name=name,
                             rotor_time_constant_s=config.rotor_time_constant_s, visual=meshcat is not None)
     x = vehicle.state_output
@@ -238,7 +238,8 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
         w.optional.append(flags)  # read in the loop only by a super-twisting law that freezes its gains
 
     observer = _add_observer(w, config, params, x_est, allocation)
-    human = _add_disturbances(w, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses)
+    human = _add_disturbances(w, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses,
+                              human_needed)
     splitter, F_a = _add_ring_and_splitter(w, config, params, x, x_est, observer, human)
     position_reference = attitude_reference = None
     if open_loop:
@@ -322,8 +323,9 @@ def _add_observer(w: _Wiring, config, params, x_est, allocation):
     return observer
 
 
-def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses):
-    """Wrench steps, gusts (seeded) and the human; returns the human. The steps and each gust drive the
+def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses,
+                      human_needed: bool):
+    """Wrench steps, gusts (seeded) and the human (if ``human_needed``); returns the human. The steps and each gust drive the
     plant's generalized force in C++ where ``steps_force`` (``generalized_force_of_steps``) and the gust's
     entry of ``gust_forces`` (``gust_generalized_force``) are not None. The rest, and the human's pushes, are
     Python sources: with a held disturbance-frame sample they hand the plant their force lists, in that order
@@ -332,7 +334,6 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
     the vehicle's own state and drive its generalized force too (the same shift, one vector instead of a
     list of force objects). All generalized forces are summed."""
     x = vehicle.state_output
-    human_needed = bool(pushes or presses or config.ring is not None)
     held = config.disturbance_frame_sample_s > 0
     if held and (steps or gusts or human_needed):
         sample = w.systems.get("observer_sample")
