@@ -209,8 +209,9 @@ def _waypoint_kernel(t, starts, durations, points, angles, axes, out):
         i = 0
     else:
         _smooth_step_into(t - starts[i], durations[i], sigma)
-    _blend_into(points, i, sigma, 5, out, 0)
-    _blend_into(angles, i, sigma, 3, out, _E0)
+    # Rows and offsets as int64, not literals: each literal pair would compile _blend_into once more.
+    _blend_into(points, i, sigma, np.int64(5), out, np.int64(0))
+    _blend_into(angles, i, sigma, np.int64(3), out, np.int64(_E0))
     return _attitude_from_euler(axes, out)
 
 

@@ -157,10 +157,10 @@ def _astc_step(x, pddot, ref, att, s, model, gains, law, work, out):
     status = _sliding(x, pddot, ref, att, rho, zeta, model, gains, a, b, jerk, sigma, nu)
     if status != _OK:
         return status
-    super_twisting_step(sigma, s[5:9], s[9:13], law, out[21:25], out[5:9], out[9:13])
+    # w into rhs[:, 1], a column like the fully actuated controller's w: one compilation of the law for both.
+    super_twisting_step(sigma, s[5:9], s[9:13], law, rhs[:, 1], out[5:9], out[9:13])
     for i in range(4):
         rhs[i, 0] = nu[i] - a[i]
-        rhs[i, 1] = out[21 + i]  # w
         out[13 + i] = sigma[i]
     lu_solve(b, rhs)  # [u_ff, u_sm] = b^-1 [nu - a, w]
     T_e = law[0]

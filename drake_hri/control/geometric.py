@@ -186,9 +186,10 @@ def _step(x, ref, att, dis, s, k, out):
     started = s[_STARTED] != 0.0
     dis_W = (r1[0] * dis[0] + r2[0] * dis[1] + r3[0] * dis[2], r1[1] * dis[0] + r2[1] * dis[1] + r3[1] * dis[2],
              r1[2] * dis[0] + r2[2] * dis[1] + r3[2] * dis[2])
-    Fx, Fx1, Fx2 = _force_axis(0, x, ref, s, k, started, dis_W[0], out)
-    Fy, Fy1, Fy2 = _force_axis(1, x, ref, s, k, started, dis_W[1], out)
-    Fz, Fz1, Fz2 = _force_axis(2, x, ref, s, k, started, dis_W[2], out)
+    # The axes as int64, not literals: each literal would compile _force_axis once more.
+    Fx, Fx1, Fx2 = _force_axis(np.int64(0), x, ref, s, k, started, dis_W[0], out)
+    Fy, Fy1, Fy2 = _force_axis(np.int64(1), x, ref, s, k, started, dis_W[1], out)
+    Fz, Fz1, Fz2 = _force_axis(np.int64(2), x, ref, s, k, started, dis_W[2], out)
     Fz += m * g
     if not math.sqrt(Fx * Fx + Fy * Fy + Fz * Fz) > 1e-6 * m * g:
         Fx, Fy, Fz = 0.0, 0.0, m * g  # a zero force has no direction (3.23): aim z_d up
