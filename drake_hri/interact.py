@@ -458,9 +458,9 @@ class InteractiveSession:
         self._behind_label = ""
         self._scale_label = ""
         self.rebuilds = 0
-        # The first build, Initialize and advance compile the loop's kernels on a new machine: said once.
+        # The first build, Initialize and advance compile the loop's kernels on a new machine, and a first
+        # button press the splitter's: said once, at whichever comes first.
         self._compile_notice = CompileNotice(f"drake-hri interact ({vehicle})")
-        self._advanced = False
         with self._compile_notice.watching():
             self._build(context_from=None)
             self.simulator.Initialize()
@@ -517,9 +517,8 @@ class InteractiveSession:
         the sum of the chunks cannot round short of ``end_s`` (the simulator lands on it exactly)."""
         while self.context.get_time() < end_s:
             self._apply_session_controls()
-            with contextlib.nullcontext() if self._advanced else self._compile_notice.watching():
+            with contextlib.nullcontext() if self._compile_notice.said else self._compile_notice.watching():
                 self.simulator.AdvanceTo(min(end_s, self.context.get_time() + self.chunk_s))
-            self._advanced = True
 
     def push_scale(self) -> float:
         """The hand's scale s of the controls now (:class:`MeshcatHand`: 1 unless the push they set exceeds
