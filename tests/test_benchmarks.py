@@ -16,6 +16,7 @@ BENCHMARKS = pathlib.Path(__file__).resolve().parents[1] / "benchmarks"
     ("profile.py", ["ch4_astc_robustness", "--duration", "5"],
      "analysis.transient_s: 6.0; must lie in [0, duration_s = 5.0)"),
     ("bench_ch6.py", ["--duration", "0.5"], "so duration_s must be > 1.0"),
+    ("bench_plant_floor.py", ["hover", "--vehicle", "nope"], "--vehicle nope: hover has hexarotor, quadrotor"),
 ])
 def test_a_bad_command_line_is_refused_before_anything_runs(script, args, message):
     proc = subprocess.run([sys.executable, str(BENCHMARKS / script), *args], capture_output=True, text=True,

@@ -239,6 +239,19 @@ def test_sigint_without_a_progress_bar_ends_the_run_and_keeps_it():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handlers are restored
 
 
+def test_a_run_reports_what_its_integrator_did():
+    """``steps`` and ``derivative_evaluations`` are the Simulator's: RK3 evaluates the derivatives three times
+    per step (more for a rejected step), and no step crosses a controller tick (the periodic updates at
+    every ``max_step_size`` = 8 ms of chapter 3) nor exceeds ``max_step_size``."""
+    from drake_hri.station import Simulate
+    scenario = scenarios.load("ch3_push_hover", "{duration_s: 4.0}")
+    assert scenario.simulator_config.integration_scheme == "runge_kutta3"
+    result = Simulate(scenario, *BuildScenario(scenario), progress=False)
+    ticks = round(scenario.duration_s / scenario.simulator_config.max_step_size)
+    assert result.steps >= ticks
+    assert result.derivative_evaluations >= 3 * result.steps
+
+
 class _Tick(LeafSystem):
     """A 1 kHz periodic update beside a continuous state (xdot = 1): the integrator must stop at every tick."""
 

@@ -156,6 +156,9 @@ class SimulationResult:
         partial: True if the run stopped before ``duration_s`` (interrupted or failed).
         interrupted: True if SIGINT or SIGTERM stopped it.
         error: the failure's message, or "".
+        steps, derivative_evaluations: what the error-controlled integrator did (its steps taken and its
+            evaluations of the diagram's time derivatives; each step ends at the latest at the next event,
+            a controller tick): where a slow run's time goes besides the per-tick work.
     """
 
     logs: typing.Dict[str, TimeSeries]
@@ -165,6 +168,8 @@ class SimulationResult:
     error: str = ""
     interrupted: bool = False
     cpu_time_s: float = math.nan
+    steps: int = 0
+    derivative_evaluations: int = 0
 
     @property
     def real_time_factor(self) -> float:
@@ -237,9 +242,11 @@ def Simulate(scenario: Scenario, diagram, handles: ScenarioHandles, *, progress:
             logs[f"{name}/{signal_name}"] = spec.read(context)
     if stop["signal"] is not None and not error:
         error = f"interrupted by {signal.Signals(stop['signal']).name}"
+    integrator = simulator.get_integrator()
     return SimulationResult(logs=logs, simulated_s=simulated, wall_time_s=wall, cpu_time_s=cpu,
                             partial=bool(error or simulated < duration), error=error,
-                            interrupted=stop["signal"] is not None)
+                            interrupted=stop["signal"] is not None, steps=integrator.get_num_steps_taken(),
+                            derivative_evaluations=integrator.get_num_derivative_evaluations())
 
 
 def _install_signal_handlers(stop, on_signal):
