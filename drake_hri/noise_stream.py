@@ -103,30 +103,42 @@ def _fill(state, cursor, saved, std, out):
 
 
 class _Stream:
-    """The draws of one seed, ``std``-scaled: the chunk holding the latest draws asked for, and the engine
-    after it. An earlier draw restarts the engine from the seed."""
+    """The draws of one seed per block, each block ``std``-scaled from its own engine, side by side: the chunk
+    holding the latest draws asked for, and the engines after it. An earlier draw restarts the engines from
+    their seeds."""
 
-    def __init__(self, seed: int, std: np.ndarray):
-        self._seed = seed
-        self._std = std
-        self._chunk = np.empty((_CHUNK, std.size))
+    def __init__(self, seeds, stds):
+        self._seeds = [int(seed) for seed in seeds]
+        self._stds = stds
+        self._blocks = [np.empty((_CHUNK, std.size)) for std in stds]
+        self._chunk = self._blocks[0] if len(stds) == 1 else np.empty((_CHUNK, sum(std.size for std in stds)))
         self._restart()
 
     def _restart(self):
-        self._state = np.empty(_N, dtype=np.uint64)
-        self._cursor = np.array([_mt_seed(self._state, RandomGenerator(self._seed)())], dtype=np.int64)
-        self._saved = np.zeros(2)
+        self._engines = []
+        for seed in self._seeds:
+            state = np.empty(_N, dtype=np.uint64)
+            cursor = np.array([_mt_seed(state, RandomGenerator(seed)())], dtype=np.int64)
+            self._engines.append((state, cursor, np.zeros(2)))
         self._start = -_CHUNK  # first draw held in the chunk (none yet)
 
+    def _fill(self):
+        column = 0
+        for (state, cursor, saved), std, block in zip(self._engines, self._stds, self._blocks):
+            _fill(state, cursor, saved, std, block)
+            if block is not self._chunk:
+                self._chunk[:, column:column + std.size] = block
+            column += std.size
+
     def draw(self, k: int) -> np.ndarray:
-        """Draw ``k`` (k >= 0), std times N(0, I): a view, valid until the next call."""
+        """Draw ``k`` (k >= 0), std times N(0, I) per block: a view, valid until the next call."""
         j = k - self._start
         if 0 <= j < _CHUNK:
             return self._chunk[j]
         if k < self._start:
             self._restart()
         while k >= self._start + _CHUNK:
-            _fill(self._state, self._cursor, self._saved, self._std, self._chunk)
+            self._fill()
             self._start += _CHUNK
         return self._chunk[k - self._start]
 
@@ -136,57 +148,82 @@ class GaussianStream(LeafSystem):
     ``RandomGenerator(seed)``, draw ``k(t) = floor(t / period_s) + 1`` at t (module docstring), with no
     update event and no Python beyond one output callback per sample instant.
 
-    ``y`` (n) [units of ``std``] depends on time only. The seed is a numeric parameter of the Context
-    (:meth:`set_seed`; default the constructor's), so contexts of one diagram can draw different
-    streams; Drake's ``SetRandomContext`` leaves it alone.
+    ``more`` appends further blocks to ``y``, each ``(std, seed)`` its own stream (the draws of its own
+    RandomSource, as a GaussianStream of its own would give them) at the same period: the noises of several
+    measurements sampled together cost one callback per sample instead of one each.
+
+    ``y`` (n, the blocks' sizes summed) [units of ``std``] depends on time only. The seeds are numeric
+    parameters of the Context (:meth:`set_seed`; default the constructor's), so contexts of one diagram can
+    draw different streams; Drake's ``SetRandomContext`` leaves them alone.
 
     Args:
-        std: per-entry standard deviations (n >= 1 finite entries, each >= 0).
+        std: per-entry standard deviations of block 0 (n >= 1 finite entries, each >= 0).
         period_s: the redraw period T [s], > 0.
-        seed: the default seed, in [0, 2**32 - 1].
+        seed: block 0's default seed, in [0, 2**32 - 1].
+        more: ``(std, seed)`` of blocks 1, 2, ..., checked as block 0's.
     """
 
-    def __init__(self, std, period_s: float, seed: int):
+    def __init__(self, std, period_s: float, seed: int, *, more=()):
         super().__init__()
-        self._std = np.array(std, dtype=float).reshape(-1)
-        if self._std.size == 0 or not np.all(np.isfinite(self._std)) or np.any(self._std < 0):
-            raise ValueError(f"GaussianStream.std = {self._std.tolist()}: needs >= 1 finite entries, each >= 0")
+        blocks = [(std, seed), *more]
+        self._stds = []
+        for b, (block_std, block_seed) in enumerate(blocks):
+            field = "" if b == 0 else f" of block {b}"
+            block_std = np.array(block_std, dtype=float).reshape(-1)
+            if block_std.size == 0 or not np.all(np.isfinite(block_std)) or np.any(block_std < 0):
+                raise ValueError(f"GaussianStream.std{field} = {block_std.tolist()}: needs >= 1 finite entries, "
+                                 "each >= 0")
+            if not is_seed(block_seed):
+                raise ValueError(f"GaussianStream.seed{field} = {block_seed!r}: must be an integer in "
+                                 "[0, 2**32 - 1]")
+            self._stds.append(block_std)
         if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and period_s > 0):
             raise ValueError(f"GaussianStream.period_s = {period_s!r}: must be a finite number > 0")
-        if not is_seed(seed):
-            raise ValueError(f"GaussianStream.seed = {seed!r}: must be an integer in [0, 2**32 - 1]")
         self.period_s = float(period_s)
+        ends = np.cumsum([block.size for block in self._stds])
+        #: Where each block sits in ``y``.
+        self.blocks = [slice(int(end - block.size), int(end)) for end, block in zip(ends, self._stds)]
         self._streams = {}
-        self._seed_index = self.DeclareNumericParameter(BasicVector([float(seed)]))
+        self._seed_index = self.DeclareNumericParameter(BasicVector([float(seed) for _, seed in blocks]))
         self.y_output = self.DeclareVectorOutputPort(
-            "y", self._std.size, self._calc, prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()})
+            "y", int(ends[-1]), self._calc, prerequisites_of_calc={self.time_ticket(), self.all_parameters_ticket()})
 
     def draw_index(self, t: float) -> int:
         """k(t) = floor(t / T) + 1, exact at the sample instants k T (Drake's periodic event times)."""
         k = round(t / self.period_s)
         return k + 1 if k * self.period_s <= t else k
 
-    def set_seed(self, context, seed: int) -> None:
-        """Draws the stream of ``seed`` (in [0, 2**32 - 1]) in ``context`` (this system's own context)."""
+    def set_seed(self, context, seed: int, block: int = 0) -> None:
+        """Draws ``block``'s stream of ``seed`` (in [0, 2**32 - 1]) in ``context`` (this system's own context)."""
         if not is_seed(seed):
             raise ValueError(f"GaussianStream seed = {seed!r}: must be an integer in [0, 2**32 - 1]")
-        context.get_mutable_numeric_parameter(self._seed_index).SetAtIndex(0, float(seed))
+        context.get_mutable_numeric_parameter(self._seed_index).SetAtIndex(self._block_index(block), float(seed))
 
-    def draw(self, context, k: int) -> np.ndarray:
-        """Draw ``k`` (an integer >= 0) of the stream ``context`` is seeded with (draw 0: a RandomSource's
+    def draw(self, context, k: int, block: int = 0) -> np.ndarray:
+        """Draw ``k`` (an integer >= 0) of ``block``'s stream as ``context`` seeds it (draw 0: a RandomSource's
         value at seeding)."""
         if not (isinstance(k, (int, np.integer)) and k >= 0):
             raise ValueError(f"GaussianStream.draw: k = {k!r}: must be an integer >= 0")
-        return self._stream(context.get_numeric_parameter(self._seed_index).GetAtIndex(0)).draw(k)
+        rows = self.blocks[self._block_index(block)]
+        return self._stream(self._seeds(context)).draw(k)[rows].copy()
 
-    def _stream(self, seed: float) -> _Stream:
-        stream = self._streams.get(seed)
+    def _block_index(self, block) -> int:
+        if not (isinstance(block, (int, np.integer)) and 0 <= block < len(self._stds)):
+            raise ValueError(f"GaussianStream block = {block!r}: this stream has blocks 0..{len(self._stds) - 1}")
+        return int(block)
+
+    def _seeds(self, context):
+        """The context's seeds: one number for one block, else a tuple (the key of :meth:`_stream`)."""
+        seeds = context.get_numeric_parameter(self._seed_index)
+        return seeds.GetAtIndex(0) if len(self._stds) == 1 else tuple(seeds.value().tolist())
+
+    def _stream(self, seeds) -> _Stream:
+        stream = self._streams.get(seeds)
         if stream is None:
             if len(self._streams) >= _MAX_STREAMS:
                 self._streams.pop(next(iter(self._streams)))
-            stream = self._streams[seed] = _Stream(int(seed), self._std)
+            stream = self._streams[seeds] = _Stream(seeds if isinstance(seeds, tuple) else (seeds,), self._stds)
         return stream
 
     def _calc(self, context, output):
-        seed = context.get_numeric_parameter(self._seed_index).GetAtIndex(0)
-        output.SetFromVector(self._stream(seed).draw(self.draw_index(context.get_time())))
+        output.SetFromVector(self._stream(self._seeds(context)).draw(self.draw_index(context.get_time())))

@@ -6,6 +6,7 @@ the sensor ring of push buttons of chapter 3.
 from __future__ import annotations
 
 import dataclasses
+import typing
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
@@ -74,10 +75,13 @@ class MeasurementSystems:
         seed: the stream's seed, in [0, 2**32 - 1].
         hold: sample and hold the noisy signal (else: direct feedthrough; see :attr:`holds`).
         owner: the name the errors give.
+        noise: a block of a GaussianStream shared with other measurements (:func:`add_measurements`), added
+            instead of a stream of this measurement's own; ``std``, ``period_s`` and ``seed`` must be the
+            block's.
     """
 
     def __init__(self, builder: DiagramBuilder, prefix: str, std, period_s: float, seed: int, hold: bool,
-                 owner: str):
+                 owner: str, *, noise: "NoiseBlock" = None):
         std = np.asarray(std, dtype=float).reshape(-1)
         if std.size == 0 or not np.all(np.isfinite(std)) or np.any(std < 0):
             raise ValueError(f"{owner}.std = {std.tolist()}: needs >= 1 finite entries, each >= 0")
@@ -88,10 +92,15 @@ class MeasurementSystems:
         self.period_s = period_s
         name = prefixed(prefix)
         self._source = self._adder = self._hold = None
-        if not hold or np.any(std > 0):
-            self._source = builder.AddNamedSystem(name("gaussian"), GaussianStream(std, period_s, self._seed))
+        self._block = 0
+        if noise is not None or not hold or np.any(std > 0):
+            if noise is None:
+                self._source = builder.AddNamedSystem(name("gaussian"), GaussianStream(std, period_s, self._seed))
+                draws = self._source.y_output
+            else:
+                self._source, self._block, draws = noise
             self._adder = builder.AddNamedSystem(name("add_noise"), Adder(2, std.size))
-            builder.Connect(self._source.y_output, self._adder.get_input_port(1))
+            builder.Connect(draws, self._adder.get_input_port(1))
             self.input, self.output = self._adder.get_input_port(0), self._adder.get_output_port()
         if hold:
             self._hold = builder.AddNamedSystem(name("hold"), ZeroOrderHold(period_s, std.size))
@@ -112,7 +121,7 @@ class MeasurementSystems:
         if self._source is None:
             return
         seed = self._seed if seed is None else _check_seed(self._owner, seed)
-        self._source.set_seed(self._source.GetMyMutableContextFromRoot(root_context), seed)
+        self._source.set_seed(self._source.GetMyMutableContextFromRoot(root_context), seed, self._block)
 
     def latch_initial_sample(self, root_context) -> None:
         """Sets the hold in ``root_context`` to the input plus noise draw 0 (as a RandomSource would show it
@@ -125,7 +134,8 @@ class MeasurementSystems:
             self._hold.SetVectorState(context, self._hold.get_input_port().Eval(context))
             return
         x = self._adder.get_input_port(0).Eval(self._adder.GetMyContextFromRoot(root_context))
-        self._hold.SetVectorState(context, x + self._source.draw(self._source.GetMyContextFromRoot(root_context), 0))
+        self._hold.SetVectorState(context, x + self._source.draw(self._source.GetMyContextFromRoot(root_context), 0,
+                                                                 self._block))
 
 
 class _MeasurementDiagram(Diagram):
@@ -134,6 +144,42 @@ class _MeasurementDiagram(Diagram):
     def seed_noise(self, root_context, seed: int = None) -> None:
         """:meth:`MeasurementSystems.seed_noise`."""
         self._systems.seed_noise(root_context, seed)
+
+
+class NoiseBlock(typing.NamedTuple):
+    """One measurement's rows of a shared :class:`~drake_hri.noise_stream.GaussianStream`."""
+
+    stream: GaussianStream
+    block: int
+    output: typing.Any  # the output port of its rows
+
+
+def add_measurements(builder: DiagramBuilder, period_s: float, parts) -> typing.List[MeasurementSystems]:
+    """Noisy measurements sampled together every ``period_s``, as :class:`MeasurementSystems` with one
+    :class:`~drake_hri.noise_stream.GaussianStream` between them: one block per measurement, each its own
+    seeded stream, so each draws what a stream of its own would draw, for one Python output per sample
+    instead of one each. A Demultiplexer hands each measurement its rows::
+
+        GaussianStream ─► Demultiplexer ─┬─► Adder (measurement 0) ─► ...
+                                         └─► Adder (measurement 1) ─► ...
+
+    ``parts``: ``(prefix, std, seed, hold, owner)`` per measurement, as :class:`MeasurementSystems` takes
+    them; the stream and the Demultiplexer are named after the first (``<prefix>/gaussian``, ``/split``)."""
+    from pydrake.systems.primitives import Demultiplexer
+    parts = list(parts)
+    if len(parts) == 1:
+        prefix, std, seed, hold, owner = parts[0]
+        return [MeasurementSystems(builder, prefix, std, period_s, seed, hold, owner)]
+    stds = [np.asarray(std, dtype=float).reshape(-1) for _, std, _, _, _ in parts]
+    seeds = [_check_seed(owner, seed) for _, _, seed, _, owner in parts]
+    name = prefixed(parts[0][0])
+    stream = builder.AddNamedSystem(name("gaussian"), GaussianStream(
+        stds[0], period_s, seeds[0], more=list(zip(stds[1:], seeds[1:]))))
+    split = builder.AddNamedSystem(name("split"), Demultiplexer([std.size for std in stds]))
+    builder.Connect(stream.y_output, split.get_input_port())
+    return [MeasurementSystems(builder, prefix, std, period_s, seed, hold, owner,
+                               noise=NoiseBlock(stream, b, split.get_output_port(b)))
+            for b, (prefix, std, seed, hold, owner) in enumerate(parts)]
 
 
 class StateMeasurement(_MeasurementDiagram):
@@ -231,7 +277,6 @@ class AdditiveNoise(_MeasurementDiagram):
 # Chapter 3: contact sensors (push buttons) and the sensor ring
 # --------------------------------------------------------------------------------------------------
 import math  # noqa: E402  (chapter-3 section appended to this module)
-import typing  # noqa: E402
 
 from pydrake.common.value import Value  # noqa: E402
 from pydrake.math import RollPitchYaw  # noqa: E402

@@ -109,6 +109,42 @@ def test_gaussian_stream_refuses_a_bad_seed_or_draw_index():
         stream.draw(context, -1)
 
 
+def test_gaussian_stream_blocks_draw_what_streams_of_their_own_draw():
+    """A stream of two blocks outputs, at every t, block 0's stream beside block 1's, each bit for bit what a
+    GaussianStream of its own (std, seed) gives, across chunk boundaries; each block's seed is its own."""
+    period = 1e-3
+    a = GaussianStream([0.2, 0.0, 3.0], period, 4)
+    b = GaussianStream([1.5, 0.5], period, 9)
+    both = GaussianStream([0.2, 0.0, 3.0], period, 4, more=[([1.5, 0.5], 9)])
+    assert both.blocks == [slice(0, 3), slice(3, 5)] and both.y_output.size() == 5
+    ca, cb, cboth = a.CreateDefaultContext(), b.CreateDefaultContext(), both.CreateDefaultContext()
+
+    def at(t):
+        for context in (ca, cb, cboth):
+            context.SetTime(t)
+        return np.concatenate([a.y_output.Eval(ca), b.y_output.Eval(cb)]), both.y_output.Eval(cboth)
+
+    for t in (0.0, 0.0105, 2.047, 2.0485, 5.2, 0.3):  # 2048 draws a chunk; 0.3 s after 5.2 s: a restart
+        separate, shared = at(t)
+        np.testing.assert_array_equal(shared, separate, err_msg=f"t = {t}")
+    np.testing.assert_array_equal(both.draw(cboth, 17, block=1), b.draw(cb, 17))
+    both.set_seed(cboth, 123, block=1)
+    b.set_seed(cb, 123)
+    separate, shared = at(1.0)
+    np.testing.assert_array_equal(shared, separate)
+    np.testing.assert_array_equal(shared[:3], a.draw(ca, both.draw_index(1.0)))  # block 0 kept its seed
+
+
+def test_gaussian_stream_refuses_a_bad_block():
+    with pytest.raises(ValueError, match=r"std of block 1 = \[\]"):
+        GaussianStream([1.0], 1e-3, 0, more=[([], 3)])
+    with pytest.raises(ValueError, match="seed of block 1"):
+        GaussianStream([1.0], 1e-3, 0, more=[([1.0], -3)])
+    stream = GaussianStream([1.0], 1e-3, 0, more=[([1.0], 3)])
+    with pytest.raises(ValueError, match="blocks 0..1"):
+        stream.set_seed(stream.CreateDefaultContext(), 5, block=2)
+
+
 def test_the_noise_seed_lives_in_the_context():
     """Two contexts of one diagram seeded differently draw differently; seeded alike, the same stream; the
     default is the constructor's seed, and Drake's SetRandomContext leaves the stream alone."""

@@ -359,6 +359,24 @@ def test_python_sources_drive_the_generalized_force_without_a_held_sample():
     assert _connected_to(diagram, loop.systems["human"].spatial_forces_output, loop.multirotor.external_force_inputs[0])
 
 
+def test_a_loop_draws_its_state_and_acceleration_noise_from_one_stream():
+    # ch4's loops add noise to the state and to p'' at the same 1 ms: one GaussianStream per loop, its block 0
+    # the state's (12) and block 1 the accelerometer's (3), each seeded as before (the draws are the same,
+    # tests/test_measurement.py). A loop without accelerometer noise keeps a stream of its own.
+    from drake_hri.noise_stream import GaussianStream
+    diagram, handles = BuildScenario(scenarios.load("ch4_astc_vs_stc"))
+    streams = [s for s in diagram.GetSystems() if isinstance(s, GaussianStream)]
+    assert sorted(s.get_name() for s in streams) == ["astc/measurement/gaussian", "stc/measurement/gaussian"]
+    for stream in streams:
+        assert stream.blocks == [slice(0, 12), slice(12, 15)]
+    loop = handles.loops["astc"]
+    accel, state = loop.systems["acceleration_measurement"], loop.systems["measurement"]
+    assert accel._source is state._source and (state._block, accel._block) == (0, 1)
+    diagram, _ = BuildScenario(scenarios.load("ch2_force_experiment"))
+    (stream,) = [s for s in diagram.GetSystems() if isinstance(s, GaussianStream)]
+    assert stream.blocks == [slice(0, 12)]
+
+
 def _connected_to(diagram, output, input_port) -> bool:
     """Whether ``output`` feeds ``input_port`` in ``diagram``, directly or through one Adder."""
     sources = {(s.get_name(), i): (src.get_name(), o) for (s, i), (src, o) in diagram.connection_map().items()}

@@ -40,7 +40,7 @@ from drake_hri.geometry import allocation_properties, hover_command
 from drake_hri.observers import MomentumObserver
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import AddMultirotor, Multirotor, P_W, RPY, STATE_SIZE
-from drake_hri.sensors import ContactSensorLayout, MeasurementSystems, SensorRing
+from drake_hri.sensors import ContactSensorLayout, MeasurementSystems, SensorRing, add_measurements
 from drake_hri.splitter import WrenchSplitter
 from drake_hri.station import config as cfg
 from drake_hri.station.parts import make_reference, physical_params, vehicle_params
@@ -248,7 +248,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     else:
         position_reference, attitude_reference = _add_admittances(w, config, params, source, observer, F_a)
     _add_controller(w, config, params, vehicle, x_meas, observer, splitter, allocation,
-                    position_reference, attitude_reference, random_seed)
+                    position_reference, attitude_reference)
 
     if meshcat is not None:
         from drake_hri.viz import AddMeshcatVisualizer, InteractionOverlay
@@ -296,8 +296,17 @@ def _add_measurement(w: _Wiring, config, x, vehicle, random_seed):
         return sensor.output, sensor.output
     if isinstance(m, cfg.NoisyState):
         noise = _seeded(m.noise, random_seed)
-        sensor = w.add_part("measurement", MeasurementSystems, noise.std_vector(), m.period_s, noise.seed, hold=False,
-                            owner="measurement.noise")
+        parts = [(f"{w.name}/measurement", noise.std_vector(), noise.seed, False, "measurement.noise")]
+        roles = ["measurement"]
+        c = config.controller
+        if isinstance(c, cfg.Astc) and c.acceleration == "accelerometer" and m.acceleration_std_mps2 > 0:
+            # The controller's p'' (wired with it): its noise drawn by the state's stream, one output for both.
+            parts.append((f"{w.name}/acceleration_measurement", np.full(3, m.acceleration_std_mps2),
+                          int(m.noise.seed) + int(random_seed) + 1, False, "measurement.acceleration"))
+            roles.append("acceleration_measurement")
+        for role, part in zip(roles, add_measurements(w.builder, m.period_s, parts)):
+            w.systems[role] = part
+        sensor = w.systems["measurement"]
         w.connect(x, sensor.input)
         w.signals["x_measured"] = sensor.output
         x_meas = sensor.output
@@ -556,7 +565,7 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
 
 
 def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, splitter, allocation,
-                    position_reference, attitude_reference, random_seed):
+                    position_reference, attitude_reference):
     c = config.controller
     if isinstance(c, cfg.HoverCommand):
         u = w.add("controller", ConstantVectorSource(hover_command(params)))
@@ -583,7 +592,7 @@ def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, split
         w.connect(wrench_dis, controller.wrench_dis_input)
         w.signals["rpy_d"] = w.port(controller, "rpy_d")
     elif isinstance(c, cfg.Astc):
-        controller = _add_astc(w, config, c, params, vehicle, x_meas, observer, allocation, random_seed)
+        controller = _add_astc(w, config, c, params, vehicle, x_meas, observer, allocation)
     elif isinstance(c, cfg.FeedbackLinearization):
         controller = w.add("controller", FeedbackLinearizationController(params, c.gains, period_s=c.period_s))
         w.connect(x_meas, controller.x_input)
@@ -622,7 +631,7 @@ def _model_params(params: MultirotorParams, c: cfg.Astc) -> MultirotorParams:
         inertia_kgm2=tuple(v * (1.0 + c.model_inertia_error) for v in params.inertia_kgm2))
 
 
-def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer, allocation, random_seed):
+def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer, allocation):
     astc_params = c.params
     if isinstance(c, cfg.Stc):
         if len(c.alpha) != 4:
@@ -643,11 +652,8 @@ def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer
         select_a_W = w.add("select_a_W", MatrixGain(np.hstack([np.zeros((3, 3)), np.eye(3)])))
         w.connect(vehicle.plant.get_generalized_acceleration_output_port(), select_a_W.get_input_port())
         pddot = select_a_W.get_output_port()
-        m = config.measurement
-        if isinstance(m, cfg.NoisyState) and m.acceleration_std_mps2 > 0:
-            accel = w.add_part("acceleration_measurement", MeasurementSystems, np.full(3, m.acceleration_std_mps2),
-                               m.period_s, int(m.noise.seed) + int(random_seed) + 1, hold=False,
-                               owner="measurement.acceleration")
+        accel = w.systems.get("acceleration_measurement")  # made with the state's (_add_measurement)
+        if accel is not None:
             w.connect(pddot, accel.input)
             pddot = accel.output
         w.connect(pddot, controller.pddot_input)
