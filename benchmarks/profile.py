@@ -225,6 +225,9 @@ def main(argv=None):
     callbacks = covered - timer_floor() * sum(calls for calls, _ in RECORDS.values())
     print(f"untimed run: {spent:.2f} s, {untimed.simulated_s / spent:.1f}x real time; with no time in any Python "
           f"callback: at most {untimed.simulated_s / max(spent - callbacks, 1e-9):.1f}x (the ceiling)")
+    print(f"integrator: {untimed.steps} steps, {untimed.derivative_evaluations} derivative evaluations "
+          f"({untimed.steps / max(untimed.simulated_s, 1e-9):.0f} steps per simulated s; "
+          "benchmarks/bench_plant_floor.py prices an evaluation)")
     if profiler:
         print()
         pstats.Stats(profiler).sort_stats("tottime").print_stats(args.cprofile)
