@@ -70,8 +70,9 @@ def diagram_svg(diagram, *, max_depth: int = 1) -> typing.Tuple[str, str]:
 def _figure_png(fig, path: pathlib.Path) -> bytes:
     if path.is_file():
         return path.read_bytes()
+    from drake_hri.viz import save_png
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    save_png(fig, buffer)
     return buffer.getvalue()
 
 

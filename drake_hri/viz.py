@@ -78,6 +78,17 @@ def figure(nrows: int = 1, ncols: int = 1, *, title: str = "", height_per_row: f
     return fig, axes
 
 
+def save_png(fig, target, dpi: int = 110) -> None:
+    """Saves ``fig`` as a PNG into ``target`` (a path or a binary file), cropped to its artists plus
+    matplotlib's ``savefig.pad_inches``, the crop of ``bbox_inches="tight"``. The box comes from the artists'
+    extents on the canvas' renderer: one draw, where "tight" draws the figure twice."""
+    import matplotlib
+    get_renderer = getattr(fig.canvas, "get_renderer", None)
+    box = ("tight" if get_renderer is None
+           else fig.get_tightbbox(get_renderer()).padded(matplotlib.rcParams["savefig.pad_inches"]))
+    fig.savefig(target, format="png", dpi=dpi, bbox_inches=box)
+
+
 # --------------------------------------------------------------------------------------------------
 # Meshcat overlay of the sensor ring: the buttons and the estimated interaction force
 # --------------------------------------------------------------------------------------------------

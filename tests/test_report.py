@@ -56,6 +56,24 @@ def test_every_scenario_writes_its_report(name, tmp_path):
             assert list(logs[f"{key}/labels"]) == list(series.labels)
 
 
+def test_figures_are_cropped_as_a_tight_savefig_crops_them():
+    """``viz.save_png`` crops to the artists in one draw: the image matplotlib's ``bbox_inches="tight"`` gives
+    (two draws), to a pixel of rounding, and not the uncropped figure."""
+    from PIL import Image
+
+    from drake_hri import viz
+    fig, axes = viz.figure(2, 1, title="a suptitle that reaches out", width=6.0)
+    t = np.linspace(0.0, 1.0, 50)
+    for ax in axes[:, 0]:
+        viz.plot_series(ax, t, np.column_stack([t, t ** 2]), labels=["a", "b"], ylabel="a long y label [units]")
+    ours, tight = io.BytesIO(), io.BytesIO()
+    viz.save_png(fig, ours)
+    fig.savefig(tight, format="png", dpi=110, bbox_inches="tight")
+    ours, tight = Image.open(ours).size, Image.open(tight).size
+    assert all(abs(a - b) <= 1 for a, b in zip(ours, tight)), (ours, tight)
+    assert ours != (round(fig.get_figwidth() * 110), round(fig.get_figheight() * 110))
+
+
 def _row(page, key):
     return re.search(rf'<tr id="metric-{re.escape(html.escape(key))}">(.*?)</tr>', page, re.S).group(1)
 

@@ -49,8 +49,9 @@ def write_outputs(result, out_dir, *, meshcat=None) -> pathlib.Path:
         from drake_hri.params import save_dataclass
         _write_text(out / "scenario.yaml", f"# drake-hri run {out / 'scenario.yaml'}:{result.name}\n"
                     + save_dataclass(scenario, child_name=result.name))
+    from drake_hri.viz import save_png
     for name, fig in result.figures.items():
-        fig.savefig(out / f"{name}.png", dpi=110, bbox_inches="tight")
+        save_png(fig, out / f"{name}.png")
         plt.close(fig)
     if meshcat is not None:
         if scenario is not None and scenario.vehicles:
