@@ -296,16 +296,15 @@ def _add_measurement(w: _Wiring, config, x, vehicle, random_seed):
         return sensor.output, sensor.output
     if isinstance(m, cfg.NoisyState):
         noise = _seeded(m.noise, random_seed)
-        parts = [(f"{w.name}/measurement", noise.std_vector(), noise.seed, False, "measurement.noise")]
-        roles = ["measurement"]
+        parts = {"measurement": (noise.std_vector(), noise.seed, "measurement.noise")}
         c = config.controller
         if isinstance(c, cfg.Astc) and c.acceleration == "accelerometer" and m.acceleration_std_mps2 > 0:
             # The controller's p'' (wired with it): its noise drawn by the state's stream, one output for both.
-            parts.append((f"{w.name}/acceleration_measurement", np.full(3, m.acceleration_std_mps2),
-                          int(m.noise.seed) + int(random_seed) + 1, False, "measurement.acceleration"))
-            roles.append("acceleration_measurement")
-        for role, part in zip(roles, add_measurements(w.builder, m.period_s, parts)):
-            w.systems[role] = part
+            parts["acceleration_measurement"] = (np.full(3, m.acceleration_std_mps2), noise.seed + 1,
+                                                 "measurement.acceleration")
+        made = add_measurements(w.builder, m.period_s, [(f"{w.name}/{role}", std, seed, False, owner)
+                                                        for role, (std, seed, owner) in parts.items()])
+        w.systems.update(zip(parts, made))
         sensor = w.systems["measurement"]
         w.connect(x, sensor.input)
         w.signals["x_measured"] = sensor.output
@@ -334,8 +333,8 @@ def _add_observer(w: _Wiring, config, params, x_est, allocation):
 
 def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gust_forces, pushes, presses,
                       human_needed: bool):
-    """Wrench steps, gusts (seeded) and the human (if ``human_needed``); returns the human. The steps and each gust drive the
-    plant's generalized force in C++ where ``steps_force`` (``generalized_force_of_steps``) and the gust's
+    """Wrench steps, gusts (seeded) and the human (if ``human_needed``); returns the human. The steps and
+    each gust drive the plant's generalized force in C++ where ``steps_force`` (``generalized_force_of_steps``) and the gust's
     entry of ``gust_forces`` (``gust_generalized_force``) are not None. The rest, and the human's pushes, are
     Python sources: with a held disturbance-frame sample they hand the plant their force lists, in that order
     on its force inputs (the plant shifts the forces to the centre of mass by its own, continuous attitude;
