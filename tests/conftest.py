@@ -14,18 +14,24 @@ running on several pytest-xdist workers (``-n 2 --dist loadgroup``) needs:
 - the session first writes the package's bytecode (``__pycache__``, as Python does unless
   ``PYTHONDONTWRITEBYTECODE`` is set): the dozens of Python processes the tests start (the CLI, Dask
   workers, notebook kernels, diagram scripts) then load it instead of each compiling every module again.
-  The installed packages' bytecode is ``uv pip install --compile-bytecode``'s (the README's commands).
+  The installed packages' bytecode is ``uv pip install --compile-bytecode``'s (the README's commands);
+- OpenBLAS runs on one thread in every process of the session (``OPENBLAS_NUM_THREADS=1`` unless set):
+  the tests' matrices are small, and numpy's and scipy's OpenBLAS each start a thread per core that spins
+  at import, on the core the other worker is using, in each of those dozens of processes (what Dask's
+  nanny sets for its workers, for the same reason).
 """
 
 import compileall
-import contextlib
 import fcntl
+import os
 import pathlib
 import re
 import subprocess
 import sys
 
-import matplotlib
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads OpenBLAS, here and in every child
+
+import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 
@@ -132,14 +138,18 @@ class _MachineLock:
     """A reader-writer lock across the xdist workers (``flock`` on two files in the run's shared temporary
     folder) with writer preference: a serial test takes the gate exclusively, then the lock; an ordinary
     test passes the gate (shared, briefly), then holds the lock shared. A serial test waiting at the lock
-    holds the gate, so no new test starts beside it until it has run."""
+    holds the gate, so no new test starts beside it until it has run. A worker whose next test is serial
+    too keeps both (:meth:`release` with ``keep``): released between them, the other worker, waiting at
+    the gate, would start a test that the second serial test then waits for."""
 
     def __init__(self, folder: pathlib.Path):
         self._gate = open(folder / "machine_lock.gate", "a")
         self._lock = open(folder / "machine_lock", "a")
+        self._kept = False
 
-    @contextlib.contextmanager
-    def held(self, exclusive: bool):
+    def acquire(self, exclusive: bool) -> None:
+        if self._kept:   # held exclusively since the previous (serial) test
+            return
         if exclusive:
             fcntl.flock(self._gate, fcntl.LOCK_EX)
             fcntl.flock(self._lock, fcntl.LOCK_EX)
@@ -147,12 +157,15 @@ class _MachineLock:
             fcntl.flock(self._gate, fcntl.LOCK_SH)
             fcntl.flock(self._lock, fcntl.LOCK_SH)
             fcntl.flock(self._gate, fcntl.LOCK_UN)
-        try:
-            yield
-        finally:
-            fcntl.flock(self._lock, fcntl.LOCK_UN)
-            if exclusive:
-                fcntl.flock(self._gate, fcntl.LOCK_UN)
+
+    def release(self, exclusive: bool, keep: bool) -> None:
+        """Releases what :meth:`acquire` took, unless ``keep`` (this serial test's successor is serial)."""
+        self._kept = exclusive and keep
+        if self._kept:
+            return
+        fcntl.flock(self._lock, fcntl.LOCK_UN)
+        if exclusive:
+            fcntl.flock(self._gate, fcntl.LOCK_UN)
 
 
 def pytest_configure(config):
@@ -162,6 +175,10 @@ def pytest_configure(config):
         config._drake_hri_machine_lock = _MachineLock(pathlib.Path(config.option.basetemp).parent)
 
 
+def _serial(item) -> bool:
+    return item is not None and item.get_closest_marker("serial") is not None
+
+
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_protocol(item, nextitem):
     """Holds the machine lock over the whole test: setup (module fixtures that simulate included),
@@ -169,5 +186,9 @@ def pytest_runtest_protocol(item, nextitem):
     lock = getattr(item.config, "_drake_hri_machine_lock", None)
     if lock is None:
         return (yield)
-    with lock.held(exclusive=item.get_closest_marker("serial") is not None):
+    exclusive = _serial(item)
+    lock.acquire(exclusive)
+    try:
         return (yield)
+    finally:
+        lock.release(exclusive, keep=_serial(nextitem))

@@ -204,19 +204,6 @@ def test_pacing_holds_real_time(meshcat, vehicle):
     assert not s.behind
 
 
-def test_run_lands_on_its_end_time(meshcat):
-    """``run(3)`` in 1 s windows of 0.05 s chunks ends at exactly t0 + 3 (the sum of sixty 0.05 s chunks is
-    2.9999999999999964: a loop on the accumulated remainder never ended, in a notebook cell or not)."""
-    s = _session(meshcat)
-    s.advance(0.5)
-    s.run(3.0, out=io.StringIO())
-    assert s.context.get_time() == 3.5
-    s.run(0.0)
-    assert s.context.get_time() == 3.5
-    with pytest.raises(ValueError, match="report_every_s = 0"):
-        s.run(1.0, report_every_s=0.0)
-
-
 @pytest.mark.serial   # back at 1x it must keep up with the wall clock
 def test_falling_behind_is_said_on_screen_and_in_the_terminal(meshcat):
     """Asked for 1000x real time (no machine flies this loop that fast), ``run`` says it is behind, in the
@@ -231,6 +218,19 @@ def test_falling_behind_is_said_on_screen_and_in_the_terminal(meshcat):
     s.set_realtime_rate(1.0)
     s.run(2.0, out=out)   # 1 s windows at 1x: on time again
     assert not s.behind and shown[0] not in meshcat.GetButtonNames()
+
+
+def test_run_lands_on_its_end_time(meshcat):
+    """``run(3)`` in 1 s windows of 0.05 s chunks ends at exactly t0 + 3 (the sum of sixty 0.05 s chunks is
+    2.9999999999999964: a loop on the accumulated remainder never ended, in a notebook cell or not)."""
+    s = _session(meshcat)
+    s.advance(0.5)
+    s.run(3.0, out=io.StringIO())
+    assert s.context.get_time() == 3.5
+    s.run(0.0)
+    assert s.context.get_time() == 3.5
+    with pytest.raises(ValueError, match="report_every_s = 0"):
+        s.run(1.0, report_every_s=0.0)
 
 
 def test_scenario_option_flies_its_first_vehicle_without_its_script():
