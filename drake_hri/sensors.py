@@ -115,6 +115,12 @@ class MeasurementSystems:
         """Whether the measurement is sampled and held (a StateMeasurement's) rather than fed through."""
         return self._hold is not None
 
+    @property
+    def noise_free_hold(self) -> bool:
+        """Whether it is Drake's ZeroOrderHold of its input alone (no noise: every std 0): a sample of the
+        signal itself, which another reader of the same sample may share."""
+        return self._hold is not None and self._adder is None
+
     def seed_noise(self, root_context, seed: int = None) -> None:
         """Restarts the noise stream in ``root_context`` from ``seed`` (default the constructor's): the same
         seed gives the same sequence in every diagram, context and process."""

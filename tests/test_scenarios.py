@@ -335,6 +335,16 @@ def test_a_scenario_diagram_leaves_out_the_systems_nothing_in_it_reads():
     assert "disturbance_frame_sample" not in handles.loops["hexarotor"].systems
     _, handles = BuildScenario(scenarios.load("ch5_reorient_hover"))
     assert "disturbance_frame_sample" in handles.loops["hexarotor"].systems
+    # It is the loop's noise-free sampled measurement where that holds the same state at the same period
+    # (chapter 2's two-vehicle runs), a hold of its own beside a noisy one (the chapter-2 experiments).
+    diagram, handles = BuildScenario(scenarios.load("ch2_hover_varying_wind"))
+    systems = handles.loops["compensated"].systems
+    assert systems["disturbance_frame_sample"] is systems["measurement"]
+    assert "compensated/disturbance_frame_sample/hold" not in leaves(diagram)
+    diagram, handles = BuildScenario(scenarios.load("ch2_force_experiment"))
+    systems = handles.loops["compensated"].systems
+    assert systems["disturbance_frame_sample"] is not systems["measurement"]
+    assert "compensated/disturbance_frame_sample/hold" in leaves(diagram)
 
 
 def test_python_sources_drive_the_generalized_force_without_a_held_sample():

@@ -344,9 +344,13 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
     x = vehicle.state_output
     held = config.disturbance_frame_sample_s > 0
     if held and (steps or gusts or human_needed):
-        sample = w.systems.get("observer_sample")
-        if sample is not None and sample.period_s == config.disturbance_frame_sample_s:
-            w.systems["disturbance_frame_sample"] = sample  # the same hold of the same state: share it
+        # The loop's own noise-free hold of the state at the same period, if it has one (the observer's
+        # sample, or a noise-free SampledState): the same hold of the same state, shared.
+        sample = next((s for s in map(w.systems.get, ("observer_sample", "measurement"))
+                       if isinstance(s, MeasurementSystems) and s.noise_free_hold
+                       and s.period_s == config.disturbance_frame_sample_s), None)
+        if sample is not None:
+            w.systems["disturbance_frame_sample"] = sample
         else:
             sample = w.add_part("disturbance_frame_sample", _sample, config.disturbance_frame_sample_s,
                                 "disturbance_frame_sample")
