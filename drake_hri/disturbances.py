@@ -158,6 +158,7 @@ class _Segment:
         self.local = np.array([wrench for _, wrench, _ in rows], dtype=float).reshape(-1, 6)
         self.points_B = np.array([p for _, _, p in rows], dtype=float).reshape(-1, 3)
         self.wrenches_W = np.empty_like(self.local)
+        self.x = None  # the thesis state wrenches_W were rotated at (ExternalWrenchSchedule._to_world)
         self._applied = [_applied(body_index, p, w) for p, w in zip(self.points_B, self.local)]
         self.forces = None
         if constant and not self.codes.any():
@@ -367,8 +368,9 @@ class ExternalWrenchSchedule(LeafSystem):
         if none is.
 
         The state is read only when an active step is in H or B: with nothing active (or only world-frame
-        steps) the plant's force input does not pull the state adapter at every integrator stage. The
-        segment's buffers are overwritten by the next call."""
+        steps) the plant's force input does not pull the state adapter at every integrator stage. A segment
+        whose ``forces`` is None has been through :meth:`_to_world` in this call (overrides too), so its ``x``
+        is the state just read. The segment's buffers are overwritten by the next call."""
         seg = self._active_at(context.get_time())
         if seg is None:
             return None
@@ -398,8 +400,10 @@ class ExternalWrenchSchedule(LeafSystem):
         return out
 
     def _to_world(self, context, seg: _Segment) -> _Segment:
-        """Fills ``seg.wrenches_W`` at the attitude of the context's state and returns ``seg``."""
-        _world_wrenches(self.x_input.Eval(context), seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
+        """Fills ``seg.wrenches_W`` at the attitude of the context's state (kept as ``seg.x``) and returns
+        ``seg``."""
+        seg.x = self.x_input.Eval(context)
+        _world_wrenches(seg.x, seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
         return seg
 
     def _segment_of(self, rows) -> _Segment:
@@ -439,7 +443,8 @@ class ExternalWrenchSchedule(LeafSystem):
         if active is None:
             value[:] = 0.0
             return
-        total(self.x_input.Eval(context), active.points_B, active.wrenches_W, self._R, value)
+        x = active.x if active.forces is None else self.x_input.Eval(context)  # the state read once
+        total(x, active.points_B, active.wrenches_W, self._R, value)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -619,6 +624,21 @@ def _gust_force(t, weights, omega, phase, lo, hi, out):
 # --------------------------------------------------------------------------------------------------
 # Chapter 3: a human pushing the sensor ring
 # --------------------------------------------------------------------------------------------------
+@kernel
+def _envelopes(t, windows, out):
+    """``out[k]``, the magnitude factor in [0, 1] at time t of the push ``windows[k] = [t_start, t_end, ramp]``
+    (:class:`RingPush`): 0 outside ``[t_start, t_end)``, else ``(1 - cos(pi u)) / 2`` with
+    ``u = min(t - t_start, t_end - t, ramp) / ramp`` (1 for ``ramp = 0``)."""
+    for k in range(windows.shape[0]):
+        t0, t1, ramp = windows[k, 0], windows[k, 1], windows[k, 2]
+        if not t0 <= t < t1:
+            out[k] = 0.0
+        elif ramp == 0.0:
+            out[k] = 1.0
+        else:
+            out[k] = 0.5 * (1.0 - math.cos(math.pi * (min(t - t0, t1 - t, ramp) / ramp)))
+
+
 @dataclasses.dataclass
 class RingPush:
     """A human force on the interaction ring at one point of contact (sec 3.4, 3.8.1).
@@ -664,13 +684,14 @@ class RingPush:
                              f"{0.5 * (self.t_end_s - self.t_start_s)}]")
 
     def envelope(self, t: float) -> float:
-        """Magnitude factor in [0, 1] at time t [s]."""
-        if not self.t_start_s <= t < self.t_end_s:
-            return 0.0
-        if self.ramp_s == 0.0:
-            return 1.0
-        u = min(t - self.t_start_s, self.t_end_s - t, self.ramp_s) / self.ramp_s
-        return 0.5 * (1.0 - np.cos(np.pi * u))
+        """Magnitude factor in [0, 1] at time t [s] (:func:`_envelopes`)."""
+        out = np.empty(1)
+        _envelopes(float(t), self.window(), out)
+        return float(out[0])
+
+    def window(self) -> np.ndarray:
+        """``[[t_start_s, t_end_s, ramp_s]]``, the row :func:`_envelopes` reads."""
+        return np.array([[self.t_start_s, self.t_end_s, self.ramp_s]])
 
     def point_B(self, ring_radius_m: float) -> np.ndarray:
         a = np.deg2rad(self.angle_deg)
@@ -762,6 +783,8 @@ class HumanContact(ExternalWrenchSchedule):
             body_index, list(pushes),
             lambda push: (push.frame, list(push.full_force()) + [0.0, 0.0, 0.0], push.point_B(ring_radius_m)),
             constant=False)
+        self._push_windows = [np.vstack([push.window() for push in seg.items]) if seg.items else np.empty((0, 3))
+                              for seg in self._push_segments]
         self._presses = list(button_presses)
         self._num_sensors = num_sensors
         self.buttons_override_output = self.DeclareVectorOutputPort(
@@ -769,11 +792,11 @@ class HumanContact(ExternalWrenchSchedule):
             prerequisites_of_calc={self.time_ticket()})
 
     def _active_at(self, t):
-        seg = self._push_segments[bisect.bisect_right(self._push_times, t)]
+        k = bisect.bisect_right(self._push_times, t)
+        seg = self._push_segments[k]
         if not seg.items:
             return None
-        for k, push in enumerate(seg.items):
-            seg.scales[k] = push.envelope(t)
+        _envelopes(t, self._push_windows[k], seg.scales)
         return seg
 
     def _calc_buttons_override(self, context, output):
