@@ -6,15 +6,19 @@ the sensor ring of push buttons of chapter 3.
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 
 import numpy as np
+from pydrake.common.value import Value
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Adder, ZeroOrderHold
 
 from drake_hri.noise_stream import GaussianStream
 from drake_hri.plant import P_W, RPY, STATE_SIZE, V_W, W_B
-from drake_hri.systems_util import prefixed
+from drake_hri.so3 import rotation_zyx_into
+from drake_hri.systems_util import kernel, prefixed
 from drake_hri.validation import is_seed
 
 
@@ -282,12 +286,6 @@ class AdditiveNoise(_MeasurementDiagram):
 # --------------------------------------------------------------------------------------------------
 # Chapter 3: contact sensors (push buttons) and the sensor ring
 # --------------------------------------------------------------------------------------------------
-import math  # noqa: E402  (chapter-3 section appended to this module)
-
-from pydrake.common.value import Value  # noqa: E402
-from pydrake.math import RollPitchYaw  # noqa: E402
-from pydrake.multibody.plant import ExternallyAppliedSpatialForce  # noqa: E402
-
 _RING_TOLERANCE = 1e-9  # relative tolerance [-] of the coplanar-ring checks
 
 
@@ -382,6 +380,55 @@ class ContactSensorLayout:
         return radius, np.mod(np.arctan2(p[:, 1], p[:, 0]), 2.0 * np.pi)
 
 
+@kernel
+def _lever_loads(points_B, forces_B, radius, angles, index, loads):
+    """Adds to ``loads`` (n) the loads of the contacts ``forces_B[k]`` at ``points_B[k]`` (both in B) by the
+    lever rule of :class:`SensorRing` (its docstring); ``angles`` (n) are the buttons' angles in ascending
+    order in [0, 2 pi), ``index`` their sensor numbers (0-based)."""
+    tol = 1e-3 * radius
+    n = angles.shape[0]
+    for c in range(points_B.shape[0]):
+        p0, p1 = points_B[c, 0], points_B[c, 1]
+        r = math.hypot(p0, p1)
+        if abs(points_B[c, 2]) > tol or abs(r - radius) > tol:
+            continue
+        f_r = -(forces_B[c, 0] * p0 + forces_B[c, 1] * p1) / r
+        if f_r <= 0.0:
+            continue
+        theta = math.atan2(p1, p0) % (2.0 * math.pi)
+        j = -1  # the last button at or before theta
+        while j + 1 < n and angles[j + 1] <= theta:
+            j += 1
+        if j < 0:  # before the first button: between the last one and the first, across 2 pi
+            j, lo, hi = n - 1, angles[n - 1] - 2.0 * math.pi, angles[0]
+        elif j == n - 1:  # after the last button
+            lo, hi = angles[n - 1], angles[0] + 2.0 * math.pi
+        else:
+            lo, hi = angles[j], angles[j + 1]
+        s = 0.0 if n == 1 else (theta - lo) / (hi - lo)
+        loads[index[j]] += f_r * (1.0 - s)
+        loads[index[(j + 1) % n]] += f_r * s
+
+
+@kernel
+def _ring_loads(rpy, points_B, forces_W, R, forces_B, radius, angles, index, loads):
+    """``loads`` = :func:`_lever_loads` of the contact forces ``forces_W`` (in W) rotated into B at the
+    attitude ``rpy`` (R_BW = R_WB^T, R_WB as Drake's RollPitchYaw); R and forces_B are scratch."""
+    rotation_zyx_into(rpy, R)
+    for c in range(forces_W.shape[0]):
+        for i in range(3):
+            forces_B[c, i] = R[0, i] * forces_W[c, 0] + R[1, i] * forces_W[c, 1] + R[2, i] * forces_W[c, 2]
+    loads[:] = 0.0
+    _lever_loads(points_B, forces_B, radius, angles, index, loads)
+
+
+@kernel
+def _buttons(loads, threshold, override, out):
+    """``out[i]`` = 1.0 where button i's load exceeds ``threshold`` or ``override[i] > 0.5``, else 0.0."""
+    for i in range(loads.shape[0]):
+        out[i] = 1.0 if loads[i] > threshold or override[i] > 0.5 else 0.0
+
+
 class SensorRing(LeafSystem):
     """The interaction ring of sec 3.4: n push buttons under a rigid ring, read as 1-bit force sensors (3.5).
 
@@ -430,6 +477,9 @@ class SensorRing(LeafSystem):
         self._sorted_angles = angles[order]
         self._sorted_index = order
         self._threshold = layout.activation_threshold_N
+        self._loads, self._no_override = np.zeros(n), np.zeros(n)
+        self._points, self._forces_W, self._forces_B = (np.empty((4, 3)) for _ in range(3))  # contacts
+        self._R = np.empty((3, 3))
         self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
         self.contact_forces_input = self.DeclareAbstractInputPort(
             "contact_forces", Value[list[ExternallyAppliedSpatialForce]]())
@@ -444,42 +494,32 @@ class SensorRing(LeafSystem):
     def button_loads(self, contacts_B) -> np.ndarray:
         """Normal loads [N] of the buttons for contacts given as (p_B (3), F_B (3)) pairs in B."""
         loads = np.zeros(self._layout.num_sensors)
-        tol = 1e-3 * self._radius
-        n = len(self._sorted_angles)
-        for p, f in contacts_B:
-            r = math.hypot(p[0], p[1])
-            if abs(p[2]) > tol or abs(r - self._radius) > tol:
-                continue
-            f_r = -(f[0] * p[0] + f[1] * p[1]) / r
-            if f_r <= 0.0:
-                continue
-            theta = math.atan2(p[1], p[0]) % (2.0 * math.pi)
-            a = self._sorted_angles
-            j = int(np.searchsorted(a, theta, side="right")) - 1
-            if j < 0:  # before the first button: between the last one and the first, across 2 pi
-                j, lo, hi = n - 1, a[-1] - 2.0 * math.pi, a[0]
-            elif j == n - 1:  # after the last button
-                lo, hi = a[-1], a[0] + 2.0 * math.pi
-            else:
-                lo, hi = a[j], a[j + 1]
-            k = (j + 1) % n
-            s = 0.0 if n == 1 else (theta - lo) / (hi - lo)
-            loads[self._sorted_index[j]] += f_r * (1.0 - s)
-            loads[self._sorted_index[k]] += f_r * s
+        points = np.array([p for p, _ in contacts_B], dtype=float).reshape(-1, 3)
+        forces = np.array([f for _, f in contacts_B], dtype=float).reshape(-1, 3)
+        _lever_loads(points, forces, self._radius, self._sorted_angles, self._sorted_index, loads)
         return loads
 
-    def _contacts_B(self, context):
+    def _contact_loads(self, context) -> np.ndarray:
+        """The buttons' loads of the contact forces (a buffer, overwritten by the next call): the force
+        list read into arrays, the rotation into B and the lever rule in one kernel."""
         forces = self.contact_forces_input.Eval(context)
         if not forces:
-            return []  # no contact (most ticks): no attitude needed
-        R_BW = RollPitchYaw(self.x_input.Eval(context)[RPY]).ToRotationMatrix().inverse()
-        return [(np.asarray(F.p_BoBq_B), R_BW.multiply(F.F_Bq_W.translational())) for F in forces]
+            self._loads[:] = 0.0  # no contact (most ticks): no attitude needed
+            return self._loads
+        m = len(forces)
+        if m > self._points.shape[0]:
+            self._points, self._forces_W, self._forces_B = (np.empty((2 * m, 3)) for _ in range(3))
+        for k, F in enumerate(forces):
+            self._points[k] = F.p_BoBq_B
+            self._forces_W[k] = F.F_Bq_W.translational()
+        _ring_loads(self.x_input.Eval(context)[RPY], self._points[:m], self._forces_W[:m], self._R,
+                    self._forces_B[:m], self._radius, self._sorted_angles, self._sorted_index, self._loads)
+        return self._loads
 
     def _calc_loads(self, context, output):
-        output.SetFromVector(self.button_loads(self._contacts_B(context)))
+        output.SetFromVector(self._contact_loads(context))
 
     def _calc_buttons(self, context, output):
-        active = self.button_loads(self._contacts_B(context)) > self._threshold
-        if self.buttons_override_input.HasValue(context):
-            active |= self.buttons_override_input.Eval(context) > 0.5
-        output.SetFromVector(active.astype(float))
+        override = (self.buttons_override_input.Eval(context) if self.buttons_override_input.HasValue(context)
+                    else self._no_override)
+        _buttons(self._contact_loads(context), self._threshold, override, output.get_mutable_value())

@@ -113,6 +113,33 @@ def test_forces_are_read_in_the_body_frame(ring):
     assert buttons[2] == 1.0
 
 
+def test_forces_in_w_at_a_tilted_attitude_load_the_buttons_as_the_same_forces_in_b(ring):
+    # Nine contacts (more than the port's first buffers hold) on a rolled, pitched and yawed vehicle: the
+    # port rotates their W forces into B itself; button_loads gets them rotated by Drake's RollPitchYaw.
+    rpy = np.array([0.3, -0.2, 1.1])
+    R_WB = RollPitchYaw(rpy).ToRotationMatrix()
+    contacts_B = []
+    for k, angle in enumerate(range(5, 365, 40)):
+        a = math.radians(angle)
+        contacts_B.append((L * np.array([math.cos(a), math.sin(a), 0.0]),
+                           inward(angle, 1.0 + 0.3 * k) + np.array([0.1, -0.2, 0.3])))
+    forces = []
+    for p_B, f_B in contacts_B:
+        F = ExternallyAppliedSpatialForce()
+        F.body_index = BodyIndex(1)
+        F.p_BoBq_B = p_B
+        F.F_Bq_W = SpatialForce(tau=np.zeros(3), f=R_WB.multiply(f_B))
+        forces.append(F)
+    context = ring.CreateDefaultContext()
+    x = np.zeros(12)
+    x[3:6] = rpy
+    ring.x_input.FixValue(context, x)
+    ring.contact_forces_input.FixValue(context, forces)
+    loads = ring.button_loads_output.Eval(context)
+    assert np.all(loads > 0.5)
+    np.testing.assert_allclose(loads, ring.button_loads(contacts_B), rtol=1e-13, atol=1e-13)
+
+
 def test_override_presses_without_force(ring):
     override = np.zeros(8)
     override[6] = 1.0
