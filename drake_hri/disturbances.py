@@ -21,7 +21,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_hri.plant import STATE_SIZE
+from drake_hri.plant import STATE_SIZE, write_thesis_state
 from drake_hri.so3 import rotation_zyx_into
 from drake_hri.systems_util import kernel
 
@@ -332,12 +332,18 @@ class ExternalWrenchSchedule(LeafSystem):
     depends on time alone (not on ``x``). Subclasses with other sources override :meth:`_active_at` (or
     :meth:`_active`, for sources in their own state).
 
+    With ``plant_state`` the input is ``plant_state`` (13) instead of ``x``: the free body's MultibodyPlant
+    state, converted to x by :class:`~drake_hri.plant.ThesisStateAdapter`'s own kernel (the same numbers).
+    A source whose ``generalized_force`` the plant reads at every integrator stage then does not pull the
+    adapter's Python output there. ``x_input`` is the input either way.
+
     Args:
         body_index: the vehicle body's BodyIndex (``Multirotor.body.index()``).
         steps: the schedule.
+        plant_state: read the plant's state (13) rather than the thesis state (12).
     """
 
-    def __init__(self, body_index, steps: typing.Sequence[WrenchStep]):
+    def __init__(self, body_index, steps: typing.Sequence[WrenchStep], *, plant_state: bool = False):
         super().__init__()
         for s in steps:
             s.validate()
@@ -349,7 +355,9 @@ class ExternalWrenchSchedule(LeafSystem):
         self._R = np.empty((3, 3))
         self._times, self._segments = _segments(
             body_index, self._steps, lambda s: (s.frame, list(s.force_N) + list(s.torque_Nm), s.point_B_m))
-        self.x_input = self.DeclareVectorInputPort("x", STATE_SIZE)
+        self._x = np.empty(STATE_SIZE) if plant_state else None  # the converted plant state
+        self.x_input = (self.DeclareVectorInputPort("plant_state", 13) if plant_state
+                        else self.DeclareVectorInputPort("x", STATE_SIZE))
         forces_depend = ({self.time_ticket()} if steps and all(s.frame == "W" for s in steps)
                          else {self.all_sources_ticket()})
         self.spatial_forces_output = self.DeclareAbstractOutputPort(
@@ -399,10 +407,19 @@ class ExternalWrenchSchedule(LeafSystem):
             _true_wrench(x[k], seg.points_B, seg.wrenches_W, self._R, out[k])
         return out
 
+    def _state(self, context) -> np.ndarray:
+        """The thesis state x of the input (with ``plant_state``, converted into a buffer that the next call
+        overwrites)."""
+        value = self.x_input.Eval(context)
+        if self._x is None:
+            return value
+        write_thesis_state(value, self._x)
+        return self._x
+
     def _to_world(self, context, seg: _Segment) -> _Segment:
         """Fills ``seg.wrenches_W`` at the attitude of the context's state (kept as ``seg.x``) and returns
         ``seg``."""
-        seg.x = self.x_input.Eval(context)
+        seg.x = self._state(context)
         _world_wrenches(seg.x, seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
         return seg
 
@@ -421,7 +438,7 @@ class ExternalWrenchSchedule(LeafSystem):
             # H or B steps: the forces are a function of the segment and the attitude. The attitude is
             # often a held sample (the station's disturbance-frame sample), the same at many consecutive
             # integrator stages: the last list is reused while both are unchanged.
-            x = self.x_input.Eval(context)
+            x = self._state(context)
             key = (k, x[3], x[4], x[5])
             if key != self._last_key:
                 _world_wrenches(x, seg.codes, seg.scales, seg.local, self._R, seg.wrenches_W)
@@ -443,7 +460,7 @@ class ExternalWrenchSchedule(LeafSystem):
         if active is None:
             value[:] = 0.0
             return
-        x = active.x if active.forces is None else self.x_input.Eval(context)  # the state read once
+        x = active.x if active.forces is None else self._state(context)  # the state read once
         total(x, active.points_B, active.wrenches_W, self._R, value)
 
 
@@ -524,11 +541,12 @@ class WindGust(ExternalWrenchSchedule):
     Args:
         body_index: the vehicle body's BodyIndex.
         config: :class:`WindGustConfig`.
+        plant_state: as for :class:`ExternalWrenchSchedule`.
     """
 
-    def __init__(self, body_index, config: WindGustConfig):
+    def __init__(self, body_index, config: WindGustConfig, *, plant_state: bool = False):
         config.validate()
-        super().__init__(body_index, [])
+        super().__init__(body_index, [], plant_state=plant_state)
         self._config = config
         self._weights, self._omega, self._phase = _gust_draws(config)
         self._lo = np.asarray(config.min_force_N, dtype=float)
@@ -764,11 +782,13 @@ class HumanContact(ExternalWrenchSchedule):
         pushes: the RingPush schedule.
         button_presses: the ButtonPress schedule.
         num_sensors: n, size of ``buttons_override`` (every pressed sensor number must be <= n).
+        plant_state: as for :class:`ExternalWrenchSchedule`.
     """
 
     def __init__(self, body_index, *, ring_radius_m: float, pushes: typing.Sequence[RingPush] = (),
-                 button_presses: typing.Sequence[ButtonPress] = (), num_sensors: int = 8):
-        super().__init__(body_index, [])
+                 button_presses: typing.Sequence[ButtonPress] = (), num_sensors: int = 8,
+                 plant_state: bool = False):
+        super().__init__(body_index, [], plant_state=plant_state)
         if not (np.isfinite(ring_radius_m) and ring_radius_m > 0):
             raise ValueError(f"HumanContact.ring_radius_m = {ring_radius_m!r}: must be finite and > 0 m")
         if not (isinstance(num_sensors, (int, np.integer)) and num_sensors >= 1):

@@ -113,11 +113,12 @@ class MeshcatHand(HumanContact):
         twist: read the twist-torque and push-height sliders (the fully actuated vehicle).
         resist: the set the push is scaled into (:class:`~drake_hri.wrench_set.RotorWrenchSet`,
             :class:`~drake_hri.wrench_set.TiltedHoverSet`), or None.
+        plant_state: as for :class:`~drake_hri.disturbances.ExternalWrenchSchedule`.
     """
 
     def __init__(self, body_index, *, meshcat, ring_radius_m: float, num_sensors: int = 8,
-                 period_s: float = 0.02, twist: bool = False, resist=None):
-        super().__init__(body_index, ring_radius_m=ring_radius_m, num_sensors=num_sensors)
+                 period_s: float = 0.02, twist: bool = False, resist=None, plant_state: bool = False):
+        super().__init__(body_index, ring_radius_m=ring_radius_m, num_sensors=num_sensors, plant_state=plant_state)
         if not (math.isfinite(period_s) and period_s > 0):
             raise ValueError(f"MeshcatHand.period_s = {period_s!r}: must be a finite period > 0 s")
         self._meshcat = meshcat
@@ -189,10 +190,12 @@ class MeshcatGust(ExternalWrenchSchedule):
         meshcat: the Meshcat holding the ``Gust`` button.
         gust: the wind (its window is ignored: the button decides).
         period_s: how often the button is read [s].
+        plant_state: as for :class:`~drake_hri.disturbances.ExternalWrenchSchedule`.
     """
 
-    def __init__(self, body_index, *, meshcat, gust: WindGustConfig, period_s: float = 0.02):
-        super().__init__(body_index, [])
+    def __init__(self, body_index, *, meshcat, gust: WindGustConfig, period_s: float = 0.02,
+                 plant_state: bool = False):
+        super().__init__(body_index, [], plant_state=plant_state)
         self._meshcat = meshcat
         self._wind = WindGust(body_index, dataclasses.replace(gust, t_start_s=0.0, t_end_s=math.inf))
         self._blow = self._segment_of([(gust.frame, np.zeros(6), np.zeros(3))])
@@ -358,15 +361,19 @@ def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = 
     human = loop.systems.pop("human")
     builder.RemoveSystem(human)  # the scripted (here empty) human gives way to the hand
     frame_source = loop.systems.get("disturbance_frame_sample")
-    x = frame_source.output if frame_source is not None else loop.multirotor.state_output
+    # As the loop's own sources read: the held sample, else the plant's state (their plant_state).
+    x, plant_state = ((frame_source.output, False) if frame_source is not None
+                      else (loop.multirotor.plant.get_state_output_port(), True))
     body = loop.multirotor.body.index()
     add = loop_adder(builder, loop)
     hand = add("hand", MeshcatHand(body, meshcat=meshcat, ring_radius_m=loop.params.ring_radius_m,
                                    num_sensors=config.ring.num_sensors, period_s=control_period_s,
                                    twist=_fully_actuated(loop.params),
                                    resist=RotorWrenchSet(loop.params, resist_margin)
-                                   if _fully_actuated(loop.params) else TiltedHoverSet(loop.params, resist_margin)))
-    wind = add("gust", MeshcatGust(body, meshcat=meshcat, gust=gust or default_gust(), period_s=control_period_s))
+                                   if _fully_actuated(loop.params) else TiltedHoverSet(loop.params, resist_margin),
+                                   plant_state=plant_state))
+    wind = add("gust", MeshcatGust(body, meshcat=meshcat, gust=gust or default_gust(), period_s=control_period_s,
+                                   plant_state=plant_state))
     ring = loop.systems["ring"]
     # As the loop's own Python sources: force lists with a held sample, else generalized forces.
     if frame_source is not None:

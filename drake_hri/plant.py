@@ -57,7 +57,7 @@ STATE_SIZE = 12
 
 
 @kernel
-def _write_thesis_state(q_v, x):
+def write_thesis_state(q_v, x):
     """Writes the thesis x (12) of the free-body state ``q_v`` (13) into ``x`` (see
     :func:`thesis_state_from_plant_state`)."""
     qw, qx, qy, qz = q_v[0], q_v[1], q_v[2], q_v[3]
@@ -91,7 +91,7 @@ def thesis_state_from_plant_state(q_v: np.ndarray) -> np.ndarray:
     that needs x.
     """
     x = np.empty(STATE_SIZE)
-    _write_thesis_state(np.asarray(q_v, dtype=float), x)
+    write_thesis_state(np.asarray(q_v, dtype=float), x)
     return x
 
 
@@ -127,7 +127,7 @@ class ThesisStateAdapter(LeafSystem):
         self.x_output = self.DeclareVectorOutputPort("x", STATE_SIZE, self._calc_x)
 
     def _calc_x(self, context, output):
-        _write_thesis_state(self.plant_state_input.Eval(context), output.get_mutable_value())
+        write_thesis_state(self.plant_state_input.Eval(context), output.get_mutable_value())
 
 
 class RotorLag(Diagram):

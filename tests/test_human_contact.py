@@ -125,3 +125,34 @@ def test_ramped_pushes_reach_the_plant_scaled_by_their_envelopes():
             np.testing.assert_allclose(F.F_Bq_W.translational(), R[push.frame].multiply(push.envelope(t) * full),
                                        rtol=1e-13, atol=1e-14)
             np.testing.assert_allclose(F.p_BoBq_B, L * np.array([math.cos(a), math.sin(a), 0.0]), atol=1e-15)
+
+
+def test_sources_reading_the_plant_state_give_the_outputs_of_the_thesis_state():
+    """``plant_state=True``: the input is the free body's plant state (13), converted as the state adapter
+    converts it, so every output is the same number as with the adapter's x (12) on the input."""
+    from drake_hri.disturbances import ExternalWrenchSchedule, WindGust, WindGustConfig, WrenchStep
+    from drake_hri.plant import plant_state_from_thesis_state, thesis_state_from_plant_state
+    x = thesis_state_from_plant_state(plant_state_from_thesis_state(
+        np.array([0.3, -0.2, 1.1, 0.2, -0.15, 0.9, 0.4, 0.1, -0.3, 0.5, -0.2, 0.1])))
+    pushes = [RingPush(1.0, 3.0, angle_deg=30.0, inward_N=4.0, ramp_s=0.5),
+              RingPush(1.5, 2.5, angle_deg=200.0, tangential_N=1.0, frame="B")]
+    steps = [WrenchStep(t_start_s=1.0, force_N=[0.5, -1.0, 0.2], frame="H", point_B_m=[0.1, 0.0, -0.05])]
+    gust = WindGustConfig(t_start_s=0.0, min_force_N=[0.0, 0.0, 0.0], max_force_N=[1.0, 1.0, 1.0], frame="B", seed=3)
+    makers = (lambda **k: HumanContact(BodyIndex(1), ring_radius_m=L, pushes=pushes, **k),
+              lambda **k: ExternalWrenchSchedule(BodyIndex(1), steps, **k),
+              lambda **k: WindGust(BodyIndex(1), gust, **k))
+    for make_source in makers:
+        outputs = []
+        for plant_state, value in ((False, x), (True, plant_state_from_thesis_state(x))):
+            source = make_source(plant_state=plant_state)
+            assert source.x_input.get_name() == ("plant_state" if plant_state else "x")
+            assert source.x_input.size() == value.size
+            context = source.CreateDefaultContext()
+            context.SetTime(1.7)
+            source.x_input.FixValue(context, value)
+            forces = source.spatial_forces_output.Eval(context)
+            outputs.append([source.wrench_true_output.Eval(context), source.generalized_force_output.Eval(context),
+                            *[np.concatenate([F.p_BoBq_B, F.F_Bq_W.get_coeffs()]) for F in forces]])
+        assert len(outputs[0]) == len(outputs[1]) > 2
+        for a, b in zip(*outputs):
+            np.testing.assert_array_equal(a, b)

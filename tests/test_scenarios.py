@@ -357,16 +357,20 @@ def test_python_sources_drive_the_generalized_force_without_a_held_sample():
     assert loop.multirotor.force_mux is None
     human = loop.systems["human"]
     assert _connected_to(diagram, human.generalized_force_output, loop.multirotor.generalized_force_input)
+    # ... reading the plant's own state, not the state adapter's Python output at every stage
+    assert _connected_to(diagram, loop.multirotor.plant.get_state_output_port(), human.x_input)
     diagram, handles = BuildScenario(scenarios.load("ch3_hil"))
     loop = handles.loops["quadrotor"]
     assert loop.multirotor.force_mux is None
     assert _connected_to(diagram, loop.systems["wrench_steps"].generalized_force_output,
                          loop.multirotor.generalized_force_input)
+    assert _connected_to(diagram, loop.multirotor.plant.get_state_output_port(), loop.systems["wrench_steps"].x_input)
     assert not _feeds_plant(diagram, loop.systems["human"], loop.multirotor)
     diagram, handles = BuildScenario(scenarios.load("ring_on_hexarotor"))
     loop = handles.loops["hexarotor"]
     assert loop.multirotor.force_mux is not None
     assert _connected_to(diagram, loop.systems["human"].spatial_forces_output, loop.multirotor.external_force_inputs[0])
+    assert _connected_to(diagram, loop.systems["disturbance_frame_sample"].output, loop.systems["human"].x_input)
 
 
 def test_a_loop_draws_its_state_and_acceleration_noise_from_one_stream():

@@ -339,8 +339,8 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
     Python sources: with a held disturbance-frame sample they hand the plant their force lists, in that order
     on its force inputs (the plant shifts the forces to the centre of mass by its own, continuous attitude;
     the human's input is there even without pushes, for a hand wired in its place); without one they read
-    the vehicle's own state and drive its generalized force too (the same shift, one vector instead of a
-    list of force objects). All generalized forces are summed."""
+    the plant's own state (``plant_state``) and drive its generalized force too (the same shift, one vector
+    instead of a list of force objects). All generalized forces are summed."""
     x = vehicle.state_output
     held = config.disturbance_frame_sample_s > 0
     if held and (steps or gusts or human_needed):
@@ -356,24 +356,28 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
                                 "disturbance_frame_sample")
             w.connect(x, sample.input)
         x = sample.output
+    # Without a held sample the sources read the plant's own state (ExternalWrenchSchedule's plant_state):
+    # the plant reads their generalized force at every integrator stage, where the adapter's x would be
+    # recomputed for them.
+    read, plant_state = (x, False) if held else (vehicle.plant.get_state_output_port(), True)
     body = vehicle.body.index()
     sources, python_sources = [], []  # all give the logged wrench_true; the Python ones drive the plant
     generalized = []  # generalized forces, summed into the plant's
     if steps:
-        schedule = w.add("wrench_steps", ExternalWrenchSchedule(body, steps))
+        schedule = w.add("wrench_steps", ExternalWrenchSchedule(body, steps, plant_state=plant_state))
         sources.append(schedule)
         if steps_force is None:
             python_sources.append(schedule)
         else:
             generalized.append(_add_steps_force(w, x, steps_force))
     for k, (gust, force) in enumerate(zip(gusts, gust_forces)):
-        sources.append(w.add(f"gust{k}", WindGust(body, gust)))
+        sources.append(w.add(f"gust{k}", WindGust(body, gust, plant_state=plant_state)))
         if force is None:
             python_sources.append(sources[-1])
         else:
             generalized.append(_add_gust_force(w, x, force, f"gust{k}"))
     for source in sources:
-        w.connect(x, source.x_input)
+        w.connect(read, source.x_input)
     w.optional.extend(source for source in sources if source not in python_sources)  # the truth's alone
     if sources:  # the logs record the state the sources read and derive the truth from it after the run
         w.logged_as["disturbance_true"] = (x, lambda t, samples: _truth_of_samples(sources, t, samples))
@@ -391,8 +395,9 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
     if human_needed:
         human = w.add("human", HumanContact(body, ring_radius_m=vehicle.params.ring_radius_m, pushes=pushes,
                                             button_presses=presses,
-                                            num_sensors=config.ring.num_sensors if config.ring else 8))
-        w.connect(x, human.x_input)
+                                            num_sensors=config.ring.num_sensors if config.ring else 8,
+                                            plant_state=plant_state))
+        w.connect(read, human.x_input)
         w.signals["human_true"] = human.wrench_true_output
         if held or pushes:  # without a held sample, button presses alone need no force input
             python_sources.append(human)
