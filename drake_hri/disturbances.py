@@ -811,6 +811,11 @@ class HumanContact(ExternalWrenchSchedule):
             "buttons_override", num_sensors, self._calc_buttons_override,
             prerequisites_of_calc={self.time_ticket()})
 
+    @property
+    def presses_buttons(self) -> bool:
+        """Whether any :class:`ButtonPress` is scheduled (else ``buttons_override`` is zero at every time)."""
+        return bool(self._presses)
+
     def _active_at(self, t):
         k = bisect.bisect_right(self._push_times, t)
         seg = self._push_segments[k]

@@ -87,6 +87,7 @@ def test_button_override_timeline():
     np.testing.assert_array_equal(system.buttons_override_output.Eval(at(system, 1.7)), [0, 0, 0, 1, 1, 0, 1, 0])
     np.testing.assert_array_equal(system.buttons_override_output.Eval(at(system, 2.0)), [0, 0, 0, 0, 0, 0, 1, 0])
     assert not system.HasDirectFeedthrough(0, system.buttons_override_output.get_index())  # time only
+    assert system.presses_buttons and not make(pushes=[RingPush(1.0, 2.0)]).presses_buttons
 
 
 def test_bad_input():

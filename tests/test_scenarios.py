@@ -359,6 +359,9 @@ def test_python_sources_drive_the_generalized_force_without_a_held_sample():
     assert _connected_to(diagram, human.generalized_force_output, loop.multirotor.generalized_force_input)
     # ... reading the plant's own state, not the state adapter's Python output at every stage
     assert _connected_to(diagram, loop.multirotor.plant.get_state_output_port(), human.x_input)
+    ring = loop.systems["ring"]
+    assert not any(i == ring.buttons_override_input.get_index() and s.get_name() == ring.get_name()
+                   for s, i in diagram.connection_map())
     diagram, handles = BuildScenario(scenarios.load("ch3_hil"))
     loop = handles.loops["quadrotor"]
     assert loop.multirotor.force_mux is None
@@ -366,6 +369,9 @@ def test_python_sources_drive_the_generalized_force_without_a_held_sample():
                          loop.multirotor.generalized_force_input)
     assert _connected_to(diagram, loop.multirotor.plant.get_state_output_port(), loop.systems["wrench_steps"].x_input)
     assert not _feeds_plant(diagram, loop.systems["human"], loop.multirotor)
+    # ... its presses reach the ring's override, which ch3_push_hover (no presses) leaves unconnected
+    assert _connected_to(diagram, loop.systems["human"].buttons_override_output,
+                         loop.systems["ring"].buttons_override_input)
     diagram, handles = BuildScenario(scenarios.load("ring_on_hexarotor"))
     loop = handles.loops["hexarotor"]
     assert loop.multirotor.force_mux is not None

@@ -482,7 +482,8 @@ def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human
     ring = w.add("ring", SensorRing(layout))
     w.connect(x, ring.x_input)
     w.connect(human.spatial_forces_output, ring.contact_forces_input)
-    w.connect(human.buttons_override_output, ring.buttons_override_input)
+    if human.presses_buttons:  # unconnected, the ring's override is none (no Python output per tick)
+        w.connect(human.buttons_override_output, ring.buttons_override_input)
     w.signals["buttons"] = ring.buttons_output
     if config.splitter is None:
         return None, None
