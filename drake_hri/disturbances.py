@@ -812,9 +812,26 @@ class HumanContact(ExternalWrenchSchedule):
             prerequisites_of_calc={self.time_ticket()})
 
     @property
-    def presses_buttons(self) -> bool:
-        """Whether any :class:`ButtonPress` is scheduled (else ``buttons_override`` is zero at every time)."""
-        return bool(self._presses)
+    def pushes_ring(self) -> bool:
+        """Whether any :class:`RingPush` is scheduled (else ``spatial_forces`` is empty at every time)."""
+        return any(seg.items for seg in self._push_segments)
+
+    def buttons_override_trajectory(self) -> typing.Optional[PiecewisePolynomial]:
+        """``buttons_override`` as a zero-order-hold PiecewisePolynomial over the presses' switch times (for
+        Drake's ``TrajectorySource``: the same values, no Python at a tick), or None without presses."""
+        if not self._presses:
+            return None
+        times, actives = _switches(self._presses)
+        breaks = [times[0] - max(1.0, abs(times[0]))] + times + [times[-1] + max(1.0, abs(times[-1]))]
+        return PiecewisePolynomial.ZeroOrderHold(breaks, np.column_stack([self._pressed(a) for a in actives]
+                                                                         + [self._pressed(actives[-1])]))
+
+    def _pressed(self, presses) -> np.ndarray:
+        """The override (n) of ``presses`` held together."""
+        pressed = np.zeros(self._num_sensors)
+        for press in presses:
+            pressed[np.asarray(press.sensors, dtype=int) - 1] = 1.0
+        return pressed
 
     def _active_at(self, t):
         k = bisect.bisect_right(self._push_times, t)
@@ -826,8 +843,4 @@ class HumanContact(ExternalWrenchSchedule):
 
     def _calc_buttons_override(self, context, output):
         t = context.get_time()
-        pressed = np.zeros(self._num_sensors)
-        for press in self._presses:
-            if press.t_start_s <= t < press.t_end_s:
-                pressed[np.asarray(press.sensors, dtype=int) - 1] = 1.0
-        output.SetFromVector(pressed)
+        output.SetFromVector(self._pressed([p for p in self._presses if p.t_start_s <= t < p.t_end_s]))

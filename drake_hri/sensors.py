@@ -455,8 +455,8 @@ class SensorRing(LeafSystem):
     Ports:
 
     * ``x`` (12): thesis state, for R_WB (the contact forces are given in W).
-    * ``contact_forces``: list of ExternallyAppliedSpatialForce (e.g. :class:`HumanContact`'s); forces
-      whose point is not on the ring (tolerance 1e-3 L) are ignored.
+    * ``contact_forces`` (optional): list of ExternallyAppliedSpatialForce (e.g. :class:`HumanContact`'s);
+      forces whose point is not on the ring (tolerance 1e-3 L) are ignored; unconnected means none.
     * ``buttons_override`` (n, optional): presses independent of any force (hardware-in-the-loop test of
       sec 3.7); unconnected means none.
     * ``buttons`` (n): 1.0 active, 0.0 inactive, sensor order s_1..s_n.
@@ -502,7 +502,7 @@ class SensorRing(LeafSystem):
     def _contact_loads(self, context) -> np.ndarray:
         """The buttons' loads of the contact forces (a buffer, overwritten by the next call): the force
         list read into arrays, the rotation into B and the lever rule in one kernel."""
-        forces = self.contact_forces_input.Eval(context)
+        forces = self.contact_forces_input.Eval(context) if self.contact_forces_input.HasValue(context) else ()
         if not forces:
             self._loads[:] = 0.0  # no contact (most ticks): no attitude needed
             return self._loads

@@ -87,7 +87,13 @@ def test_button_override_timeline():
     np.testing.assert_array_equal(system.buttons_override_output.Eval(at(system, 1.7)), [0, 0, 0, 1, 1, 0, 1, 0])
     np.testing.assert_array_equal(system.buttons_override_output.Eval(at(system, 2.0)), [0, 0, 0, 0, 0, 0, 1, 0])
     assert not system.HasDirectFeedthrough(0, system.buttons_override_output.get_index())  # time only
-    assert system.presses_buttons and not make(pushes=[RingPush(1.0, 2.0)]).presses_buttons
+    # The same timeline as a zero-order-hold trajectory (the station's TrajectorySource), at every switch
+    # time, between them and outside them; None without presses.
+    trajectory = system.buttons_override_trajectory()
+    for t in (-5.0, 0.5, 1.0, 1.2, 1.5, 1.7, 2.0, 2.5, 3.0, 10.0):
+        np.testing.assert_array_equal(trajectory.value(t).ravel(), system.buttons_override_output.Eval(at(system, t)))
+    pushing = make(pushes=[RingPush(1.0, 2.0)])
+    assert pushing.buttons_override_trajectory() is None and pushing.pushes_ring and not system.pushes_ring
 
 
 def test_bad_input():

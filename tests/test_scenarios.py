@@ -360,8 +360,8 @@ def test_python_sources_drive_the_generalized_force_without_a_held_sample():
     # ... reading the plant's own state, not the state adapter's Python output at every stage
     assert _connected_to(diagram, loop.multirotor.plant.get_state_output_port(), human.x_input)
     ring = loop.systems["ring"]
-    assert not any(i == ring.buttons_override_input.get_index() and s.get_name() == ring.get_name()
-                   for s, i in diagram.connection_map())
+    assert not _wired(diagram, ring, ring.buttons_override_input)  # no presses: no override
+    assert _connected_to(diagram, human.spatial_forces_output, ring.contact_forces_input)
     diagram, handles = BuildScenario(scenarios.load("ch3_hil"))
     loop = handles.loops["quadrotor"]
     assert loop.multirotor.force_mux is None
@@ -369,9 +369,10 @@ def test_python_sources_drive_the_generalized_force_without_a_held_sample():
                          loop.multirotor.generalized_force_input)
     assert _connected_to(diagram, loop.multirotor.plant.get_state_output_port(), loop.systems["wrench_steps"].x_input)
     assert not _feeds_plant(diagram, loop.systems["human"], loop.multirotor)
-    # ... its presses reach the ring's override, which ch3_push_hover (no presses) leaves unconnected
-    assert _connected_to(diagram, loop.systems["human"].buttons_override_output,
-                         loop.systems["ring"].buttons_override_input)
+    # ... its presses reach the ring's override as a TrajectorySource, and nothing its (empty) force list
+    ring = loop.systems["ring"]
+    assert _connected_to(diagram, loop.systems["buttons_override"].get_output_port(), ring.buttons_override_input)
+    assert not _wired(diagram, ring, ring.contact_forces_input)
     diagram, handles = BuildScenario(scenarios.load("ring_on_hexarotor"))
     loop = handles.loops["hexarotor"]
     assert loop.multirotor.force_mux is not None
@@ -395,6 +396,11 @@ def test_a_loop_draws_its_state_and_acceleration_noise_from_one_stream():
     diagram, _ = BuildScenario(scenarios.load("ch2_force_experiment"))
     (stream,) = [s for s in diagram.GetSystems() if isinstance(s, GaussianStream)]
     assert stream.blocks == [slice(0, 12)]
+
+
+def _wired(diagram, system, input_port) -> bool:
+    """Whether ``input_port`` of ``system`` is connected in ``diagram``."""
+    return (system, input_port.get_index()) in diagram.connection_map()
 
 
 def _connected_to(diagram, output, input_port) -> bool:

@@ -481,9 +481,13 @@ def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human
                                       activation_threshold_N=config.ring.activation_threshold_N)
     ring = w.add("ring", SensorRing(layout))
     w.connect(x, ring.x_input)
-    w.connect(human.spatial_forces_output, ring.contact_forces_input)
-    if human.presses_buttons:  # unconnected, the ring's override is none (no Python output per tick)
-        w.connect(human.buttons_override_output, ring.buttons_override_input)
+    # Unconnected, the ring's contacts and override are none: no Python output per tick for them.
+    if human.pushes_ring:
+        w.connect(human.spatial_forces_output, ring.contact_forces_input)
+    presses = human.buttons_override_trajectory()
+    if presses is not None:  # the presses' timeline in Drake's C++
+        w.connect(w.add("buttons_override", TrajectorySource(presses)).get_output_port(),
+                  ring.buttons_override_input)
     w.signals["buttons"] = ring.buttons_output
     if config.splitter is None:
         return None, None
