@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where a scenario's time goes, per Drake system class and callback.
 
-    python benchmarks/profile.py SCENARIO [--duration S] [--top N] [--clock cpu|wall] [--cprofile N]
+    python benchmarks/profile.py SCENARIO [--duration S] [--top N] [--clock cpu|wall] [--inputs] [--cprofile N]
 
 Simulates a catalogue scenario (``drake_hri.station.Simulate``, no analysis) with every Python callback of
 every LeafSystem timed: periodic and initialization updates, output-port and cache-entry calculations, time
@@ -17,6 +17,11 @@ callbacks' gives the **ceiling**: the real-time factor the scenario would reach 
 no time at all, with the diagram, the integrator's steps and Drake's framework as they are. The timers'
 own share of each record (:func:`timer_floor`, what a call that does nothing records) is taken off first;
 the rest of their cost is still counted as the callbacks', so the ceiling stays an upper bound.
+
+``--inputs`` also times every ``InputPort.Eval`` a callback makes and prints, per callback, the microseconds of
+its time spent in them: the C++ they pull (upstream outputs, the plant's caches) and pybind's conversion of the
+value, less any Python callback they run (that one's own record). The extra timer makes every record larger,
+so the ceiling is printed only without it.
 
 ``--cprofile N`` also runs the scenario under cProfile and prints, after the per-system table, the N
 functions of largest internal time (cProfile slows Python code by about x1.5-2, so the table's shares are
@@ -47,9 +52,10 @@ from pydrake.systems.framework import LeafSystem, ValueProducer  # noqa: E402
 sys.path.append(_HERE)  # after the standard library: this folder's _cli and bench_systems
 from _cli import check_scenarios, positive_float, positive_int  # noqa: E402
 
-#: (class, callback) -> [calls, exclusive seconds]
-RECORDS = collections.defaultdict(lambda: [0, 0.0])
+#: (class, callback) -> [calls, exclusive seconds, of those the seconds in its input Evals (``--inputs``)]
+RECORDS = collections.defaultdict(lambda: [0, 0.0, 0.0])
 _STACK = []  # time spent in nested callbacks, one entry per callback running
+_KEYS = []  # the RECORDS key of each callback running
 #: The clock of every measurement: this thread's CPU time (robust to other jobs on a shared machine), or
 #: elapsed time with ``--clock wall``.
 CLOCK = [time.thread_time]
@@ -61,12 +67,14 @@ def _timed(cls: str, label: str, function):
     @functools.wraps(function)
     def timed(*args):
         _STACK.append(0.0)
+        _KEYS.append(key)
         t0 = CLOCK[0]()
         try:
             return function(*args)
         finally:
             elapsed = CLOCK[0]() - t0
             inner = _STACK.pop()
+            _KEYS.pop()
             record = RECORDS[key]
             record[0] += 1
             record[1] += elapsed - inner
@@ -76,6 +84,29 @@ def _timed(cls: str, label: str, function):
     return timed
 
 
+def time_input_evals():
+    """Wraps ``InputPort.Eval``: what an Eval inside a callback takes, less the callbacks it runs (timed as
+    theirs), is added to the caller's third field: the C++ it pulls (upstream outputs, the plant's caches)
+    and pybind's conversion of the value, still counted in the caller's exclusive time."""
+    from pydrake.systems.framework import InputPort
+    original = InputPort.Eval
+
+    def timed_eval(port, context):
+        if not _KEYS:
+            return original(port, context)
+        _STACK.append(0.0)
+        t0 = CLOCK[0]()
+        try:
+            return original(port, context)
+        finally:
+            elapsed = CLOCK[0]() - t0
+            inner = _STACK.pop()
+            RECORDS[_KEYS[-1]][2] += elapsed - inner
+            _STACK[-1] += inner  # the nested callbacks are theirs; the Eval's own time stays the caller's
+
+    InputPort.Eval = timed_eval
+
+
 def timer_floor(samples: int = 20000) -> float:
     """The time [s] a timed callback records for a call that does nothing: the timer's own share of each
     record (two clock reads and the wrapped call), subtracted per call for the ceiling."""
@@ -83,7 +114,7 @@ def timer_floor(samples: int = 20000) -> float:
     noop = _timed(*key, lambda: None)
     for _ in range(samples):
         noop()
-    calls, seconds = RECORDS.pop(key)
+    calls, seconds, _ = RECORDS.pop(key)
     return seconds / calls
 
 
@@ -184,6 +215,8 @@ def main(argv=None):
                         help="run under cProfile and print its N functions of largest internal time")
     parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
                         help="cpu: this thread's CPU time (default); wall: elapsed time")
+    parser.add_argument("--inputs", action="store_true",
+                        help="also time each callback's input Evals (the C++ they pull), a column of its own")
     args = parser.parse_args(argv)
     if args.cprofile < 0:
         parser.error(f"--cprofile {args.cprofile}: need an integer >= 0 (0: no cProfile)")
@@ -201,30 +234,39 @@ def main(argv=None):
     untimed = min((simulate(args.scenario, args.duration) for _ in range(2)),
                   key=lambda r: r.cpu_time_s if args.clock == "cpu" else r.wall_time_s)
     instrument()
+    if args.inputs:
+        time_input_evals()
     profiler = cProfile.Profile() if args.cprofile else None
     result = simulate(args.scenario, args.duration, profiler)
     total = result.cpu_time_s if args.clock == "cpu" else result.wall_time_s
 
     by_class = collections.defaultdict(list)
-    for (cls, label), (calls, seconds) in RECORDS.items():
-        by_class[cls].append((label, calls, seconds))
+    for (cls, label), (calls, seconds, inputs) in RECORDS.items():
+        by_class[cls].append((label, calls, seconds, inputs))
     print(f"{args.scenario} (duration_s {args.duration or 'as configured'}): Simulate {total:.2f} s "
-          + ("CPU" if args.clock == "cpu" else "wall") + (" under cProfile" if profiler else ""))
-    print(f"{'system class / callback':58s} {'calls':>8s} {'us/call':>8s} {'share':>6s}")
+          + ("CPU" if args.clock == "cpu" else "wall") + (" under cProfile" if profiler else "")
+          + (", input Evals timed (the inputs column: us per call in them, part of us/call)" if args.inputs else ""))
+    inputs_header = f" {'inputs':>8s}" if args.inputs else ""
+    print(f"{'system class / callback':58s} {'calls':>8s} {'us/call':>8s}{inputs_header} {'share':>6s}")
     ranked = sorted(by_class.items(), key=lambda item: -sum(r[2] for r in item[1]))
     for cls, items in ranked[:args.top]:
-        print(f"{cls:58s} {'':8s} {'':8s} {100 * sum(r[2] for r in items) / total:5.1f}%")
-        for label, calls, seconds in sorted(items, key=lambda r: -r[2]):
+        print(f"{cls:58s} {'':8s} {'':8s}{' ' * len(inputs_header)} {100 * sum(r[2] for r in items) / total:5.1f}%")
+        for label, calls, seconds, inputs in sorted(items, key=lambda r: -r[2]):
             if seconds / total >= 0.002:
-                print(f"  {label:56s} {calls:8d} {1e6 * seconds / calls:8.1f} {100 * seconds / total:5.1f}%")
-    covered = sum(seconds for _, seconds in RECORDS.values())
-    print(f"{'all Python system callbacks':58s} {'':8s} {'':8s} {100 * covered / total:5.1f}%")
-    print(f"{'the rest (Drake C++: plant, integrator, framework)':58s} {'':8s} {'':8s} "
+                column = f" {1e6 * inputs / calls:8.1f}" if args.inputs else ""
+                print(f"  {label:56s} {calls:8d} {1e6 * seconds / calls:8.1f}{column} {100 * seconds / total:5.1f}%")
+    covered = sum(seconds for _, seconds, _ in RECORDS.values())
+    pad = " " * len(inputs_header)
+    print(f"{'all Python system callbacks':58s} {'':8s} {'':8s}{pad} {100 * covered / total:5.1f}%")
+    print(f"{'the rest (Drake C++: plant, integrator, framework)':58s} {'':8s} {'':8s}{pad} "
           f"{100 * (1 - covered / total):5.1f}%")
     spent = untimed.cpu_time_s if args.clock == "cpu" else untimed.wall_time_s
-    callbacks = covered - timer_floor() * sum(calls for calls, _ in RECORDS.values())
-    print(f"untimed run: {spent:.2f} s, {untimed.simulated_s / spent:.1f}x real time; with no time in any Python "
-          f"callback: at most {untimed.simulated_s / max(spent - callbacks, 1e-9):.1f}x (the ceiling)")
+    callbacks = covered - timer_floor() * sum(calls for calls, _, _ in RECORDS.values())
+    if args.inputs:  # the Evals' timers are in the callbacks' records: the ceiling would be overstated
+        print(f"untimed run: {spent:.2f} s, {untimed.simulated_s / spent:.1f}x real time (the ceiling: without --inputs)")
+    else:
+        print(f"untimed run: {spent:.2f} s, {untimed.simulated_s / spent:.1f}x real time; with no time in any "
+              f"Python callback: at most {untimed.simulated_s / max(spent - callbacks, 1e-9):.1f}x (the ceiling)")
     print(f"integrator: {untimed.steps} steps, {untimed.derivative_evaluations} derivative evaluations "
           f"({untimed.steps / max(untimed.simulated_s, 1e-9):.0f} steps per simulated s; "
           "benchmarks/bench_plant_floor.py prices an evaluation)")
