@@ -387,7 +387,7 @@ def AddInteractiveLoop(builder: DiagramBuilder, config, meshcat, *, name: str = 
         builder.Connect(getattr(source, port_name), total.get_input_port(k))
     builder.Connect(total.get_output_port(), plant_input)
     builder.Connect(hand.spatial_forces_output, ring.contact_forces_input)
-    builder.Connect(hand.buttons_override_output, ring.buttons_override_input)
+    # The hand presses no button by itself (its override is zero): the ring's override stays unconnected, none.
     builder.Connect(hand.wrench_true_output, loop.logs["human_true"].input_port)
     applied = add("applied_truth", Adder(2, 6))
     builder.Connect(hand.wrench_true_output, applied.get_input_port(0))
