@@ -347,6 +347,31 @@ def test_a_scenario_diagram_leaves_out_the_systems_nothing_in_it_reads():
     assert "compensated/disturbance_frame_sample/hold" in leaves(diagram)
 
 
+def test_a_log_of_one_systems_published_blocks_samples_its_state_and_a_zero_truth_needs_no_system():
+    # Chapter 6's 1 ms logs (the controller's wrench_cmd and alpha) sample the controller's published state
+    # itself, without a Multiplexer: the same numbers as wrench_cmd through the 10 ms log's Multiplexer. A
+    # loop without disturbance sources logs its zero truth at the log's times without a system that makes it.
+    from drake_hri.station import Simulate
+
+    def run(name):
+        scenario = scenarios.load(name, overrides_yaml="{duration_s: 0.3}")
+        diagram, handles = BuildScenario(scenario)
+        return {s.get_name() for s in diagram.GetSystems()}, Simulate(scenario, diagram, handles, progress=False)
+    leaves, result = run("ch6_hri_fully_actuated")
+    assert "hexarotor/log/every_0.001_s/sink" in leaves and "hexarotor/log/every_0.001_s" not in leaves
+    fast, slow = result.logs["hexarotor/wrench_cmd_fast"], result.logs["hexarotor/wrench_cmd"]
+    assert len(fast.t) == 301 and len(slow.t) == 31 and np.abs(slow.values).max() > 1.0
+    common = np.isin(fast.t, slow.t)
+    np.testing.assert_array_equal(fast.t[common], slow.t)
+    np.testing.assert_array_equal(fast.values[common], slow.values)
+    assert result.logs["hexarotor/alpha_fast"].values.shape == (301, 6)
+    leaves, result = run("ch3_push_hover")
+    assert "quadrotor/disturbance_truth" not in leaves
+    truth = result.logs["quadrotor/disturbance_true"]
+    np.testing.assert_array_equal(truth.t, result.logs["quadrotor/x"].t)
+    assert truth.values.shape == (len(truth.t), 6) and not truth.values.any()
+
+
 def test_python_sources_drive_the_generalized_force_without_a_held_sample():
     # Chapter 3 holds no disturbance-frame sample: the ring pushes (and ch3_hil's step in H) read the
     # vehicle's own state and drive the plant's generalized force, with no force multiplexer; ch3_hil's

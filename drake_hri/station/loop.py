@@ -61,12 +61,15 @@ ATTITUDE_REFERENCE_LABELS = tuple(f"{d}{a}" for d in ("", "rate_", "acc_", "w_",
 class LogSpec:
     """A logged signal: the sink that samples it, its column labels and unit; in the station's logs the
     sink samples every signal of the loop logged at the same period side by side (one ``Multiplexer``, one
-    ``VectorLogSink``, one publish event), this signal being its rows ``columns``, fed by ``input_port``."""
+    ``VectorLogSink``, one publish event), this signal being its rows ``columns`` (a slice, or the indices of
+    a block), fed by ``input_port``. Where every signal of a period is a block of one system's published
+    state, the sink reads that state itself (no Multiplexer) and ``input_port`` is None; so it is for a signal
+    derived without samples (a loop's zero disturbance truth)."""
 
     sink: typing.Any
     labels: typing.Tuple[str, ...]
     unit: str
-    columns: slice = dataclasses.field(default_factory=lambda: slice(None))
+    columns: typing.Any = dataclasses.field(default_factory=lambda: slice(None))
     input_port: typing.Any = None
     #: ``derive(t, samples)`` maps the sample times (k) and the logged samples (k, columns) to the signal's
     #: (the saturation flags are logged as the unclipped command, a C++ output, and the disturbances' truth
@@ -151,6 +154,8 @@ class _Wiring:
         #: signal -> (the port its log samples, the function of those samples that gives the signal)
         self.logged_as: typing.Dict[str, typing.Tuple[typing.Any, typing.Callable]] = {}
         self._published: typing.Dict[int, typing.Dict[str, typing.Any]] = {}
+        #: (Selector name, output index) -> (system, block) of the published blocks read through ``port``
+        self.blocks: typing.Dict[typing.Tuple[str, int], typing.Tuple[typing.Any, range]] = {}
 
     def add(self, role: str, system):
         self.systems[role] = self.builder.AddNamedSystem(f"{self.name}/{role}", system)
@@ -169,7 +174,17 @@ class _Wiring:
             return system.GetOutputPort(name)
         if id(system) not in self._published:
             self._published[id(system)] = published_selector(self.builder, system)
+            for block_name, block_port in self._published[id(system)].items():
+                key = (block_port.get_system().get_name(), int(block_port.get_index()))
+                self.blocks[key] = (system, system.published_blocks[block_name])
         return self._published[id(system)][name]
+
+    def published_block(self, port):
+        """(system, block) if ``port`` is a block of a system's published state read through :meth:`port`,
+        else None."""
+        if port is None:
+            return None
+        return self.blocks.get((port.get_system().get_name(), int(port.get_index())))
 
     def connect(self, output, input_port) -> None:
         self.builder.Connect(output, input_port)
@@ -389,8 +404,10 @@ def _add_disturbances(w: _Wiring, config, vehicle, steps, steps_force, gusts, gu
             w.connect(source.wrench_true_output, truth.get_input_port(k))
         w.signals["disturbance_true"] = truth.get_output_port()
         w.optional.append(truth)
-    else:
+    else:  # zero at every time: logged without a sample of its own (the source is there for other readers)
         w.signals["disturbance_true"] = w.zeros("disturbance_truth", 6)
+        w.optional.append(w.systems["disturbance_truth"])
+        w.logged_as["disturbance_true"] = (None, lambda t, samples: np.zeros((len(t), 6)))
     human = None
     if human_needed:
         human = w.add("human", HumanContact(body, ring_radius_m=vehicle.params.ring_radius_m, pushes=pushes,
@@ -719,17 +736,36 @@ def _add_logs(w: _Wiring, params, log_period_s: float, log_periods_s: dict, fast
         by_period.setdefault(fast_log_period_s, []).append((f"{signal}_fast", signal))
     logs = {}
     for period, members in by_period.items():
+        # The port each signal's log samples (None: derived without samples; a period of those alone samples
+        # the signals themselves, so that its sink has sample times).
         ports = [w.logged_as.get(signal, (w.signals[signal],))[0] for _, signal in members]
-        mux = w.builder.AddNamedSystem(f"{w.name}/log/every_{period:g}_s", Multiplexer([p.size() for p in ports]))
-        sink = LogVectorOutput(mux.get_output_port(), w.builder, period)
-        sink.set_name(f"{w.name}/log/every_{period:g}_s/sink")
-        start = 0
-        for k, ((log_name, signal), port) in enumerate(zip(members, ports)):
-            w.connect(port, mux.get_input_port(k))
+        if all(port is None for port in ports):
+            ports = [w.signals[signal] for _, signal in members]
+        sampled = [port for port in ports if port is not None]
+        blocks = [w.published_block(port) for port in sampled]
+        name = f"{w.name}/log/every_{period:g}_s"
+        if None not in blocks and len({id(system) for system, _ in blocks}) == 1:
+            # Blocks of one system's published state: the sink samples that state (no Multiplexer).
+            source, mux = blocks[0][0].published_state_output, None
+        else:
+            mux = w.builder.AddNamedSystem(name, Multiplexer([port.size() for port in sampled]))
+            source = mux.get_output_port()
+        sink = LogVectorOutput(source, w.builder, period)
+        sink.set_name(f"{name}/sink")
+        start, k = 0, 0
+        for (log_name, signal), port in zip(members, ports):
+            input_port = None
+            if port is None:
+                columns = slice(start, start)
+            elif mux is None:
+                columns = np.array(w.published_block(port)[1])
+            else:
+                input_port = mux.get_input_port(k)
+                w.connect(port, input_port)
+                columns = slice(start, start + port.size())
+                start, k = start + port.size(), k + 1
             derive = w.logged_as[signal][1] if signal in w.logged_as else None
             logs[log_name] = LogSpec(sink=sink, labels=_labels(signal, w.signals[signal].size(), params),
-                                     unit=_UNITS.get(signal, "-"),
-                                     columns=slice(start, start + port.size()), input_port=mux.get_input_port(k),
+                                     unit=_UNITS.get(signal, "-"), columns=columns, input_port=input_port,
                                      derive=derive)
-            start += port.size()
     return logs
