@@ -620,17 +620,31 @@ class AdmittanceSystems:
 
         F_a ───────────────┐
         position_reference ┼─► Multiplexer ─u─► LinearSystem ─y─► Demultiplexer ─┬─► admittance_reference (15)
-        F_a_derivatives ───┘  [F_a; ref;       x+ = Ad x + Bd F_a                └─► deviation (6)
-          (with_rates)         rates]          y = [ref + G [x; F_a; rates]; x]
+        F_a_derivatives ───┤  [F_a; ref;       x+ = Ad x + Bd F_a                ├─► deviation (6)
+          (with_rates)     │   rates; tau_a]   y = [ref + G [x; F_a; rates]; x]  └─► orientation's [e, e'] (6)
+        tau_a ─────────────┘  (orientation)                                           (orientation)
 
     The state x = [e, e'], Ad and Bd are :class:`Admittance`'s (the exact ZOH update at ``period_s``, offset
     0), G is :func:`deviation_derivatives_gain` (the rates' columns are dropped without ``with_rates``:
     unconnected rates mean zero in :class:`Admittance`). Same ports as :class:`Admittance` (``*_input``,
     ``*_output``); the outputs equal its outputs to round-off (the sums run in Eigen's order). A non-finite
     F_a is not refused here: it reaches the controller's input check at its next tick.
+
+    With ``orientation`` (:class:`OrientationAdmittanceParams` of the same period), the same LinearSystem
+    also carries the orientation admittance's state and update (block diagonal, so its sums are those of
+    :class:`OrientationAdmittanceSystems`' own LinearSystem: the same numbers, with one leaf system and one
+    discrete update fewer per tick); ``orientation_carried`` is then (the orientation state's output, the
+    torque's input) for :class:`OrientationAdmittanceSystems`' ``carried`` (else None).
+
+    Args:
+        builder, prefix: where the systems go, and their names.
+        params: the position admittance.
+        with_rates: the F_a derivatives are an input.
+        orientation: the orientation admittance, carried along (None: none).
     """
 
-    def __init__(self, builder, prefix: str, params: AdmittanceParams = None, *, with_rates: bool = False):
+    def __init__(self, builder, prefix: str, params: AdmittanceParams = None, *, with_rates: bool = False,
+                 orientation: OrientationAdmittanceParams = None):
         from pydrake.systems.primitives import Demultiplexer, LinearSystem, Multiplexer
         p = params or AdmittanceParams()
         Ad, Bd = mass_spring_damper_zoh(p.mass, p.damping, p.stiffness, p.period_s)
@@ -644,9 +658,22 @@ class AdmittanceSystems:
         D[:POSITION_REFERENCE_SIZE, 3:3 + POSITION_REFERENCE_SIZE] = np.eye(POSITION_REFERENCE_SIZE)
         if rates:
             D[:POSITION_REFERENCE_SIZE, 3 + POSITION_REFERENCE_SIZE:] = G[:, 9:]
+        A, blocks = Ad, [POSITION_REFERENCE_SIZE, 6]
+        if orientation is not None:
+            if orientation.period_s != p.period_s:
+                raise ValueError(f"AdmittanceSystems: orientation.period_s = {orientation.period_s!r} differs from "
+                                 f"period_s = {p.period_s!r}; one LinearSystem carries both at one period")
+            Ao, Bo = mass_spring_damper_zoh(orientation.inertia, orientation.damping, orientation.stiffness,
+                                            p.period_s)
+            A = _block_diagonal(Ad, Ao)
+            B = _block_diagonal(B, Bo)
+            C = _block_diagonal(C, np.eye(6))
+            D = _block_diagonal(D, np.zeros((6, 3)))
+            sizes.append(3)
+            blocks.append(6)
         inputs = builder.AddNamedSystem(f"{prefix}/inputs", Multiplexer(sizes))
-        self.system = builder.AddNamedSystem(f"{prefix}/dynamics", LinearSystem(Ad, B, C, D, p.period_s))
-        outputs = builder.AddNamedSystem(f"{prefix}/outputs", Demultiplexer([POSITION_REFERENCE_SIZE, 6]))
+        self.system = builder.AddNamedSystem(f"{prefix}/dynamics", LinearSystem(A, B, C, D, p.period_s))
+        outputs = builder.AddNamedSystem(f"{prefix}/outputs", Demultiplexer(blocks))
         builder.Connect(inputs.get_output_port(), self.system.get_input_port())
         builder.Connect(self.system.get_output_port(), outputs.get_input_port())
         self.F_a_input = inputs.get_input_port(0)
@@ -655,6 +682,15 @@ class AdmittanceSystems:
         self.admittance_reference_output = outputs.get_output_port(0)
         self.deviation_output = outputs.get_output_port(1)
         self.limit = None
+        self.orientation_carried = (None if orientation is None
+                                    else (outputs.get_output_port(2), inputs.get_input_port(len(sizes) - 1)))
+
+
+def _block_diagonal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros((a.shape[0] + b.shape[0], a.shape[1] + b.shape[1]))
+    out[:a.shape[0], :a.shape[1]] = a
+    out[a.shape[0]:, a.shape[1]:] = b
+    return out
 
 
 class InteractionLowPassSystems:
@@ -726,22 +762,27 @@ class OrientationAdmittanceSystems:
     update has at most two products of the state and one of the torque, so Eigen's sums and the kernel's
     agree and both systems give the same numbers. The same ports as :class:`OrientationAdmittance`, but the
     torque is connected with :meth:`connect_tau_a` (it feeds the update and the output).
+
+    ``carried`` = (the state's output, the torque's input) of a LinearSystem that carries this update
+    (:class:`AdmittanceSystems` with ``orientation``): the part then adds only its output system.
     """
 
-    def __init__(self, builder, prefix: str, params: OrientationAdmittanceParams = None):
+    def __init__(self, builder, prefix: str, params: OrientationAdmittanceParams = None, *, carried=None):
         from pydrake.systems.primitives import LinearSystem
         p = params or OrientationAdmittanceParams()
-        Ad, Bd = mass_spring_damper_zoh(p.inertia, p.damping, p.stiffness, p.period_s)
-        self.system = builder.AddNamedSystem(f"{prefix}/dynamics",
-                                             LinearSystem(Ad, Bd, np.eye(6), np.zeros((6, 3)), p.period_s))
+        if carried is None:
+            Ad, Bd = mass_spring_damper_zoh(p.inertia, p.damping, p.stiffness, p.period_s)
+            system = builder.AddNamedSystem(f"{prefix}/dynamics",
+                                            LinearSystem(Ad, Bd, np.eye(6), np.zeros((6, 3)), p.period_s))
+            carried = system.get_output_port(), system.get_input_port()
+        self.deviation_output, self._tau_a_update_input = carried
         self._output = builder.AddNamedSystem(f"{prefix}/output", _AttitudeOfDeviation(p))
-        builder.Connect(self.system.get_output_port(), self._output.deviation_input)
+        builder.Connect(self.deviation_output, self._output.deviation_input)
         self._builder = builder
         self.attitude_reference_input = self._output.attitude_reference_input
         self.admittance_attitude_reference_output = self._output.admittance_attitude_reference_output
-        self.deviation_output = self.system.get_output_port()
 
     def connect_tau_a(self, source) -> None:
         """Connects ``source`` (3, N m, B) to the update and to the output."""
-        self._builder.Connect(source, self.system.get_input_port())
+        self._builder.Connect(source, self._tau_a_update_input)
         self._builder.Connect(source, self._output.tau_a_input)

@@ -97,6 +97,50 @@ def test_orientation_admittance_systems_give_the_leaf_systems_outputs():
             np.testing.assert_array_equal(got, expected)
 
 
+@pytest.mark.parametrize("with_rates", [False, True])
+def test_an_orientation_admittance_carried_by_the_position_admittances_system_gives_the_same_numbers(with_rates):
+    """One LinearSystem for both admittances (block diagonal) against each in its own: bit-identical outputs of
+    both, the orientation's from the leaf OrientationAdmittance too; a different period is refused."""
+    params = AdmittanceParams(mass_kg=[1.5, 0.7, 2.0], damping_Nspm=[1.0, 0.3, 2.5], stiffness_Npm=[0.0, 0.5, 1.0],
+                              period_s=T)
+    orientation = OrientationAdmittanceParams(inertia_kgm2=[1.0, 0.5, 2.0], damping_Nmsprad=[1.0, 0.2, 3.0],
+                                              stiffness_Nmprad=[0.0, 1.0, 0.5], period_s=T)
+    rng = np.random.default_rng(7)
+    builder = DiagramBuilder()
+    alone = AdmittanceSystems(builder, "alone", params, with_rates=with_rates)
+    alone_orientation = OrientationAdmittanceSystems(builder, "alone_orientation", orientation)
+    leaf = builder.AddSystem(OrientationAdmittance(orientation))
+    pair = AdmittanceSystems(builder, "pair", params, with_rates=with_rates, orientation=orientation)
+    assert alone.orientation_carried is None
+    pair_orientation = OrientationAdmittanceSystems(builder, "pair_orientation", orientation,
+                                                    carried=pair.orientation_carried)
+    assert not builder.HasSubsystemNamed("pair_orientation/dynamics")
+    for port, size, scale in (("position_reference", 15, 1.0), ("F_a", 3, 5.0)) + (
+            (("F_a_derivatives", 6, 20.0),) if with_rates else ()):
+        source = _signal(builder, rng, size, scale)
+        for part in (alone, pair):
+            builder.Connect(source, getattr(part, f"{port}_input"))
+    reference, tau = _signal(builder, rng, 15, 0.2), _signal(builder, rng, 3, 0.5)
+    for part in (alone_orientation, pair_orientation, leaf):
+        builder.Connect(reference, part.attitude_reference_input)
+    alone_orientation.connect_tau_a(tau)
+    pair_orientation.connect_tau_a(tau)
+    builder.Connect(tau, leaf.tau_a_input)
+    pairs = _side_by_side(builder, [
+        (alone.admittance_reference_output, pair.admittance_reference_output),
+        (alone.deviation_output, pair.deviation_output),
+        (alone_orientation.deviation_output, pair_orientation.deviation_output),
+        (alone_orientation.admittance_attitude_reference_output, pair_orientation.admittance_attitude_reference_output),
+        (leaf.admittance_attitude_reference_output, pair_orientation.admittance_attitude_reference_output)])
+    assert np.abs(pairs[-1][1][0]).max() > 0.1 and np.abs(pairs[-1][2][0]).max() > 1e-3   # both moved
+    for ticks in pairs:
+        for expected, got in ticks:
+            np.testing.assert_array_equal(got, expected)
+    with pytest.raises(ValueError, match="orientation.period_s = 0.001 differs"):
+        AdmittanceSystems(DiagramBuilder(), "bad", params,
+                          orientation=OrientationAdmittanceParams(period_s=0.001))
+
+
 @pytest.mark.parametrize("size", [3, 6])
 def test_interaction_low_pass_systems_give_the_leaf_systems_outputs(size):
     params = InteractionLowPassParams(time_constant_s=0.05, damping_ratio=0.8, period_s=T)
@@ -125,3 +169,7 @@ def test_a_loop_without_limits_wires_the_parts_and_with_limits_the_leaf_systems(
         systems = handles.loops["hexarotor"].systems
         assert isinstance(systems["admittance"], AdmittanceSystems) == part
         assert isinstance(systems["orientation_admittance"], OrientationAdmittanceSystems) == part
+        if part:  # the orientation admittance rides in the position admittance's LinearSystem
+            assert systems["orientation_admittance"].deviation_output == systems["admittance"].orientation_carried[0]
+            assert not any(s.get_name() == "hexarotor/orientation_admittance/dynamics"
+                           for s in BuildScenario(scenarios.load(name))[0].GetSystems())

@@ -557,7 +557,12 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
         if limit is not None and limit.needs_attitude and observer is None:
             raise ValueError("admittance_limit: !RotorBoxLimit needs an observer (it reads tau_ext_B)")
         if limit is None:   # the thesis' admittance: Drake's C++ LinearSystem
-            admittance = w.add_part("admittance", AdmittanceSystems, config.admittance, with_rates=F_a[1] is not None)
+            # An unlimited orientation admittance at the same period rides in the same LinearSystem.
+            carry = (config.orientation_admittance if config.orientation_admittance is not None
+                     and config.orientation_tilt_limit is None
+                     and config.orientation_admittance.period_s == config.admittance.period_s else None)
+            admittance = w.add_part("admittance", AdmittanceSystems, config.admittance, with_rates=F_a[1] is not None,
+                                    orientation=carry)
         else:
             admittance = w.add("admittance", Admittance(config.admittance, limit=limit))
         w.connect(position, admittance.position_reference_input)
@@ -575,8 +580,9 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
             spec = config.orientation_tilt_limit
             tilt = TiltLimit(RotorWrenchSet(params, spec.hover_margin).max_hover_tilt_rad(), spec.brake_accel_radps2)
         if tilt is None:    # the thesis' admittance: its update in Drake's C++
+            carried = admittance.orientation_carried if isinstance(admittance, AdmittanceSystems) else None
             orientation = w.add_part("orientation_admittance", OrientationAdmittanceSystems,
-                                     config.orientation_admittance)
+                                     config.orientation_admittance, carried=carried)
             orientation.connect_tau_a(w.port(observer, "tau_ext_B"))
         else:
             orientation = w.add("orientation_admittance", OrientationAdmittance(config.orientation_admittance,
