@@ -484,6 +484,7 @@ class InteractiveSession:
         """(Re)builds the diagram at ``self.stiffness_Npm``; with ``context_from``, continues from its time and
         state (the diagrams have the same structure: only the admittance's matrices change)."""
         from drake_hri.station import apply_simulator_config
+        from drake_hri.station.scenario import remove_unread
         admittance = dataclasses.replace(self.config.admittance, stiffness_Npm=self.stiffness_Npm)
         self.config = dataclasses.replace(self.config, admittance=admittance)
         builder = DiagramBuilder()
@@ -491,6 +492,7 @@ class InteractiveSession:
             # The controls are read by the systems' initialisation events: they must exist before.
             add_controls(self.meshcat, stiffness_Npm=self.stiffness_Npm, twist=_vehicle_twist(self.config))
         self.loop = AddInteractiveLoop(builder, self.config, self.meshcat, gust=self._gust)
+        remove_unread(builder, self.loop.optional_systems)  # as BuildScenario: no leaf that nothing reads
         self.diagram = builder.Build()
         self.diagram.set_name("interact")
         self.simulator = Simulator(self.diagram)

@@ -130,6 +130,9 @@ def test_stiffness_slider_rebuilds_with_the_state_kept(meshcat):
     meshcat.SetSliderValue(STIFFNESS, 0.5)
     s.advance(s.chunk_s)
     assert s.rebuilds == 1 and s.stiffness_Npm == 0.5
+    # Both builds leave out the loop's systems that nothing reads (the saturation flags, the zero truth).
+    leaves = {system.get_name() for system in s.diagram.GetSystems()}
+    assert leaves and not {f"{s.loop.name}/allocation/flags", f"{s.loop.name}/disturbance_truth"} & leaves
     assert s.context.get_time() == pytest.approx(t + s.chunk_s)
     assert np.linalg.norm(s.position() - before) < 0.01   # continues from where it was
     assert float(np.max(s.config.admittance.stiffness)) == 0.5

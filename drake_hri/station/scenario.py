@@ -121,13 +121,13 @@ def BuildScenario(scenario: Scenario, meshcat=None):
             raise ValueError(f"vehicles.{name}.{e}" if not str(e).startswith("vehicles.") else str(e)) from None
     if not loops:  # a design study (no vehicles): nothing to simulate
         return None, ScenarioHandles(loops=loops)
-    _remove_unread(builder, [system for loop in loops.values() for system in loop.optional_systems])
+    remove_unread(builder, [system for loop in loops.values() for system in loop.optional_systems])
     diagram = builder.Build()
     diagram.set_name("scenario")
     return diagram, ScenarioHandles(loops=loops)
 
 
-def _remove_unread(builder, systems) -> None:
+def remove_unread(builder, systems) -> None:
     """Removes from ``builder`` each of ``systems`` whose outputs nothing reads, until none is left (a removed
     truth Adder leaves its sources unread). Every leaf system costs time at every integrator stage whatever it
     computes (Drake pushes each stage's time into every leaf's context; benchmarks/README.md measures it): a
