@@ -180,3 +180,36 @@ def test_flags_of_logged_unclipped_samples_are_the_saturation_output():
         np.testing.assert_allclose(raw, commands, rtol=1e-9, atol=1e-6 * params.u_max.max())
         np.testing.assert_array_equal(system.saturation_flags.of_samples(np.array(raw)), np.array(flags))
         assert np.any(np.array(flags) == 1) and np.any(np.array(flags) == -1) and np.any(np.array(flags) == 0)
+
+
+@pytest.mark.parametrize("params", [MultirotorParams.thesis_table_2_1(), MultirotorParams.thesis_table_5_2()],
+                         ids=["quadrotor", "hexarotor"])
+def test_the_command_read_as_a_block_of_a_wider_input_gives_the_same_numbers(params):
+    """``wrench_cmd_block``: the command as columns 3.. of a 20-entry input (a controller's published state) gives
+    bit-identical unclipped and clipped commands; indices that do not fit are refused."""
+    from pydrake.systems.framework import DiagramBuilder
+    from drake_hri.control.allocation import add_rotor_allocation
+    m = RotorAllocation(params).wrench_size
+    block = range(3, 3 + m)
+    builder = DiagramBuilder()
+    alone = add_rotor_allocation(builder, "alone", params)
+    wide = add_rotor_allocation(builder, "wide", params, wrench_cmd_block=(20, block))
+    assert alone.wrench_cmd_block is None and wide.wrench_cmd_inputs[0].size() == 20
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    rng = np.random.default_rng(8)
+    hover = params.weight_N
+    for _ in range(50):
+        state = rng.standard_normal(20) * 100.0   # the other entries of the state never reach the command
+        state[list(block)] = rng.uniform(-1.0, 1.0, m) * (hover if m == 4 else 5.0) + (
+            [hover, 0, 0, 0] if m == 4 else [0, 0, hover, 0, 0, 0])
+        for systems, value in ((alone, state[list(block)]), (wide, state)):
+            systems.wrench_cmd_inputs[0].FixValue(diagram.GetMutableSubsystemContext(
+                systems.wrench_cmd_inputs[0].get_system(), context), value)
+        for port in ("unclipped_command_output", "rotor_command_output", "produced_wrench_output"):
+            a, b = (getattr(s, port) for s in (alone, wide))
+            np.testing.assert_array_equal(b.Eval(diagram.GetSubsystemContext(b.get_system(), context)),
+                                          a.Eval(diagram.GetSubsystemContext(a.get_system(), context)))
+    for bad in ((20, range(18, 18 + m)), (20, list(reversed(block))), (20, range(m - 1))):
+        with pytest.raises(ValueError, match="wrench_cmd_block"):
+            add_rotor_allocation(DiagramBuilder(), "bad", params, wrench_cmd_block=bad)

@@ -324,6 +324,13 @@ def test_a_scenario_diagram_leaves_out_the_systems_nothing_in_it_reads():
     systems = handles.loops["compensated"].systems
     assert "compensated/gust0_force" in leaves(diagram) and "gust0" in systems
     assert not {"compensated/gust0", "compensated/allocation/flags"} & leaves(diagram)
+    # The allocation and the logs read the controller's published state itself: its Selector is left out
+    # (not with the torque-priority allocation, which reads the command through it).
+    assert "compensated/controller/published" not in leaves(diagram)
+    reads = {(s.get_name(), s.get_input_port(i).get_name()): (o.get_name(), o.get_output_port(j).get_name())
+             for (s, i), (o, j) in diagram.connection_map().items()}
+    assert reads[("compensated/allocation/unclipped", "u0")] == ("compensated/controller", "published_state")
+    assert "hexarotor/controller/published" in leaves(BuildScenario(scenarios.load("ch6_hri_fully_actuated_bounded"))[0])
     builder = DiagramBuilder()
     AddVehicleLoop(builder, scenario.vehicles["compensated"], name="compensated")
     assert {"compensated/gust0", "compensated/allocation/flags"} <= {s.get_name() for s in builder.GetSystems()}

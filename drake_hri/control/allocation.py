@@ -132,6 +132,8 @@ class AllocationSystems:
         self.fully_actuated = self.wrench_size == 6
         self._unclipped_matrix = unclipped_matrix
         self.command = command
+        #: (size, indices) where the command is a block of a wider input (:func:`add_rotor_allocation`)
+        self.wrench_cmd_block = None
 
     def unclipped_command(self, wrench_cmd) -> np.ndarray:
         """The command before saturation, A^+ w (or Jbar^-1 w)."""
@@ -159,8 +161,13 @@ def export_allocation(diagram, builder, systems: AllocationSystems) -> None:
     diagram.fully_actuated = systems.fully_actuated
 
 
-def add_rotor_allocation(builder, prefix: str, params: MultirotorParams) -> AllocationSystems:
-    """The systems of :class:`RotorAllocation` for ``params``, added to ``builder`` (named ``<prefix>/<role>``)."""
+def add_rotor_allocation(builder, prefix: str, params: MultirotorParams, *,
+                         wrench_cmd_block=None) -> AllocationSystems:
+    """The systems of :class:`RotorAllocation` for ``params``, added to ``builder`` (named ``<prefix>/<role>``).
+
+    ``wrench_cmd_block`` = (size, indices): the command is the block ``indices`` (in order) of an input of
+    ``size``, a controller's published state read without a Selector; the gain is A^+ on those columns and
+    zero on the others, which sums the same products in the same order."""
     J = allocation_matrix(params)
     props = allocation_properties(params)
     if props.rank == 6:
@@ -174,11 +181,23 @@ def add_rotor_allocation(builder, prefix: str, params: MultirotorParams) -> Allo
     A_pinv = np.linalg.pinv(J[rows])
     u_min, u_max = np.asarray(params.u_min, dtype=float), np.asarray(params.u_max, dtype=float)
     name = prefixed(prefix)
-    unclipped = builder.AddNamedSystem(name("unclipped"), MatrixGain(A_pinv))
+    gain = A_pinv
+    if wrench_cmd_block is not None:
+        size, indices = wrench_cmd_block
+        indices = list(indices)
+        if (len(indices) != A_pinv.shape[1] or indices != sorted(set(indices))
+                or not 0 <= indices[0] <= indices[-1] < size):
+            raise ValueError(f"wrench_cmd_block = {wrench_cmd_block!r}: needs {A_pinv.shape[1]} increasing "
+                             "indices into an input of its size")
+        gain = np.zeros((A_pinv.shape[0], size))
+        gain[:, indices] = A_pinv
+    unclipped = builder.AddNamedSystem(name("unclipped"), MatrixGain(gain))
     clip = builder.AddNamedSystem(name("clip"), Saturation(u_min, u_max))
     builder.Connect(unclipped.get_output_port(), clip.get_input_port())
-    return AllocationSystems(builder, name, [unclipped.get_input_port()], clip.get_output_port(), unclipped, J,
-                             f"RotorAllocation({params.name})", u_min, u_max, A_pinv)
+    systems = AllocationSystems(builder, name, [unclipped.get_input_port()], clip.get_output_port(), unclipped, J,
+                                f"RotorAllocation({params.name})", u_min, u_max, A_pinv)
+    systems.wrench_cmd_block = wrench_cmd_block
+    return systems
 
 
 class RotorAllocation(Diagram):

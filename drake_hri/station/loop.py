@@ -62,9 +62,9 @@ class LogSpec:
     """A logged signal: the sink that samples it, its column labels and unit; in the station's logs the
     sink samples every signal of the loop logged at the same period side by side (one ``Multiplexer``, one
     ``VectorLogSink``, one publish event), this signal being its rows ``columns`` (a slice, or the indices of
-    a block), fed by ``input_port``. Where every signal of a period is a block of one system's published
-    state, the sink reads that state itself (no Multiplexer) and ``input_port`` is None; so it is for a signal
-    derived without samples (a loop's zero disturbance truth)."""
+    a block), fed by ``input_port``. A block of a system's published state is sampled in that state (read
+    once for all its logged blocks; without a Multiplexer where it is all the period logs) and its
+    ``input_port`` is None; so it is for a signal derived without samples (a loop's zero disturbance truth)."""
 
     sink: typing.Any
     labels: typing.Tuple[str, ...]
@@ -177,6 +177,8 @@ class _Wiring:
             for block_name, block_port in self._published[id(system)].items():
                 key = (block_port.get_system().get_name(), int(block_port.get_index()))
                 self.blocks[key] = (system, system.published_blocks[block_name])
+            # The logs read the published state itself: a Selector that nothing else reads is left out.
+            self.optional.append(next(iter(self._published[id(system)].values())).get_system())
         return self._published[id(system)][name]
 
     def published_block(self, port):
@@ -242,9 +244,15 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     allocation = None
     if config.allocation not in cfg.ALLOCATIONS:
         raise ValueError(f"allocation = {config.allocation!r}: must be one of {list(cfg.ALLOCATIONS)}")
-    if not isinstance(config.controller, cfg.HoverCommand):
-        allocation = w.add_part("allocation", add_torque_priority_allocation if config.allocation == "torque_priority"
-                                else add_rotor_allocation, params)
+    controller = _make_controller(w, config, params)
+    if controller is not None:
+        if config.allocation == "torque_priority":
+            allocation = w.add_part("allocation", add_torque_priority_allocation, params)
+        else:  # the clip reads the command in the controller's published state, without its Selector
+            block = getattr(controller, "published_blocks", {}).get("wrench_cmd")  # none: a continuous law
+            fits = block is not None and len(block) == (6 if allocation_properties(params).rank == 6 else 4)
+            allocation = w.add_part("allocation", add_rotor_allocation, params, wrench_cmd_block=(
+                controller.published_state_output.size(), block) if fits else None)  # else refused when wired
         w.signals.update(rotor_command=allocation.rotor_command_output,
                          saturation=allocation.saturation_output,
                          produced_wrench_B=allocation.produced_wrench_output)
@@ -600,6 +608,39 @@ def _add_admittances(w: _Wiring, config, params, source, observer, F_a):
     return position, attitude
 
 
+def _make_controller(w: _Wiring, config, params):
+    """The controller of ``config.controller``, added as ``controller`` before the parts it feeds (the
+    allocation reads its published state); None for the open loop's !HoverCommand. :func:`_add_controller`
+    wires it."""
+    c = config.controller
+    if isinstance(c, cfg.HoverCommand):
+        return None
+    if isinstance(c, cfg.NearHover):
+        controller = NearHoverController(params, c.gains, compensate=c.compensate)
+    elif isinstance(c, cfg.Geometric):
+        controller = GeometricController(params, c.gains)
+    elif isinstance(c, cfg.Astc):
+        astc_params = c.params
+        if isinstance(c, cfg.Stc):
+            if len(c.alpha) != 4:
+                raise ValueError(f"controller.alpha = {c.alpha!r}: needs 4 gains (x, y, z, psi)")
+            st = dataclasses.replace(c.params.super_twisting, adaptive=False, alpha_initial=tuple(c.alpha))
+            astc_params = dataclasses.replace(c.params, super_twisting=st)
+        controller = AdaptiveSuperTwistingController(_model_params(params, c), astc_params)
+    elif isinstance(c, cfg.FeedbackLinearization):
+        controller = FeedbackLinearizationController(params, c.gains, period_s=c.period_s)
+    else:
+        astc_params = c.params
+        if isinstance(c, cfg.FullyActuatedStc):
+            if len(c.alpha) != 6:
+                raise ValueError(f"controller.alpha = {c.alpha!r}: needs 6 gains (x, y, z, then the body axes)")
+            st = dataclasses.replace(c.params.super_twisting, adaptive=False,
+                                     alpha_initial=tuple(float(a) for a in c.alpha))
+            astc_params = dataclasses.replace(c.params, super_twisting=st)
+        controller = FullyActuatedAstcController(params, astc_params)
+    return w.add("controller", controller)
+
+
 def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, splitter, allocation,
                     position_reference, attitude_reference):
     c = config.controller
@@ -608,16 +649,15 @@ def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, split
         w.connect(u.get_output_port(), vehicle.rotor_command_input)
         w.signals["rotor_command"] = u.get_output_port()
         return
+    controller = w.systems["controller"]
     if isinstance(c, cfg.NearHover):
         if c.compensate and observer is None:
             raise ValueError("controller: !NearHover {compensate: true} needs an observer")
-        controller = w.add("controller", NearHoverController(params, c.gains, compensate=c.compensate))
         wrench_ext = w.port(observer, "wrench_ext_H") if observer is not None else w.zeros("no_wrench_ext", 6)
         w.connect(x_meas, controller.x_measured_input)
         w.connect(wrench_ext, controller.wrench_ext_H_input)
         w.signals["attitude_desired"] = w.port(controller, "attitude_desired")
     elif isinstance(c, cfg.Geometric):
-        controller = w.add("controller", GeometricController(params, c.gains))
         if splitter is not None:
             wrench_dis = w.port(splitter, "wrench_dis_B")
         elif observer is not None:
@@ -628,25 +668,18 @@ def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, split
         w.connect(wrench_dis, controller.wrench_dis_input)
         w.signals["rpy_d"] = w.port(controller, "rpy_d")
     elif isinstance(c, cfg.Astc):
-        controller = _add_astc(w, config, c, params, vehicle, x_meas, observer, allocation)
+        _add_astc(w, c, params, vehicle, x_meas, observer, allocation, controller)
     elif isinstance(c, cfg.FeedbackLinearization):
-        controller = w.add("controller", FeedbackLinearizationController(params, c.gains, period_s=c.period_s))
         w.connect(x_meas, controller.x_input)
     else:
-        astc_params = c.params
-        if isinstance(c, cfg.FullyActuatedStc):
-            if len(c.alpha) != 6:
-                raise ValueError(f"controller.alpha = {c.alpha!r}: needs 6 gains (x, y, z, then the body axes)")
-            st = dataclasses.replace(c.params.super_twisting, adaptive=False,
-                                     alpha_initial=tuple(float(a) for a in c.alpha))
-            astc_params = dataclasses.replace(c.params, super_twisting=st)
-        controller = w.add("controller", FullyActuatedAstcController(params, astc_params))
         w.connect(x_meas, controller.x_measured_input)
         w.signals.update(sigma=w.port(controller, "sigma"), alpha=w.port(controller, "alpha"))
     w.connect(position_reference, controller.position_reference_input)
     w.connect(attitude_reference, controller.attitude_reference_input)
+    wrench_cmd = (controller.published_state_output if allocation.wrench_cmd_block is not None
+                  else w.port(controller, "wrench_cmd"))
     for port in allocation.wrench_cmd_inputs:
-        w.connect(w.port(controller, "wrench_cmd"), port)
+        w.connect(wrench_cmd, port)
     w.connect(allocation.rotor_command_output, vehicle.rotor_command_input)
     w.signals["wrench_cmd"] = w.port(controller, "wrench_cmd")
     if getattr(controller, "saturation_input", None) is not None:  # a super-twisting law that freezes alpha
@@ -667,14 +700,9 @@ def _model_params(params: MultirotorParams, c: cfg.Astc) -> MultirotorParams:
         inertia_kgm2=tuple(v * (1.0 + c.model_inertia_error) for v in params.inertia_kgm2))
 
 
-def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer, allocation):
-    astc_params = c.params
-    if isinstance(c, cfg.Stc):
-        if len(c.alpha) != 4:
-            raise ValueError(f"controller.alpha = {c.alpha!r}: needs 4 gains (x, y, z, psi)")
-        st = dataclasses.replace(c.params.super_twisting, adaptive=False, alpha_initial=tuple(c.alpha))
-        astc_params = dataclasses.replace(c.params, super_twisting=st)
-    controller = w.add("controller", AdaptiveSuperTwistingController(_model_params(params, c), astc_params))
+def _add_astc(w: _Wiring, c: cfg.Astc, params, vehicle, x_meas, observer, allocation, controller):
+    """Wires the quadrotor ASTC ``controller``: its state and its p'' (from the observer's model, or the
+    plant's acceleration, measured with noise if the loop draws any)."""
     w.connect(x_meas, controller.x_measured_input)
     if c.acceleration == "observer":
         if observer is None:
@@ -696,7 +724,6 @@ def _add_astc(w: _Wiring, config, c: cfg.Astc, params, vehicle, x_meas, observer
     else:
         raise ValueError(f"controller.acceleration = {c.acceleration!r}: must be 'accelerometer' or 'observer'")
     w.signals.update(sigma=w.port(controller, "sigma"), alpha=w.port(controller, "alpha"), u_ff=w.port(controller, "u_ff"))
-    return controller
 
 
 _UNITS = {"x": "SI", "desired_position": "m, s", "desired_attitude": "rad, s", "position_reference": "m, s",
@@ -747,29 +774,38 @@ def _add_logs(w: _Wiring, params, log_period_s: float, log_periods_s: dict, fast
         ports = [w.logged_as.get(signal, (w.signals[signal],))[0] for _, signal in members]
         if all(port is None for port in ports):
             ports = [w.signals[signal] for _, signal in members]
-        sampled = [port for port in ports if port is not None]
-        blocks = [w.published_block(port) for port in sampled]
+        # What the sink samples for each signal: (port, block) -- a published block as (the system's published
+        # state, the block's indices), read once for all its logged blocks; None when nothing.
+        reads = []
+        for port in ports:
+            block = w.published_block(port)
+            reads.append(None if port is None else (port, None) if block is None
+                         else (block[0].published_state_output, block[1]))
+        sampled, index = [], {}   # the distinct ports the sink samples, and each one's place among them
+        for read in filter(None, reads):
+            if id(read[0]) not in index:
+                index[id(read[0])] = len(sampled)
+                sampled.append(read[0])
         name = f"{w.name}/log/every_{period:g}_s"
-        if None not in blocks and len({id(system) for system, _ in blocks}) == 1:
-            # Blocks of one system's published state: the sink samples that state (no Multiplexer).
-            source, mux = blocks[0][0].published_state_output, None
+        if len(sampled) == 1 and all(read is None or read[1] is not None for read in reads):
+            mux, offsets = None, [0]   # one system's published state: no Multiplexer
+            sink = LogVectorOutput(sampled[0], w.builder, period)
         else:
             mux = w.builder.AddNamedSystem(name, Multiplexer([port.size() for port in sampled]))
-            source = mux.get_output_port()
-        sink = LogVectorOutput(source, w.builder, period)
+            offsets = np.cumsum([0] + [port.size() for port in sampled[:-1]])
+            for k, port in enumerate(sampled):
+                w.connect(port, mux.get_input_port(k))
+            sink = LogVectorOutput(mux.get_output_port(), w.builder, period)
         sink.set_name(f"{name}/sink")
-        start, k = 0, 0
-        for (log_name, signal), port in zip(members, ports):
-            input_port = None
-            if port is None:
-                columns = slice(start, start)
-            elif mux is None:
-                columns = np.array(w.published_block(port)[1])
-            else:
-                input_port = mux.get_input_port(k)
-                w.connect(port, input_port)
-                columns = slice(start, start + port.size())
-                start, k = start + port.size(), k + 1
+        for (log_name, signal), read in zip(members, reads):
+            input_port, columns = None, slice(0, 0)
+            if read is not None:
+                k = index[id(read[0])]
+                if read[1] is None:
+                    input_port = mux.get_input_port(k)
+                    columns = slice(offsets[k], offsets[k] + read[0].size())
+                else:
+                    columns = offsets[k] + np.array(read[1])
             derive = w.logged_as[signal][1] if signal in w.logged_as else None
             logs[log_name] = LogSpec(sink=sink, labels=_labels(signal, w.signals[signal].size(), params),
                                      unit=_UNITS.get(signal, "-"), columns=columns, input_port=input_port,
