@@ -96,7 +96,9 @@ class VehicleLoop:
         multirotor: the plant's handles (:class:`~drake_hri.plant.Multirotor`).
         reference: the desired trajectory (:class:`~drake_hri.trajectories.Reference`).
         systems: every added system by role (``controller``, ``observer``, ``splitter``, ...).
-        signals: every output port worth logging by signal name (``x``, ``wrench_cmd``, ...).
+        signals: every output port worth logging by signal name (``x``, ``wrench_cmd``, ...). In a scenario's
+            closed diagram the ports of the optional systems it left out (a published-state Selector only the
+            logs would read, the saturation flags, the truth's sources) are not in it: read their logs.
         logs: the log sinks by signal name.
         x0: the initial thesis state (4.5).
         tilt_optimization: the result of an optimised tilt (``TiltedHexarotor``), else None.
