@@ -186,6 +186,14 @@ def _segments(body_index, windows, row, constant=True):
     return times, [_Segment(body_index, active, [row(w) for w in active], constant) for active in actives]
 
 
+def _hold_breaks(times):
+    """The breaks of a zero-order-hold PiecewisePolynomial over the switch ``times`` (one segment before the
+    first and one after the last, at least 1 s long), or None when they overflow: switch times within a
+    factor 2 of the largest float, which only a lookup of the times themselves can serve."""
+    breaks = [times[0] - max(1.0, abs(times[0]))] + list(times) + [times[-1] + max(1.0, abs(times[-1]))]
+    return breaks if math.isfinite(breaks[0] + breaks[-1]) else None
+
+
 def _switches(windows):
     """(switch times, the windows active in each segment) of ``windows``: segment k covers
     [times[k-1], times[k]) (segment 0 starts at -inf, the last one ends at inf)."""
@@ -228,9 +236,9 @@ def generalized_force_of_steps(steps: typing.Sequence[WrenchStep], attitude_held
     for s in steps:
         s.validate()
     times, actives = _switches(steps)
-    breaks = [times[0] - max(1.0, abs(times[0]))] + times + [times[-1] + max(1.0, abs(times[-1]))]
-    if not math.isfinite(breaks[0] + breaks[-1]):
-        return None  # switch times within a factor 2 of the largest float: the schedule's own lookup
+    breaks = _hold_breaks(times)
+    if breaks is None:
+        return None  # the schedule's own lookup
     columns = {frame: np.zeros((6, len(actives) + 1)) for frame in ("W",) + frames}
     for k, active in enumerate(actives):
         for s in active:
@@ -816,13 +824,21 @@ class HumanContact(ExternalWrenchSchedule):
         """Whether any :class:`RingPush` is scheduled (else ``spatial_forces`` is empty at every time)."""
         return any(seg.items for seg in self._push_segments)
 
+    @property
+    def presses_buttons(self) -> bool:
+        """Whether any :class:`ButtonPress` is scheduled (else ``buttons_override`` is zero at every time)."""
+        return bool(self._presses)
+
     def buttons_override_trajectory(self) -> typing.Optional[PiecewisePolynomial]:
         """``buttons_override`` as a zero-order-hold PiecewisePolynomial over the presses' switch times (for
-        Drake's ``TrajectorySource``: the same values, no Python at a tick), or None without presses."""
+        Drake's ``TrajectorySource``: the same values, no Python at a tick), or None without presses or with
+        switch times too close to the largest float to tabulate (then only the output serves)."""
         if not self._presses:
             return None
         times, actives = _switches(self._presses)
-        breaks = [times[0] - max(1.0, abs(times[0]))] + times + [times[-1] + max(1.0, abs(times[-1]))]
+        breaks = _hold_breaks(times)
+        if breaks is None:
+            return None
         return PiecewisePolynomial.ZeroOrderHold(breaks, np.column_stack([self._pressed(a) for a in actives]
                                                                          + [self._pressed(actives[-1])]))
 

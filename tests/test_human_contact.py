@@ -94,6 +94,25 @@ def test_button_override_timeline():
         np.testing.assert_array_equal(trajectory.value(t).ravel(), system.buttons_override_output.Eval(at(system, t)))
     pushing = make(pushes=[RingPush(1.0, 2.0)])
     assert pushing.buttons_override_trajectory() is None and pushing.pushes_ring and not system.pushes_ring
+    assert system.presses_buttons and not pushing.presses_buttons
+
+
+def test_presses_beyond_a_trajectorys_reach_are_the_ring_override_all_the_same():
+    # A press ending near the largest float cannot be tabulated (its hold's last break overflows): no
+    # trajectory, and the station wires the human's own override, so the press still holds the button.
+    from drake_hri import scenarios
+    from drake_hri.station import BuildScenario, Simulate
+    assert make(presses=[ButtonPress(1.0, 1.0e308, [3])]).buttons_override_trajectory() is None
+    scenario = scenarios.load("ch3_hil", overrides_yaml=(
+        "{duration_s: 0.1, vehicles: {quadrotor: {disturbances: [!Press {t_start_s: 0.05, t_end_s: 1.0e+308, "
+        "sensors: [3]}]}}}"))
+    diagram, handles = BuildScenario(scenario)
+    reads = {(s.get_name(), s.get_input_port(i).get_name()): (o.get_name(), o.get_output_port(j).get_name())
+             for (s, i), (o, j) in diagram.connection_map().items()}
+    assert reads[("quadrotor/ring", "buttons_override")] == ("quadrotor/human", "buttons_override")
+    buttons = Simulate(scenario, diagram, handles, progress=False).logs["quadrotor/buttons"]
+    np.testing.assert_array_equal(buttons.values[:, 2], (buttons.t >= 0.05).astype(float))
+    assert (buttons.t >= 0.05).sum() >= 5 and not buttons.values[:, [0, 1, 3, 4, 5, 6, 7]].any()
 
 
 def test_bad_input():

@@ -515,6 +515,8 @@ def _add_ring_and_splitter(w: _Wiring, config, params, x, x_est, observer, human
     if presses is not None:  # the presses' timeline in Drake's C++
         w.connect(w.add("buttons_override", TrajectorySource(presses)).get_output_port(),
                   ring.buttons_override_input)
+    elif human.presses_buttons:  # switch times beyond a trajectory's reach: the human's own output
+        w.connect(human.buttons_override_output, ring.buttons_override_input)
     w.signals["buttons"] = ring.buttons_output
     if config.splitter is None:
         return None, None
@@ -622,25 +624,24 @@ def _make_controller(w: _Wiring, config, params):
     elif isinstance(c, cfg.Geometric):
         controller = GeometricController(params, c.gains)
     elif isinstance(c, cfg.Astc):
-        astc_params = c.params
-        if isinstance(c, cfg.Stc):
-            if len(c.alpha) != 4:
-                raise ValueError(f"controller.alpha = {c.alpha!r}: needs 4 gains (x, y, z, psi)")
-            st = dataclasses.replace(c.params.super_twisting, adaptive=False, alpha_initial=tuple(c.alpha))
-            astc_params = dataclasses.replace(c.params, super_twisting=st)
+        astc_params = _fixed_gains(c, 4, "x, y, z, psi") if isinstance(c, cfg.Stc) else c.params
         controller = AdaptiveSuperTwistingController(_model_params(params, c), astc_params)
     elif isinstance(c, cfg.FeedbackLinearization):
         controller = FeedbackLinearizationController(params, c.gains, period_s=c.period_s)
     else:
-        astc_params = c.params
-        if isinstance(c, cfg.FullyActuatedStc):
-            if len(c.alpha) != 6:
-                raise ValueError(f"controller.alpha = {c.alpha!r}: needs 6 gains (x, y, z, then the body axes)")
-            st = dataclasses.replace(c.params.super_twisting, adaptive=False,
-                                     alpha_initial=tuple(float(a) for a in c.alpha))
-            astc_params = dataclasses.replace(c.params, super_twisting=st)
+        astc_params = (_fixed_gains(c, 6, "x, y, z, then the body axes") if isinstance(c, cfg.FullyActuatedStc)
+                       else c.params)
         controller = FullyActuatedAstcController(params, astc_params)
     return w.add("controller", controller)
+
+
+def _fixed_gains(c, count: int, axes: str):
+    """The super-twisting params of a !Stc or !FullyActuatedStc ``c``: its ``count`` gains ``alpha`` (on
+    ``axes``) held fixed, no adaptation."""
+    if len(c.alpha) != count:
+        raise ValueError(f"controller.alpha = {c.alpha!r}: needs {count} gains ({axes})")
+    st = dataclasses.replace(c.params.super_twisting, adaptive=False, alpha_initial=tuple(float(a) for a in c.alpha))
+    return dataclasses.replace(c.params, super_twisting=st)
 
 
 def _add_controller(w: _Wiring, config, params, vehicle, x_meas, observer, splitter, allocation,
