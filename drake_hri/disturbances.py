@@ -145,6 +145,26 @@ def _generalized_wrench(x, points_B, wrenches_W, R, out):
         out[i], out[3 + i] = out[3 + i], out[i]
 
 
+@kernel
+def _rotated_total(state, convert, table, x, R, generalized, out):
+    """``out`` = :func:`_generalized_wrench` (``generalized``) or :func:`_true_wrench` of the sources of a
+    segment's ``table`` (:class:`_Segment`), rotated into W first (:func:`_world_wrenches`, into the table's
+    ``f_W``, ``tau_W`` columns) at the attitude of ``state``: the thesis state, or with ``convert`` the
+    plant's (13), converted into ``x`` by :func:`~drake_hri.plant.write_thesis_state`. The same arithmetic
+    as those kernels called one by one, in one dispatch; x (12) and R (3x3) are scratch."""
+    if convert:
+        write_thesis_state(state, x)
+    else:
+        for i in range(x.shape[0]):
+            x[i] = state[i]
+    wrenches_W = table[:, 11:17]
+    _world_wrenches(x, table[:, 0], table[:, 1], table[:, 2:8], R, wrenches_W)
+    if generalized:
+        _generalized_wrench(x, table[:, 8:11], wrenches_W, R, out)
+    else:
+        _true_wrench(x, table[:, 8:11], wrenches_W, R, out)
+
+
 class _Segment:
     """The sources active between two consecutive switch times: their body points and wrenches in their
     own frames (``rows``: (frame, [f; tau], p_B) per source), their wrenches in W (``wrenches_W``, filled by
@@ -154,10 +174,15 @@ class _Segment:
     def __init__(self, body_index, items, rows, constant=True):
         self.items = items
         self.codes = np.array([_FRAME_CODE[frame] for frame, _, _ in rows], dtype=np.int64)
-        self.scales = np.ones(len(rows))
-        self.local = np.array([wrench for _, wrench, _ in rows], dtype=float).reshape(-1, 6)
-        self.points_B = np.array([p for _, _, p in rows], dtype=float).reshape(-1, 3)
-        self.wrenches_W = np.empty_like(self.local)
+        #: One row per source, ``[code, scale, f (3), tau (3), p_B (3), f_W (3), tau_W (3)]``, the one array
+        #: :func:`_rotated_total` reads; ``scales``, ``local``, ``points_B`` and ``wrenches_W`` are views of it.
+        self.table = np.zeros((len(rows), 17))
+        self.table[:, 0] = self.codes
+        self.scales, self.local = self.table[:, 1], self.table[:, 2:8]
+        self.points_B, self.wrenches_W = self.table[:, 8:11], self.table[:, 11:17]
+        self.scales[:] = 1.0
+        self.local[:] = np.array([wrench for _, wrench, _ in rows], dtype=float).reshape(-1, 6)
+        self.points_B[:] = np.array([p for _, _, p in rows], dtype=float).reshape(-1, 3)
         self.x = None  # the thesis state wrenches_W were rotated at (ExternalWrenchSchedule._to_world)
         self._applied = [_applied(body_index, p, w) for p, w in zip(self.points_B, self.local)]
         self.forces = None
@@ -364,6 +389,8 @@ class ExternalWrenchSchedule(LeafSystem):
         self._times, self._segments = _segments(
             body_index, self._steps, lambda s: (s.frame, list(s.force_N) + list(s.torque_Nm), s.point_B_m))
         self._x = np.empty(STATE_SIZE) if plant_state else None  # the converted plant state
+        self._x_work = np.empty(STATE_SIZE)  # _rotated_total's
+        self._own_active = type(self)._active is ExternalWrenchSchedule._active  # else a subclass' sources
         self.x_input = (self.DeclareVectorInputPort("plant_state", 13) if plant_state
                         else self.DeclareVectorInputPort("x", STATE_SIZE))
         forces_depend = ({self.time_ticket()} if steps and all(s.frame == "W" for s in steps)
@@ -372,9 +399,9 @@ class ExternalWrenchSchedule(LeafSystem):
             "spatial_forces", lambda: Value[list[ExternallyAppliedSpatialForce]](),
             self._calc_spatial_forces, prerequisites_of_calc=forces_depend)
         self.wrench_true_output = self.DeclareVectorOutputPort(
-            "wrench_true", 6, lambda context, output: self._write_total(context, output, _true_wrench))
+            "wrench_true", 6, lambda context, output: self._write_total(context, output, False))
         self.generalized_force_output = self.DeclareVectorOutputPort(
-            "generalized_force", 6, lambda context, output: self._write_total(context, output, _generalized_wrench))
+            "generalized_force", 6, lambda context, output: self._write_total(context, output, True))
 
     def _segment(self, t) -> _Segment:
         return self._segments[bisect.bisect_right(self._times, t)]
@@ -460,16 +487,26 @@ class ExternalWrenchSchedule(LeafSystem):
         else:
             output.set_value(active.applied())
 
-    def _write_total(self, context, output, total):
-        """Writes ``total`` (:func:`_true_wrench` or :func:`_generalized_wrench`) of the active sources, or
-        zeros."""
-        active = self._active(context)
+    def _write_total(self, context, output, generalized: bool):
+        """Writes the total of the active sources, :func:`_generalized_wrench` (``generalized``) or
+        :func:`_true_wrench`, or zeros. Unless a subclass has its own :meth:`_active`, a segment that needs
+        the attitude is read, rotated and totalled by one kernel (:func:`_rotated_total`): the plant reads
+        ``generalized_force`` at every integrator stage."""
         value = output.get_mutable_value()
+        if self._own_active:
+            active = self._active_at(context.get_time())
+            if active is not None and active.forces is None:
+                _rotated_total(self.x_input.Eval(context), self._x is not None, active.table, self._x_work,
+                               self._R, generalized, value)
+                return
+        else:
+            active = self._active(context)
         if active is None:
             value[:] = 0.0
             return
         x = active.x if active.forces is None else self._state(context)  # the state read once
-        total(x, active.points_B, active.wrenches_W, self._R, value)
+        (_generalized_wrench if generalized else _true_wrench)(x, active.points_B, active.wrenches_W, self._R,
+                                                               value)
 
 
 # --------------------------------------------------------------------------------------------------

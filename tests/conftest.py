@@ -67,8 +67,9 @@ def catalogue_run():
 #: Catalogue scenarios that between them call every numba kernel a catalogue loop calls in its first step, in
 #: two halves of about equal compile time (the kernels both halves call are compiled in both). Kernels first
 #: called later compile at first use: the splitter's QP (at a button press), the pushes' envelopes and the
-#: ring's loads (at the first push), the truth of the steps and gusts (derived from the logs after a run), and
-#: the admittances' LeafSystem low-pass (not in the station's loops).
+#: ring's loads (at the first push), the rotated totals of steps and pushes in H or B without a held sample (at
+#: the first one), the truth of the steps and gusts (derived from the logs after a run), and the admittances'
+#: LeafSystem low-pass (not in the station's loops).
 _WARM_UP = (("ch6_fully_vs_underactuated_bounded", "ch6_hri_fully_actuated_bounded", "observer_into_astc"),
             ("ch2_force_experiment", "ch2_track_constant_wind", "ch3_circle_stiffness", "ch3_hil",
              "ch5_6dof_square", "ring_on_hexarotor"))

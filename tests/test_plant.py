@@ -417,9 +417,10 @@ def _wrench_sources():
 
 
 def test_wrench_true_of_samples_is_the_output_at_each_sample():
-    """``wrench_true_of_samples(t, x)`` (what the station's logs derive the truth with) equals the
-    ``wrench_true`` output evaluated at each (t, x), bit for bit, for steps in every frame and off the centre
-    of mass, a gust and ring pushes, across their windows."""
+    """``wrench_true_of_samples(t, x)`` (what the station's logs derive the truth with, one kernel after the
+    other) equals the ``wrench_true`` output evaluated at each (t, x) (the rotation and the total in one
+    kernel, ``_rotated_total``, where a segment needs the attitude), bit for bit, for steps in every frame and
+    off the centre of mass, a gust and ring pushes, across their windows."""
     from pydrake.multibody.tree import BodyIndex
     from drake_hri.disturbances import ExternalWrenchSchedule
     sources = _wrench_sources()
