@@ -492,21 +492,20 @@ class ExternalWrenchSchedule(LeafSystem):
         :func:`_true_wrench`, or zeros. Unless a subclass has its own :meth:`_active`, a segment that needs
         the attitude is read, rotated and totalled by one kernel (:func:`_rotated_total`): the plant reads
         ``generalized_force`` at every integrator stage."""
-        value = output.get_mutable_value()
         if self._own_active:
             active = self._active_at(context.get_time())
             if active is not None and active.forces is None:
                 _rotated_total(self.x_input.Eval(context), self._x is not None, active.table, self._x_work,
-                               self._R, generalized, value)
+                               self._R, generalized, output.get_mutable_value())
                 return
         else:
             active = self._active(context)
         if active is None:
-            value[:] = 0.0
+            output.SetZero()  # without the array view of the value, which costs more than the zeros
             return
         x = active.x if active.forces is None else self._state(context)  # the state read once
         (_generalized_wrench if generalized else _true_wrench)(x, active.points_B, active.wrenches_W, self._R,
-                                                               value)
+                                                               output.get_mutable_value())
 
 
 # --------------------------------------------------------------------------------------------------
