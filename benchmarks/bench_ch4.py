@@ -42,13 +42,16 @@ def controller_update_us(n: int, params: AstcParams):
     root = diagram.CreateDefaultContext()
     root.SetTime(1.0)
     context = ctrl.GetMyContextFromRoot(root)
+    # The periodic event's callback, as the Simulator calls it: its output holds the context's state on entry.
     state = context.get_discrete_state().Clone()
     for _ in range(500):               # warm-up
+        state.SetFrom(context.get_discrete_state())
         ctrl._update(context, state)
     samples = np.empty(n)
     for k in range(n):
+        state.SetFrom(context.get_discrete_state())
         t0 = time.perf_counter()
-        ctrl._update(context, state)   # the periodic event's callback
+        ctrl._update(context, state)
         samples[k] = time.perf_counter() - t0
     return 1e6 * samples
 

@@ -30,11 +30,14 @@ def _reference():
                              a_max=1.0, rpy_rate_max=0.3, rpy_accel_max=0.3, start_time=2.0)
 
 
-def _time(n, f):
+def _time(n, f, before=lambda: None):
+    """``n`` timings [us] of ``f()``, each after an untimed ``before()``."""
     for _ in range(200):   # warm-up
+        before()
         f()
     samples = np.empty(n)
     for k in range(n):
+        before()
         t0 = time.perf_counter()
         f()
         samples[k] = time.perf_counter() - t0
@@ -55,7 +58,8 @@ def astc_update_us(n: int) -> np.ndarray:
     ctrl.position_reference_input.FixValue(context, ref.position(4.0).reshape(-1))
     ctrl.attitude_reference_input.FixValue(context, ref.attitude(4.0).reshape(-1))
     state = context.get_discrete_state().Clone()
-    return _time(n, lambda: ctrl._update(context, state))   # the periodic event's callback
+    # The periodic event's callback, as the Simulator calls it: its output holds the context's state on entry.
+    return _time(n, lambda: ctrl._update(context, state), lambda: state.SetFrom(context.get_discrete_state()))
 
 
 def admittance_output_us(n: int) -> np.ndarray:

@@ -45,7 +45,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
-from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.systems_util import current_state_into, declare_published_state, kernel
 
 DISCRETIZATIONS = ("exponential", "forward_euler")
 
@@ -143,7 +143,11 @@ def _filtered(i, Q, b, previous, memory, k):
 @kernel
 def _step(x, wrench, memory, estimate, k, new_memory, new_estimate):
     """One period of the residual update (module docstring): writes the next memory and, from the third
-    update on, the next estimate. Returns False (writing nothing) when x or wrench has a non-finite entry."""
+    update on, the next estimate. Returns False (writing nothing) when x or wrench has a non-finite entry.
+    ``memory`` and ``estimate`` (scratch) first receive the current state, which ``new_memory`` and
+    ``new_estimate`` hold on entry (:func:`~drake_hri.systems_util.current_state_into`)."""
+    current_state_into(new_memory, memory)
+    current_state_into(new_estimate, estimate)
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -247,6 +251,7 @@ class MomentumObserver(LeafSystem):
             wrench_ext_H=_WRENCH_H, wrench_ext_B=_WRENCH_B, F_ext_W=_F_W, tau_ext_B=_TAU_B)
         self.wrench_ext_H_output, self.wrench_ext_B_output, self.F_ext_W_output, self.tau_ext_B_output = ports
         self._memory = self.DeclareDiscreteState(_MEMORY_SIZE)
+        self._old_memory, self._old_estimate = np.empty(_MEMORY_SIZE), np.empty(_ESTIMATE_SIZE)  # _step's
 
     @property
     def observer_params(self) -> MomentumObserverParams:
@@ -255,8 +260,7 @@ class MomentumObserver(LeafSystem):
     def _update(self, context, discrete_state):
         x = self.x_measured_input.Eval(context)
         wrench = self.produced_wrench_input.Eval(context)
-        if not _step(x, wrench, context.get_discrete_state(self._memory).value(),
-                     context.get_discrete_state(self._estimate).value(), self._k,
+        if not _step(x, wrench, self._old_memory, self._old_estimate, self._k,
                      discrete_state.get_mutable_value(self._memory),
                      discrete_state.get_mutable_value(self._estimate)):
             name, value = ("x_measured", x) if not np.all(np.isfinite(x)) else ("produced_wrench_B", wrench)

@@ -545,4 +545,5 @@ class WrenchSplitter(LeafSystem):
         out = discrete_state.get_mutable_value(self._state)
         ok = self._solve(r_B, self._active, count, self._d_B, out)
         _publish(r_B, x, self._R, out, self._n)
-        out[self._failures] = context.get_discrete_state(self._state).value()[self._failures] + (not ok)
+        if not ok:  # the count, which the update's output holds on entry (nothing above writes it)
+            out[self._failures] += 1.0

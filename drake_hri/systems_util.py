@@ -34,6 +34,16 @@ def kernel(function):
     return numba.njit(cache=True, fastmath=False)(function)
 
 
+@kernel
+def current_state_into(update, state):
+    """Copies ``update`` into ``state``. A discrete update's output holds the context's discrete state when
+    its handler is called (Drake's ``LeafSystem`` initialises it so), so an update kernel that reads its
+    current state from there spares its handler a read of the context's, a Python round trip of its own; the
+    kernel then reads ``state`` and writes ``update``, as with two separate arrays."""
+    for i in range(update.shape[0]):
+        state[i] = update[i]
+
+
 class CompileNotice(event.Listener):
     """Says once, on stderr, that numba is compiling: at the first compile (a kernel called for the first
     time with no entry in numba's disk cache: the first run on a machine, or after the kernel's code changed)

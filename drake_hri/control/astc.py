@@ -35,7 +35,7 @@ from drake_hri.control.super_twisting import (SuperTwistingLaw, SuperTwistingPar
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import PITCH_SINGULARITY_MARGIN
-from drake_hri.systems_util import declare_published_state, kernel, lu_solve
+from drake_hri.systems_util import current_state_into, declare_published_state, kernel, lu_solve
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDDOT_D, YAWDOT_D
 from drake_hri.validation import finite_tuple, non_finite_error, rigid_body_model
 
@@ -142,7 +142,9 @@ _STATE_SIZE = 25
 def _astc_step(x, pddot, ref, att, s, model, gains, law, work, out):
     """One sample of the controller (class docstring) into ``out`` (the state layout); returns a status
     (``_NON_FINITE`` for a non-finite input or command). ``work`` is a (4, 10) scratch: b, a, sigma, nu, the
-    two right-hand sides, the jerk."""
+    two right-hand sides, the jerk. ``s`` (scratch) first receives the current state, which ``out`` holds on
+    entry (:func:`~drake_hri.systems_util.current_state_into`)."""
+    current_state_into(out, s)
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -371,6 +373,7 @@ class AdaptiveSuperTwistingController(LeafSystem):
         self._gains = np.concatenate([params.lambda_1, params.lambda_2, params.lambda_3, [params.lambda_yaw],
                                       [float(params.jerk_from_measured_acceleration)]])
         self._work = np.zeros((4, 10))
+        self._old_state = np.empty(_STATE_SIZE)  # _astc_step's
 
         self.x_measured_input = self.DeclareVectorInputPort("x_measured", STATE_SIZE)
         self.pddot_input = self.DeclareVectorInputPort("pddot_measured_W", 3)
@@ -410,7 +413,7 @@ class AdaptiveSuperTwistingController(LeafSystem):
         pddot = self.pddot_input.Eval(context)
         ref = self.position_reference_input.Eval(context)
         att = self.attitude_reference_input.Eval(context)
-        s = context.get_discrete_state(self._state_index).value()
+        s = self._old_state  # the current state, once _astc_step has read it
         status = _astc_step(x, pddot, ref, att, s, self.regular_form.model, self._gains,
                             self.law.tick_coefficients(self.saturation_input, context), self._work,
                             discrete_state.get_mutable_value(self._state_index))

@@ -22,7 +22,7 @@ from drake_hri.geometry import allocation_properties
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import PITCH_SINGULARITY_MARGIN, rotation_zyx_into
-from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.systems_util import current_state_into, declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE
 from drake_hri.validation import all_positive, finite_tuple, non_finite_error, rigid_body_model
 
@@ -80,7 +80,9 @@ def _sliding(x, ref, att, model, gains, work):
 @kernel
 def _fa_step(x, ref, att, s, model, gains, law, work, out):
     """One sample of the controller into ``out`` (the state layout); False when an input has a non-finite
-    entry (writing nothing) or the wrench command came out non-finite."""
+    entry (writing nothing) or the wrench command came out non-finite. ``s`` (scratch) first receives the
+    current state, which ``out`` holds on entry (:func:`~drake_hri.systems_util.current_state_into`)."""
+    current_state_into(out, s)
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -306,6 +308,7 @@ class FullyActuatedAstcController(LeafSystem):
         self.sampling_time_s = params.sampling_time_s
         self._gains = np.concatenate([params.lambda_position, params.lambda_orientation])
         self._work = np.zeros((6, 13))
+        self._old_state = np.empty(_FA_STATE_SIZE)  # _fa_step's
 
         self.x_measured_input = self.DeclareVectorInputPort("x_measured", STATE_SIZE)
         self.position_reference_input = self.DeclareVectorInputPort(
@@ -340,7 +343,7 @@ class FullyActuatedAstcController(LeafSystem):
         x = self.x_measured_input.Eval(context)
         ref = self.position_reference_input.Eval(context)
         att = self.attitude_reference_input.Eval(context)
-        if not _fa_step(x, ref, att, context.get_discrete_state(self._state_index).value(),
+        if not _fa_step(x, ref, att, self._old_state,
                         self.regular_form.model, self._gains,
                         self.law.tick_coefficients(self.saturation_input, context), self._work,
                         discrete_state.get_mutable_value(self._state_index)):

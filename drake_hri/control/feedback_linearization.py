@@ -251,10 +251,12 @@ class FeedbackLinearizationController(LeafSystem):
                                     np.empty(6 + TRACKING_ERROR_SIZE))
 
     def _step(self, context, discrete_state, integrate):
-        integral = context.get_discrete_state(self._integral).value()
+        # The update's output holds the current state on entry (current_state_into); _integrate writes each
+        # integral after reading it.
+        integral = discrete_state.get_mutable_value(self._integral)
         held = self._evaluate_ports(context, integral, discrete_state.get_mutable_value(self._held))
         if integrate:
-            _integrate(integral, self.period_s, held, discrete_state.get_mutable_value(self._integral))
+            _integrate(integral, self.period_s, held, integral)
 
     def _initialize(self, context, discrete_state):
         self._step(context, discrete_state, integrate=False)

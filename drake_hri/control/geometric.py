@@ -34,7 +34,7 @@ from pydrake.systems.framework import LeafSystem
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import STATE_SIZE
 from drake_hri.so3 import rpy_from_entries
-from drake_hri.systems_util import declare_published_state, kernel
+from drake_hri.systems_util import current_state_into, declare_published_state, kernel
 from drake_hri.trajectories import ATTITUDE_REFERENCE_SIZE, POSITION_REFERENCE_SIZE, YAW_D, YAWDDOT_D, YAWDOT_D
 from drake_hri.validation import non_finite_error, positive
 
@@ -165,7 +165,10 @@ def _force_axis(i, x, ref, s, k, started, dis_W_i, out):
 @kernel
 def _step(x, ref, att, dis, s, k, out):
     """One period of (3.22)-(3.27): writes the next state (the layout above) into ``out``; returns False
-    when x, ref or dis has a non-finite entry (writing nothing) or the wrench command came out non-finite."""
+    when x, ref or dis has a non-finite entry (writing nothing) or the wrench command came out non-finite.
+    ``s`` (scratch) first receives the current state, which ``out`` holds on entry
+    (:func:`~drake_hri.systems_util.current_state_into`)."""
+    current_state_into(out, s)
     total = 0.0
     for i in range(12):
         total += x[i]
@@ -293,6 +296,7 @@ class GeometricController(LeafSystem):
         initial[_F_C] = [0.0, 0.0, params.weight_N]
         self._state, (self.wrench_cmd_output, self.rpy_d_output, self.F_cmd_W_output) = declare_published_state(
             self, initial, self._T, self._update, wrench_cmd=_WRENCH, rpy_d=_RPY_D, F_cmd_W=_F_C)
+        self._old_state = np.empty(_STATE_SIZE)  # _step's
 
     @property
     def gains(self) -> GeometricControllerParams:
@@ -303,7 +307,6 @@ class GeometricController(LeafSystem):
         ref = self.position_reference_input.Eval(context)
         dis = self.wrench_dis_input.Eval(context) if self._gains.disturbance_feedforward else self._no_disturbance
         if not _step(x, ref, self.attitude_reference_input.Eval(context), dis,
-                     context.get_discrete_state(self._state).value(), self._k,
-                     discrete_state.get_mutable_value(self._state)):
+                     self._old_state, self._k, discrete_state.get_mutable_value(self._state)):
             raise non_finite_error("GeometricController", context.get_time(), x_measured=x, position_reference=ref,
                                    attitude_reference=self.attitude_reference_input.Eval(context), wrench_dis_B=dis)
