@@ -420,7 +420,8 @@ class AdaptiveSuperTwistingController(LeafSystem):
         if status == _NON_FINITE:
             raise non_finite_error("AdaptiveSuperTwistingController", context.get_time(), x_measured=x,
                                    pddot_measured_W=pddot, position_reference=ref, attitude_reference=att)
-        _raise_for(status, x[3:6], s[_RHO])
+        if status != _OK:
+            _raise_for(status, x[3:6], s[_RHO])
 
 
 def wrap_angle(angle):
