@@ -148,6 +148,18 @@ def _integrate(integral, period, held, out):
         out[i] = integral[i] + period * held[6 + i]
 
 
+@kernel
+def _sampled_step(x, pos, att, integral, k, work, period, integrate, held):
+    """One tick of the sampled law: :func:`_law` at ``integral`` into ``held`` and, with ``integrate``, the
+    integrals' step (:func:`_integrate`) in place (each integral is read before it is written); False as
+    :func:`_law`, writing nothing."""
+    if not _law(x, pos, att, integral, k, work, held):
+        return False
+    if integrate:
+        _integrate(integral, period, held, integral)
+    return True
+
+
 class FeedbackLinearizationController(LeafSystem):
     """Exact feedback linearisation (5.17)-(5.23) with PID position and SO(3) attitude laws.
 
@@ -251,12 +263,15 @@ class FeedbackLinearizationController(LeafSystem):
                                     np.empty(6 + TRACKING_ERROR_SIZE))
 
     def _step(self, context, discrete_state, integrate):
-        # The update's output holds the current state on entry (current_state_into); _integrate writes each
-        # integral after reading it.
-        integral = discrete_state.get_mutable_value(self._integral)
-        held = self._evaluate_ports(context, integral, discrete_state.get_mutable_value(self._held))
-        if integrate:
-            _integrate(integral, self.period_s, held, integral)
+        # The update's output holds the current state on entry (systems_util.current_state_into).
+        x = self.x_input.Eval(context)
+        position_reference = self.position_reference_input.Eval(context)
+        attitude_reference = self.attitude_reference_input.Eval(context)
+        if not _sampled_step(x, position_reference, attitude_reference,
+                             discrete_state.get_mutable_value(self._integral), self._k, self._work, self.period_s,
+                             integrate, discrete_state.get_mutable_value(self._held)):
+            raise non_finite_error("FeedbackLinearizationController", context.get_time(), x=x,
+                                   position_reference=position_reference, attitude_reference=attitude_reference)
 
     def _initialize(self, context, discrete_state):
         self._step(context, discrete_state, integrate=False)
