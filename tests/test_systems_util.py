@@ -1,6 +1,7 @@
 """The published state read in C++: every Selector output equals the system's own block port, and is
 recomputed only when the state changes (not at each new time, as a Demultiplexer's outputs would be). The
-compile notice: one line when kernels compile, none when they load from the cache."""
+compile notice: one line when kernels compile, none when they load from the cache. An update's output holds
+the context's state on entry, which the update kernels read their current state from."""
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
@@ -93,3 +94,35 @@ def test_compile_notice_says_once_that_kernels_compile_and_nothing_for_a_compile
     assert notice.said and len(err) == 1 and err[0].startswith("my_run: compiling its kernels at their first use"), err
     fresh()(1.0)
     assert capsys.readouterr().err == ""
+
+
+def test_an_update_starts_from_the_context_state_as_the_update_kernels_read_it():
+    """What ``current_state_into`` relies on: Drake hands an initialization and a periodic discrete update a
+    DiscreteValues that already holds the context's discrete state, every group of it, in the Simulator and
+    through ``EvalUniquePeriodicDiscreteUpdate``. Each update here records what its output holds on entry
+    and then writes a new state, so a recorded value that is not the context's shows."""
+    from pydrake.systems.analysis import Simulator
+
+    class Recorder(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.groups = [self.DeclareDiscreteState(np.array([1.0, 2.0])), self.DeclareDiscreteState(3)]
+            self.DeclareInitializationDiscreteUpdateEvent(self._update)
+            self.DeclarePeriodicDiscreteUpdateEvent(0.1, 0.0, self._update)
+            self.seen = []
+
+        def _update(self, context, discrete_state):
+            entry = [discrete_state.get_mutable_value(g).copy() for g in self.groups]
+            self.seen.append((entry, [context.get_discrete_state(g).value().copy() for g in self.groups]))
+            for k, g in enumerate(self.groups):
+                discrete_state.get_mutable_value(g)[:] += 10.0 * (len(self.seen) + k)
+
+    system = Recorder()
+    simulator = Simulator(system)
+    simulator.AdvanceTo(0.55)
+    system.EvalUniquePeriodicDiscreteUpdate(simulator.get_context())
+    assert len(system.seen) == 8  # initialization, t = 0, 0.1, ..., 0.5, and the evaluation
+    for entry, state in system.seen:
+        for a, b in zip(entry, state):
+            np.testing.assert_array_equal(a, b)
+    assert system.seen[-1][1][0][0] > 100.0  # the states did move
