@@ -156,6 +156,7 @@ class InteractionLowPass(LeafSystem):
         self._size = size
         self._wn, self._zeta, self._Ad, self._Bd = _low_pass_zoh(self._params)
         self._state = self.DeclareDiscreteState(3 * size)  # [F_a, dF_a, u_held]
+        self._number = int(self._state)  # the faster argument of the state reads
         self.DeclarePeriodicDiscreteUpdateEvent(self._params.period_s, 0.0, self._update)
         self.F_int_input = self.DeclareVectorInputPort("F_int", size)
         ticket = {self.discrete_state_ticket(self._state)}
@@ -169,14 +170,14 @@ class InteractionLowPass(LeafSystem):
         return self._params
 
     def _update(self, context, discrete_state):
-        _low_pass_step(context.get_discrete_state(self._state).value(), self.F_int_input.Eval(context),
-                       self._Ad, self._Bd, discrete_state.get_mutable_value(self._state))
+        _low_pass_step(context.get_discrete_state().value(self._number), self.F_int_input.Eval(context),
+                       self._Ad, self._Bd, discrete_state.get_mutable_value(self._number))
 
     def _calc_F_a(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._state).value()[:self._size])
+        output.SetFromVector(context.get_discrete_state().value(self._number)[:self._size])
 
     def _calc_derivatives(self, context, output):
-        _low_pass_rates(context.get_discrete_state(self._state).value(), self._wn, self._zeta,
+        _low_pass_rates(context.get_discrete_state().value(self._number), self._wn, self._zeta,
                         output.get_mutable_value())
 
 
@@ -302,6 +303,7 @@ class Admittance(LeafSystem):
         p = self._params
         self._Ad, self._Bd = mass_spring_damper_zoh(p.mass, p.damping, p.stiffness, p.period_s)
         self._state = self.DeclareDiscreteState(6)
+        self._number = int(self._state)  # the faster argument of the state reads
         self.DeclarePeriodicDiscreteUpdateEvent(p.period_s, 0.0, self._update)
         self.position_reference_input = self.DeclareVectorInputPort("position_reference",
                                                                     POSITION_REFERENCE_SIZE)
@@ -339,9 +341,9 @@ class Admittance(LeafSystem):
         return self._limit
 
     def _update(self, context, discrete_state):
-        x = context.get_discrete_state(self._state).value()
+        x = context.get_discrete_state().value(self._number)
         F = self.F_a_input.Eval(context) if self._limit is None else self.limited_force(context)[:3]
-        if not zoh_step(self._Ad, x, self._Bd, F, discrete_state.get_mutable_value(self._state)):
+        if not zoh_step(self._Ad, x, self._Bd, F, discrete_state.get_mutable_value(self._number)):
             raise ValueError(f"Admittance.F_a = {self.F_a_input.Eval(context)}: non-finite entry at t = "
                              f"{context.get_time()} s")
         if self._limit is not None:
@@ -350,7 +352,7 @@ class Admittance(LeafSystem):
     def limited_force(self, context) -> np.ndarray:
         """``[F_lim (3), s]`` of the wrench-set limit (class doc) from the state and inputs in ``context``."""
         p = self._params
-        x = context.get_discrete_state(self._state).value()
+        x = context.get_discrete_state().value(self._number)
         pddot_d = self.position_reference_input.Eval(context)[6:9]
         if self._limit.needs_attitude:
             return self._limit.limited_force(x[:3], x[3:], self.F_a_input.Eval(context), pddot_d, p.mass,
@@ -363,7 +365,7 @@ class Admittance(LeafSystem):
         rates = (self.F_a_derivatives_input.Eval(context)
                  if self._limit is None and self.F_a_derivatives_input.HasValue(context) else self._no_rates)
         p = self._params
-        _add_deviation(self.position_reference_input.Eval(context), context.get_discrete_state(self._state).value(),
+        _add_deviation(self.position_reference_input.Eval(context), context.get_discrete_state().value(self._number),
                        self._force(context), rates, p.mass, p.damping, p.stiffness, output.get_mutable_value())
 
 
@@ -508,6 +510,7 @@ class OrientationAdmittance(LeafSystem):
         p = self._params
         self._Ad, self._Bd = mass_spring_damper_zoh(p.inertia, p.damping, p.stiffness, p.period_s)
         self._state = self.DeclareDiscreteState(6)
+        self._number = int(self._state)  # the faster argument of the state reads
         self.DeclarePeriodicDiscreteUpdateEvent(p.period_s, 0.0, self._update)
         self.attitude_reference_input = self.DeclareVectorInputPort("attitude_reference",
                                                                     ATTITUDE_REFERENCE_SIZE)
@@ -533,7 +536,7 @@ class OrientationAdmittance(LeafSystem):
     def limited_torque(self, context) -> np.ndarray:
         """tau_lim (3) of the tilt limit (class doc) from the state and inputs in ``context``."""
         p, lim = self._params, self._tilt_limit
-        x = context.get_discrete_state(self._state).value()
+        x = context.get_discrete_state().value(self._number)
         tau = np.array(self.tau_a_input.Eval(context), dtype=float)
         _tilt_barrier(self.attitude_reference_input.Eval(context), x, p.inertia, p.damping, p.stiffness,
                       lim.max_tilt_rad, lim.brake_accel_radps2, p.period_s, tau)
@@ -541,8 +544,8 @@ class OrientationAdmittance(LeafSystem):
 
     def _update(self, context, discrete_state):
         tau = self.tau_a_input.Eval(context) if self._tilt_limit is None else self.limited_torque(context)
-        if not zoh_step(self._Ad, context.get_discrete_state(self._state).value(), self._Bd, tau,
-                        discrete_state.get_mutable_value(self._state)):
+        if not zoh_step(self._Ad, context.get_discrete_state().value(self._number), self._Bd, tau,
+                        discrete_state.get_mutable_value(self._number)):
             raise ValueError(f"OrientationAdmittance.tau_a = {self.tau_a_input.Eval(context)}: non-finite entry "
                              f"at t = {context.get_time()} s")
         if self._tilt_limit is not None:
@@ -560,7 +563,7 @@ class OrientationAdmittance(LeafSystem):
 
     def _calc_reference(self, context, output):
         _output_attitude_reference(self._params, self.attitude_reference_input.Eval(context),
-                                   context.get_discrete_state(self._state).value(), self._torque(context), context,
+                                   context.get_discrete_state().value(self._number), self._torque(context), context,
                                    output)
 
 

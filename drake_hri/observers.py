@@ -250,7 +250,7 @@ class MomentumObserver(LeafSystem):
             self, np.zeros(_ESTIMATE_SIZE), observer.period_s, self._update,
             wrench_ext_H=_WRENCH_H, wrench_ext_B=_WRENCH_B, F_ext_W=_F_W, tau_ext_B=_TAU_B)
         self.wrench_ext_H_output, self.wrench_ext_B_output, self.F_ext_W_output, self.tau_ext_B_output = ports
-        self._memory = self.DeclareDiscreteState(_MEMORY_SIZE)
+        self._memory = int(self.DeclareDiscreteState(_MEMORY_SIZE))  # an int: the faster argument in _update
         self._old_memory, self._old_estimate = np.empty(_MEMORY_SIZE), np.empty(_ESTIMATE_SIZE)  # _step's
 
     @property

@@ -75,21 +75,23 @@ def declare_published_state(system, initial, period_s: float, update, **blocks):
     block of it (prerequisite: the state only, so no direct feedthrough), and the output
     ``published_state``: the whole group, copied by Drake (``DeclareStateOutputPort``).
 
-    Returns (state index, output ports in ``blocks`` order)."""
+    Returns (the group's number, output ports in ``blocks`` order). The number is a plain int: pydrake's
+    ``get_mutable_value``, ``get_discrete_state`` and ``DiscreteValues.value`` take one faster than a
+    ``DiscreteStateIndex`` (which the tickets want: ``DiscreteStateIndex(number)``)."""
     index = system.DeclareDiscreteState(initial)
     system.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, update)
     ticket = {system.discrete_state_ticket(index)}
+    number = int(index)
     size = len(initial)
     ports = []
     for name, block in blocks.items():
         ports.append(system.DeclareVectorOutputPort(
             name, BasicVector(len(range(size)[block])),
-            lambda context, out, block=block: out.SetFromVector(
-                context.get_discrete_state(index).value()[block]),
+            lambda context, out, block=block: out.SetFromVector(context.get_discrete_state().value(number)[block]),
             prerequisites_of_calc=ticket))
     system.published_state_output = system.DeclareStateOutputPort("published_state", index)
     system.published_blocks = {name: range(size)[block] for name, block in blocks.items()}
-    return index, ports
+    return number, ports
 
 
 def published_selector(builder, system) -> typing.Dict[str, typing.Any]:

@@ -231,7 +231,7 @@ class FeedbackLinearizationController(LeafSystem):
             self._held, (self.wrench_cmd_output, self.tracking_error_output) = declare_published_state(
                 self, np.zeros(6 + TRACKING_ERROR_SIZE), period_s, self._update,
                 wrench_cmd=slice(0, 6), tracking_error=slice(6, 6 + TRACKING_ERROR_SIZE))
-            self._integral = self.DeclareDiscreteState(6)
+            self._integral = int(self.DeclareDiscreteState(6))  # an int: the faster argument in _step
             self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         else:
             self.DeclareContinuousState(6)
