@@ -388,8 +388,8 @@ class ExternalWrenchSchedule(LeafSystem):
         self._R = np.empty((3, 3))
         self._times, self._segments = _segments(
             body_index, self._steps, lambda s: (s.frame, list(s.force_N) + list(s.torque_Nm), s.point_B_m))
-        self._x = np.empty(STATE_SIZE) if plant_state else None  # the converted plant state
-        self._x_work = np.empty(STATE_SIZE)  # _rotated_total's
+        self._plant_state = plant_state
+        self._x = np.empty(STATE_SIZE)  # the converted plant state, and _rotated_total's scratch
         self._own_active = type(self)._active is ExternalWrenchSchedule._active  # else a subclass' sources
         self.x_input = (self.DeclareVectorInputPort("plant_state", 13) if plant_state
                         else self.DeclareVectorInputPort("x", STATE_SIZE))
@@ -446,7 +446,7 @@ class ExternalWrenchSchedule(LeafSystem):
         """The thesis state x of the input (with ``plant_state``, converted into a buffer that the next call
         overwrites)."""
         value = self.x_input.Eval(context)
-        if self._x is None:
+        if not self._plant_state:
             return value
         write_thesis_state(value, self._x)
         return self._x
@@ -495,7 +495,7 @@ class ExternalWrenchSchedule(LeafSystem):
         if self._own_active:
             active = self._active_at(context.get_time())
             if active is not None and active.forces is None:
-                _rotated_total(self.x_input.Eval(context), self._x is not None, active.table, self._x_work,
+                _rotated_total(self.x_input.Eval(context), self._plant_state, active.table, self._x,
                                self._R, generalized, output.get_mutable_value())
                 return
         else:
