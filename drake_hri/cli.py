@@ -10,7 +10,7 @@ run checks everything it was given before it builds anything (the output folder,
 against the scenario schema), simulates, and writes DIR/metrics.json, scenario.yaml, one PNG per figure,
 DIR/replay.html (a Meshcat recording) and DIR/report.html. It prints the metrics as JSON on stdout (null for
 values the run never reached) and its progress on stderr (--quiet silences it). --set merges YAML text over
-the scenario.
+the scenario; given several times, the texts are merged in order.
 
 example:
   drake-hri run ch3_push_hover --out out/push --set "{duration_s: 20.0}"
@@ -52,7 +52,8 @@ def _parser(argv) -> argparse.ArgumentParser:
                            epilog='example:\n  drake-hri run ch2_hover_constant_wind --set "{duration_s: 5.0}"')
     run_p.add_argument("scenario", help="scenario name, file.yaml or file.yaml:name")
     run_p.add_argument("--out", default=None, help="output folder (default: out/<scenario>)")
-    run_p.add_argument("--set", dest="overrides", default="", help="YAML text merged over the scenario")
+    run_p.add_argument("--set", dest="overrides", action="append", default=[],
+                       help="YAML text merged over the scenario (repeat it: merged in order)")
     run_p.add_argument("--no-replay", action="store_true", help="do not start Meshcat or write replay.html")
     run_p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     for name, (module, _, help_text) in _COMMANDS.items():

@@ -189,8 +189,9 @@ def write_report(result, out_dir, *, diagram=None) -> pathlib.Path:
 # --------------------------------------------------------------------------------------------------
 # drake-hri show NAME
 # --------------------------------------------------------------------------------------------------
-def show_yaml(name: str, overrides_yaml: str = "") -> str:
-    """The resolved YAML of catalogue scenario ``name``: every key ``--set`` accepts, with its value."""
+def show_yaml(name: str, overrides_yaml="") -> str:
+    """The resolved YAML of catalogue scenario ``name`` with ``overrides_yaml`` (one text or a list, as
+    :func:`drake_hri.scenarios.load`): every key ``--set`` accepts, with its value."""
     from drake_hri import scenarios
     from drake_hri.params import save_dataclass
     return save_dataclass(scenarios.load(name, overrides_yaml), child_name=name)
@@ -214,7 +215,8 @@ def add_show_parser(subparsers):
                               epilog="example:\n  drake-hri show ch3_push_hover --set 'duration_s: 5.0'",
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("name", help="scenario name (see drake-hri list)")
-    p.add_argument("--set", dest="overrides", default="", help="YAML text merged over the scenario")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   help="YAML text merged over the scenario (repeat it: merged in order)")
     return p
 
 

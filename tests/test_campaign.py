@@ -366,6 +366,7 @@ def test_sweep_refuses_a_bad_file_folder_set_or_scheduler_naming_it(tmp_path, ca
     for argv, fragment in (([str(tmp_path / "binary.yaml")], "binary.yaml: cannot be read as UTF-8 text"),
                            ([str(tmp_path / "syntax.yaml")], "syntax.yaml:3:1: not valid YAML"),
                            ([str(good), "--set", "{{{"], "--set:1:4: not valid YAML"),
+                           ([str(good), "--set", "duration_s: 1.0", "--set", "{{{"], "--set #2:1:4: not valid YAML"),
                            ([str(good), "--out", str(tmp_path / "a_file")], "a_file: exists and is not a folder")):
         assert main(["sweep", *argv]) == 2
         err = capsys.readouterr().err
@@ -442,6 +443,16 @@ def test_a_killed_worker_loses_only_its_run_in_flight(tmp_path):
         assert run_campaign(path, out, scheduler=cluster.address, wait_timeout_s=WAIT_S).ran == 0
     finally:
         cluster.stop()
+
+
+def test_set_given_several_times_is_merged_in_order_over_the_campaigns_set(tmp_path):
+    path = write_campaign(tmp_path, "")
+    texts = ["duration_s: 2.0", "{vehicles: {compensated: {measurement: {noise: {position_m: 0.002}}}}}",
+             "duration_s: 2.5"]
+    overlay = load_campaign(path, set_yaml=texts).set
+    assert overlay["duration_s"] == 2.5
+    assert overlay["vehicles"]["compensated"]["measurement"]["noise"] == {"position_m": 0.002, "velocity_mps": 0.005}
+    assert overlay["vehicles"]["compensated"]["disturbances"][0]["force_N"] == [1.0, 0.0, 0.0]  # the file's, kept
 
 
 def test_a_changed_campaign_is_not_mixed_into_old_rows(tmp_path):

@@ -55,6 +55,7 @@ def _set(text):
 BAD_INPUTS = [
     # the issue's table
     (["hover", *_set("{{{")], "--set:1:4: not valid YAML"),
+    (["hover", *_set("duration_s: 2.0"), *_set("{{{")], "--set #2:1:4: not valid YAML"),
     (["{d}/none.yaml"], "none.yaml: no such scenario file"),
     ([CH2, *_set("vehicles: {compensated: {reference: !Hover {position_m: 1.0}}}")],
      "vehicles.compensated.reference.position_m: 1.0 is not a list"),
@@ -382,6 +383,12 @@ def test_the_other_commands_are_reachable(tmp_path):
     """``show`` and ``interact`` (defined by drake_hri.report and drake_hri.interact) through ``main``."""
     code, out, err, _ = _main(["show", "hover", "--set", "duration_s: 2.5"])
     assert code == 0 and "duration_s: 2.5" in out, err
+    # --set given several times: each text merged over the last, key by key (it used to keep the last text alone)
+    code, out, err, _ = _main(["show", "ch3_push_hover", "--set", "{duration_s: 1.0, random_seed: 9}", "--set",
+                               "simulator_config: {accuracy: 1.0e-6}", "--set", "duration_s: 2.5"])
+    assert code == 0, err
+    for line in ("duration_s: 2.5", "random_seed: 9", "accuracy: 1.0e-06", "max_step_size: 0.008"):
+        assert line in out, line
     code, out, err, _ = _main(["show", "hovr"])
     assert code == 2 and err.startswith("drake-hri: error: unknown scenario 'hovr'")
     code, out, err, _ = _main(["interact", "--stiffness", "-2"])

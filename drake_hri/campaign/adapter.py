@@ -26,10 +26,11 @@ def read_yaml(path):
     return read(path)
 
 
-def parse_yaml(text: str, where: str):
-    """YAML text's data (None when blank), or a ValueError with ``where`` and the line of a syntax error."""
-    from drake_hri.scenarios.loading import parse_yaml as parse
-    return parse(text, where)
+def parse_overrides(overrides_yaml):
+    """The raw mappings of ``--set`` YAML (one text, or a list of them), in the order to merge them, as the
+    scenario loader reads them; a ValueError names the ``--set`` and the line of a syntax error."""
+    from drake_hri.scenarios.loading import parse_override_texts as parse
+    return parse(overrides_yaml)
 
 
 def prepare_out_dir(out_dir):

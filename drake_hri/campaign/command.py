@@ -18,8 +18,9 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, tcp://HOST:PORT")
-    p.add_argument("--set", dest="overrides", default="",
-                   help="YAML merged over the base scenario of every variant, e.g. 'duration_s: 5.0'")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   help="YAML merged over the base scenario of every variant, e.g. 'duration_s: 5.0' (repeat it: "
+                   "merged in order)")
     p.add_argument("--retry-failed", action="store_true", help="rerun the error and timeout rows too")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p

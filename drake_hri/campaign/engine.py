@@ -265,8 +265,9 @@ def plan(campaign: Campaign) -> typing.List[Variant]:
 
 
 def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Optional[str] = None,
-                 workers: typing.Optional[int] = None, set_yaml: str = "", samples: typing.Optional[int] = None,
-                 retry_failed: bool = False, progress: typing.Optional[bool] = None,
+                 workers: typing.Optional[int] = None, set_yaml: typing.Union[str, typing.Sequence[str]] = "",
+                 samples: typing.Optional[int] = None, retry_failed: bool = False,
+                 progress: typing.Optional[bool] = None,
                  wait_timeout_s: typing.Optional[float] = None, dashboard_address: typing.Optional[str] = ":8787",
                  on_row: typing.Optional[typing.Callable[[dict], None]] = None) -> CampaignRun:
     """Runs the unfinished variants of a campaign and returns every row of ``out_dir``.
@@ -276,7 +277,7 @@ def run_campaign(name_or_path, out_dir, *, client=None, scheduler: typing.Option
         out_dir: DIR of results.parquet and campaign.yaml (a rerun resumes).
         client: a ``distributed.Client`` to use (else ``scheduler`` or a new LocalCluster of ``workers``).
         workers: the new LocalCluster's worker processes, in [1, 4 per core] (default: one per core).
-        set_yaml: YAML merged over the base scenario of every variant (``--set``).
+        set_yaml: YAML merged over the base scenario of every variant (``--set``; a list is merged in order).
         samples: overrides the campaign's ``samples``.
         retry_failed: also rerun rows whose status is not ``ok``.
         progress: tqdm bar of done / failed / running and time left (default: on a terminal or notebook).

@@ -121,9 +121,10 @@ def find_campaign(name_or_path) -> pathlib.Path:
     return shipped
 
 
-def load_campaign(name_or_path, *, set_yaml: str = "", samples: typing.Optional[int] = None,
-                  load_scenario=None) -> Campaign:
-    """Reads and checks a campaign; ``set_yaml`` (``--set``) is merged over its ``set``.
+def load_campaign(name_or_path, *, set_yaml: typing.Union[str, typing.Sequence[str]] = "",
+                  samples: typing.Optional[int] = None, load_scenario=None) -> Campaign:
+    """Reads and checks a campaign; ``set_yaml`` (``--set``: one YAML text, or a list merged in order) is
+    merged over its ``set``.
 
     ``load_scenario(name, overrides_yaml)`` returns the base scenario's typed config (raising ValueError
     for bad keys or values); the default is the package's scenario adapter.
@@ -131,7 +132,7 @@ def load_campaign(name_or_path, *, set_yaml: str = "", samples: typing.Optional[
     if load_scenario is None:
         from drake_hri.campaign.adapter import scenario_api
         load_scenario = lambda name, text: scenario_api(name, text, run=False)  # noqa: E731
-    from drake_hri.campaign.adapter import parse_yaml, read_yaml
+    from drake_hri.campaign.adapter import parse_overrides, read_yaml
     path = find_campaign(name_or_path)
     data = read_yaml(path)
     if not isinstance(data, dict):
@@ -144,8 +145,8 @@ def load_campaign(name_or_path, *, set_yaml: str = "", samples: typing.Optional[
     overlay = _mapping(data.get("set") or {}, "set")
     grid, random, paths = _parameters(_mapping(data.get("grid") or {}, "grid"),
                                       _mapping(data.get("random") or {}, "random"))
-    if set_yaml.strip():
-        overlay = deep_merge(overlay, _mapping(parse_yaml(set_yaml, "--set"), "--set"))
+    for override in parse_overrides(set_yaml):
+        overlay = deep_merge(overlay, override)
     campaign = Campaign(
         campaign=str(data.get("campaign", path.stem)),
         description=str(data.get("description", "")),

@@ -48,7 +48,8 @@ def run(name_or_path: str, out_dir=None, *, meshcat=None, overrides_yaml: str = 
         out_dir: folder for the outputs (created), or None to write nothing.
         meshcat: a Meshcat to draw in; with ``out_dir`` and no meshcat, one is started on localhost to
             record the replay.
-        overrides_yaml: YAML text merged over the scenario (``"{duration_s: 2.0, random_seed: 7}"``).
+        overrides_yaml: YAML text merged over the scenario (``"{duration_s: 2.0, random_seed: 7}"``), or a
+            list of such texts merged in order.
         progress: show the progress bar (default: in a terminal or notebook, else a line per 10 %).
         figures: draw the analysis' figures (False: metrics and logs only, e.g. in a sweep; no PNGs).
         **overrides: top-level scenario keys to replace (``duration_s=2.0``).

@@ -236,6 +236,16 @@ def parse_overrides(text: str, *, where: str = "--set"):
     return data
 
 
+def parse_override_texts(overrides_yaml) -> typing.List[dict]:
+    """The raw mappings of YAML overrides, in the order to merge them: ``overrides_yaml`` is one text or a list
+    of them (``--set`` given several times: ``--set #1``, ``--set #2``, ... in the errors); ValueError as
+    :func:`parse_overrides`."""
+    if not isinstance(overrides_yaml, (list, tuple)):
+        return [parse_overrides(overrides_yaml)]
+    return [parse_overrides(text, where="--set" if len(overrides_yaml) == 1 else f"--set #{k}")
+            for k, text in enumerate(overrides_yaml, 1)]
+
+
 def load_raw(raw, *, where: str = "") -> Scenario:
     """A checked :class:`Scenario` from raw YAML data."""
     if not isinstance(raw, dict):
@@ -308,17 +318,20 @@ MAX_STEPS = 100_000_000
 _EPS = 2.220446049250313e-16
 
 
-def load(name_or_path, overrides_yaml: str = "", **overrides) -> Scenario:
+def load(name_or_path, overrides_yaml: typing.Union[str, typing.Sequence[str]] = "", **overrides) -> Scenario:
     """The typed, checked :class:`Scenario` of a catalogue entry with YAML overrides merged over it
-    (``overrides_yaml="{duration_s: 2.0, random_seed: 7}"``; keyword arguments are top-level keys)."""
+    (``overrides_yaml="{duration_s: 2.0, random_seed: 7}"``, or a list of such texts merged in order, as
+    ``--set`` given several times; keyword arguments are top-level keys, merged last)."""
     entry = find(name_or_path) if not isinstance(name_or_path, ScenarioEntry) else name_or_path
     try:
-        override = parse_overrides(overrides_yaml)
+        texts = parse_override_texts(overrides_yaml)
     except ValueError as e:
         raise ScenarioError(f"scenario '{entry.name}'", str(e)) from None
     if not isinstance(entry.raw, dict):
         raise ScenarioError(f"scenario '{entry.name}'", f"(top level): {_describe(entry.raw)} found in {entry.path}; "
                             "a scenario is a mapping of its keys (description, duration_s, vehicles, analysis, ...)")
-    raw = merge(entry.raw, override)
+    raw = entry.raw
+    for override in texts:
+        raw = merge(raw, override)
     raw = merge(raw, dict(overrides))
     return load_raw(raw, where=f"scenario '{entry.name}'")
