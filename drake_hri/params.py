@@ -32,12 +32,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pathlib
 import typing
 
 import numpy as np
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
-from drake_hri.validation import finite, non_negative, positive, vector
+from drake_hri.validation import finite, non_negative, positive, refuse_repeated_keys, vector
 
 GRAVITY = 9.81  # m/s^2, the value of every table in the thesis.
 
@@ -390,9 +391,9 @@ def _from_twin(obj, path: str = ""):
 def load_dataclass(schema, *, filename=None, data=None, child_name=None, defaults=None):
     """Load a (frozen) dataclass from YAML with ``pydrake.common.yaml.yaml_load_typed``.
 
-    Unknown keys and, when ``defaults`` is None, missing keys raise ``ValueError``; values are then
-    validated by the dataclass itself. ``defaults`` (an instance of ``schema``) supplies values for keys the
-    YAML omits, so YAML files can hold overrides only.
+    Unknown keys, a key given twice in one mapping and, when ``defaults`` is None, missing keys raise
+    ``ValueError``; values are then validated by the dataclass itself. ``defaults`` (an instance of
+    ``schema``) supplies values for keys the YAML omits, so YAML files can hold overrides only.
     """
     twin = _mutable_twin(schema)
     kwargs = dict(schema=twin, child_name=child_name)
@@ -404,11 +405,13 @@ def load_dataclass(schema, *, filename=None, data=None, child_name=None, default
         kwargs["defaults"] = _to_twin(defaults)
     else:
         kwargs["allow_schema_with_no_yaml"] = False
+    where = filename if filename is not None else "YAML data"
     try:
         loaded = yaml_load_typed(**kwargs)
     except RuntimeError as e:
-        where = filename if filename is not None else "YAML data"
         raise ValueError(f"{schema.__name__} from {where}: {e}") from None
+    refuse_repeated_keys(pathlib.Path(filename).read_text(encoding="utf-8") if filename is not None else data,
+                         f"{schema.__name__} from {where}")
     return _from_twin(loaded)
 
 

@@ -92,3 +92,32 @@ def non_finite_error(system: str, t, **inputs) -> ValueError:
         return ValueError(f"{system}: non-finite input {', '.join(bad)}{at}")
     given = ", ".join(f"{name} = {np.asarray(value)}" for name, value in inputs.items())
     return ValueError(f"{system}: the command computed{at} is non-finite, from the finite inputs {given}")
+
+
+def refuse_repeated_keys(text: str, where: str) -> None:
+    """ValueError at the second of two equal keys in one mapping of the YAML ``text``, which PyYAML's readers
+    (Drake's among them) resolve to the last one without a word; merge keys ``<<`` aside (the keys written
+    beside one override the merged ones, as YAML says). Text the reader could not parse is not checked."""
+    import yaml
+    try:
+        root = yaml.compose(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))  # libyaml: a few ms
+    except yaml.YAMLError:
+        return
+    visited, stack = set(), [root]
+    while stack:
+        node = stack.pop()
+        if node is None or id(node) in visited:  # an alias is the anchored node itself: visited once
+            continue
+        visited.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            first = {}
+            for key, value in node.value:
+                if isinstance(key, yaml.ScalarNode) and key.tag != "tag:yaml.org,2002:merge":
+                    if (key.tag, key.value) in first:
+                        mark = key.start_mark
+                        raise ValueError(f"{where}:{mark.line + 1}:{mark.column + 1}: key '{key.value}' appears twice "
+                                         f"in one mapping (first at line {first[key.tag, key.value] + 1}); keep one")
+                    first[key.tag, key.value] = key.start_mark.line
+                stack.extend((key, value))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend(node.value)

@@ -42,6 +42,8 @@ def files(tmp_path_factory):
                                    "  bad: [\n")
     (d / "scalar.yaml").write_text("mine: 3\n")
     (d / "two.yaml").write_text("one: {duration_s: 1.0}\ntwo: {duration_s: 2.0}\n")
+    (d / "repeated.yaml").write_text("mine:\n  duration_s: 1.0\n  vehicles:\n    q: {controller: !HoverCommand {}}\n"
+                                     "  duration_s: 3.0\n")
     (d / "folder.yaml").mkdir()
     (d / "a_file").write_text("not a folder\n")
     return d
@@ -77,6 +79,9 @@ BAD_INPUTS = [
     (["{d}/syntax.yaml"], "syntax.yaml:4:3: not valid YAML"),
     (["{d}/scalar.yaml"], "(top level): 3 found in"),
     (["{d}/two.yaml"], "two.yaml: holds 2 scenarios; name one as"),
+    # a key given twice in one mapping: the YAML reader kept the last one without a word
+    (["{d}/repeated.yaml"], "repeated.yaml:5:3: key 'duration_s' appears twice in one mapping (first at line 2)"),
+    (["hover", *_set("{duration_s: 1.0, duration_s: 2.0}")], "--set:1:19: key 'duration_s' appears twice"),
     (["{d}/two.yaml:three"], "two.yaml: no scenario 'three'"),
     (["{d}/folder.yaml"], "folder.yaml: is a folder"),
     (["hover", "--out", "/proc/no_such_dir/out"], "--out /proc/no_such_dir/out: cannot write there"),

@@ -53,6 +53,9 @@ def _yaml(params):
     ("k_f: 1.6073e-05", "k_f: -1.6073e-05", r"RotorParams.k_f must be finite and > 0, got -1.6073e-05"),
     ("k_m: 2.7988e-07", "k_m: -2.7988e-07", r"RotorParams.k_m must be finite and >= 0, got -2.7988e-07"),
     ("spin: -1", "spin: 2", r"RotorParams.spin = 2: must be \+1 or -1"),
+    # the YAML reader keeps the last of two equal keys without a word: refused, both lines named
+    ("mass_kg: 1.0\n", "mass_kg: 1.0\nmass_kg: 2.0\n",
+     r"MultirotorParams from YAML data:\d+:1: key 'mass_kg' appears twice in one mapping \(first at line \d+\)"),
 ])
 def test_bad_yaml_is_refused_naming_the_field(old, new, match):
     text = _yaml(MultirotorParams.thesis_table_2_1())

@@ -23,7 +23,7 @@ from pydrake.common.yaml import yaml_load
 from drake_hri.params import load_dataclass
 from drake_hri.station.scenario import Scenario
 from drake_hri.station.schema_check import SchemaError, _describe, check, closest
-from drake_hri.validation import is_seed
+from drake_hri.validation import is_seed, refuse_repeated_keys
 
 
 class ScenarioError(ValueError):
@@ -112,11 +112,17 @@ def _read(path: pathlib.Path):
 
 
 def parse_yaml(text: str, where: str):
-    """YAML text read by Drake's reader (None when blank); a syntax error is :func:`yaml_syntax_error`."""
+    """YAML text read by Drake's reader (None when blank); a syntax error is :func:`yaml_syntax_error`, a key
+    given twice in one mapping (which the reader would take the last of, silently) a ValueError naming both
+    lines (:func:`~drake_hri.validation.refuse_repeated_keys`)."""
+    if not text.strip():
+        return None
     try:
-        return yaml_load(data=text) if text.strip() else None
+        data = yaml_load(data=text)
     except Exception as e:  # noqa: BLE001 - every parser error is the text's syntax
         raise yaml_syntax_error(where, e) from None
+    refuse_repeated_keys(text, where)
+    return data
 
 
 def read_yaml(path: pathlib.Path):
