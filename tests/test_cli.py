@@ -42,6 +42,7 @@ def files(tmp_path_factory):
                                    "  bad: [\n")
     (d / "scalar.yaml").write_text("mine: 3\n")
     (d / "two.yaml").write_text("one: {duration_s: 1.0}\ntwo: {duration_s: 2.0}\n")
+    (d / "slash.yaml").write_text("mine:\n  duration_s: 1.0\n  vehicles:\n    'a/b': {controller: !HoverCommand {}}\n")
     (d / "repeated.yaml").write_text("mine:\n  duration_s: 1.0\n  vehicles:\n    q: {controller: !HoverCommand {}}\n"
                                      "  duration_s: 3.0\n")
     (d / "folder.yaml").mkdir()
@@ -82,6 +83,9 @@ BAD_INPUTS = [
     # a key given twice in one mapping: the YAML reader kept the last one without a word
     (["{d}/repeated.yaml"], "repeated.yaml:5:3: key 'duration_s' appears twice in one mapping (first at line 2)"),
     (["hover", *_set("{duration_s: 1.0, duration_s: 2.0}")], "--set:1:19: key 'duration_s' appears twice"),
+    # a misspelt vehicle in --set: merged, it added a third vehicle with the default loop, without a word
+    (["hover", *_set("vehicles: {quadrotr: {rotor_time_constant_s: 0.01}}")],
+     "vehicles.quadrotr: no such vehicle (did you mean quadrotor?); the scenario has hexarotor, quadrotor"),
     (["{d}/two.yaml:three"], "two.yaml: no scenario 'three'"),
     (["{d}/folder.yaml"], "folder.yaml: is a folder"),
     (["hover", "--out", "/proc/no_such_dir/out"], "--out /proc/no_such_dir/out: cannot write there"),
@@ -142,7 +146,7 @@ BAD_INPUTS = [
      "vehicles.hexarotor.vehicle.nam: unknown key (did you mean name?)"),
     (["hover", *_set("vehicles: {hexarotor: {position_m: [0, 0, 1]}}")],
      "vehicles.hexarotor.position_m: unknown key; valid keys at vehicles.hexarotor: vehicle, reference"),
-    (["hover", *_set("vehicles: {'a/b': {}}")], "vehicles.'a/b': a vehicle name must be non-empty"),
+    (["{d}/slash.yaml"], "vehicles.'a/b': a vehicle name must be non-empty"),
     # the --set text itself
     (["hover", *_set("[1, 2]")], "--set: must be a YAML mapping"),
     (["hover", *_set("duration_s")], "--set: must be a YAML mapping"),

@@ -324,6 +324,18 @@ MAX_STEPS = 100_000_000
 _EPS = 2.220446049250313e-16
 
 
+def _refuse_new_vehicles(raw: dict, override: dict, name: str) -> None:
+    """ScenarioError unless every vehicle an override names is one of the scenario's: merged, a misspelt name
+    would add a vehicle with the default loop beside the one meant, without a word."""
+    vehicles, have = override.get("vehicles"), raw.get("vehicles")
+    have = list(have) if isinstance(have, dict) else []
+    for key in vehicles if isinstance(vehicles, dict) else ():
+        if key not in have:
+            raise ScenarioError(f"scenario '{name}'", f"vehicles.{key}: no such vehicle{closest(key, have)}; the "
+                                f"scenario has {', '.join(have) or 'none'}; an override changes those (a new "
+                                "vehicle goes in a scenario file of its own)")
+
+
 def load(name_or_path, overrides_yaml: typing.Union[str, typing.Sequence[str]] = "", **overrides) -> Scenario:
     """The typed, checked :class:`Scenario` of a catalogue entry with YAML overrides merged over it
     (``overrides_yaml="{duration_s: 2.0, random_seed: 7}"``, or a list of such texts merged in order, as
@@ -338,6 +350,7 @@ def load(name_or_path, overrides_yaml: typing.Union[str, typing.Sequence[str]] =
                             "a scenario is a mapping of its keys (description, duration_s, vehicles, analysis, ...)")
     raw = entry.raw
     for override in texts:
+        _refuse_new_vehicles(raw, override, entry.name)
         raw = merge(raw, override)
     raw = merge(raw, dict(overrides))
     return load_raw(raw, where=f"scenario '{entry.name}'")
