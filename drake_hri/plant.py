@@ -269,6 +269,9 @@ def AddMultirotor(builder: DiagramBuilder, params: MultirotorParams, *,
     if num_external_force_inputs < 0:
         raise ValueError(f"num_external_force_inputs = {num_external_force_inputs}: must be >= 0")
     prefix = name or params.name
+    if any(system.get_name() == f"{prefix}_plant" for system in builder.GetSystems()):
+        raise ValueError(f"AddMultirotor name = {prefix!r}: the builder already has a vehicle of that name (its "
+                         f"system '{prefix}_plant'); give each vehicle of one diagram its own name")
     if visual:
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
         scene_graph.set_name(f"{prefix}_scene_graph")

@@ -259,6 +259,13 @@ def test_plant_ports_and_errors():
     assert m.state_output.size() == STATE_SIZE
     with pytest.raises(ValueError, match="num_external_force_inputs"):
         AddMultirotor(DiagramBuilder(), params, num_external_force_inputs=-1)
+    # two vehicles of one name (by default the preset's) are refused where the second is added, not by
+    # Drake's Build, which ends with a SystemExit that names no system
+    builder = DiagramBuilder()
+    AddMultirotor(builder, params, visual=False)
+    with pytest.raises(ValueError, match="already has a vehicle of that name .* give each vehicle"):
+        AddMultirotor(builder, params, visual=False)
+    AddMultirotor(builder, params, visual=False, name="second")
 
 
 def test_state_adapter_angles_are_drakes_roll_pitch_yaw():

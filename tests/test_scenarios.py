@@ -1,6 +1,7 @@
 """Scenario runner, YAML loading and checking, determinism and the drake-hri command, on short runs."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -334,6 +335,16 @@ def test_a_scenario_diagram_leaves_out_the_systems_nothing_in_it_reads():
     builder = DiagramBuilder()
     AddVehicleLoop(builder, scenario.vehicles["compensated"], name="compensated")
     assert {"compensated/gust0", "compensated/allocation/flags"} <= {s.get_name() for s in builder.GetSystems()}
+    # A second loop of one name (or an empty or nested name) is refused where it is added: Drake's Build would
+    # end the process with a SystemExit that names no system.
+    count = len(builder.GetSystems())
+    taken = "the builder already has a loop of that name (its system 'compensated_plant')"
+    for name, message in (("compensated", taken),
+                          ("", "must be a non-empty string without '/'"),
+                          ("a/b", "must be a non-empty string without '/'")):
+        with pytest.raises(ValueError, match=re.escape(f"AddVehicleLoop name = {name!r}: {message}")):
+            AddVehicleLoop(builder, scenario.vehicles["compensated"], name=name)
+    assert len(builder.GetSystems()) == count  # nothing added
     freezing = scenarios.load("ch4_astc_nominal", overrides_yaml=(
         "{vehicles: {quadrotor: {controller: !Astc {params: {super_twisting: {freeze_on_saturation: true}}}}}}"))
     assert "quadrotor/allocation/flags" in leaves(BuildScenario(freezing)[0])

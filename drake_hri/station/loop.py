@@ -213,6 +213,7 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
         random_seed: added to every noise and gust seed of the loop (same seed, same run).
         duration_s: the run's length [s] (an optimised tilt samples the reference over it).
     """
+    _check_loop_name(builder, name)
     w = _Wiring(builder, name)
     reference = make_reference(config.reference)
     steps = config.wrench_steps()
@@ -293,6 +294,19 @@ def AddVehicleLoop(builder: DiagramBuilder, config: cfg.VehicleLoopConfig, *, na
     return VehicleLoop(name=name, config=config, params=params, physical_params=physical_params(config.vehicle),
                        multirotor=vehicle, reference=reference, systems=w.systems, signals=w.signals, logs=logs,
                        x0=x0, tilt_optimization=tilt_result, optional_systems=w.optional)
+
+
+def _check_loop_name(builder: DiagramBuilder, name) -> None:
+    """ValueError unless ``name`` is a non-empty string without '/' that no loop of ``builder`` has yet (Drake
+    refuses two systems of one name only when the diagram is built, with a SystemExit naming none)."""
+    if not isinstance(name, str) or not name or "/" in name:
+        raise ValueError(f"AddVehicleLoop name = {name!r}: must be a non-empty string without '/' (the loop's "
+                         "systems are named '<name>/<role>')")
+    taken = next((s.get_name() for s in builder.GetSystems()
+                  if s.get_name() == f"{name}_plant" or s.get_name().startswith(f"{name}/")), None)
+    if taken is not None:
+        raise ValueError(f"AddVehicleLoop name = {name!r}: the builder already has a loop of that name (its system "
+                         f"'{taken}'); give each loop of one diagram its own name")
 
 
 def _with_ring(params: MultirotorParams, ring: cfg.RingSpec) -> MultirotorParams:
