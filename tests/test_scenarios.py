@@ -71,7 +71,7 @@ def test_every_catalogue_scenario_loads_and_builds():
         assert diagram is None or not any(isinstance(s, SceneGraph) for s in diagram.GetSystems()), name
 
 
-@pytest.mark.parametrize("duration", ["0.3", "1e-3"])
+@pytest.mark.parametrize("duration", ["0.3", "1.0e-3"])  # YAML 1.1 reads 1e-3 as text, not a number
 def test_every_catalogue_scenario_runs_short_or_refuses_before_simulating(duration, monkeypatch):
     """A user's short look at any scenario: it runs and evaluates, or its analysis refuses the duration with
     a ValueError naming the field before anything is simulated; never a traceback from the analysis."""

@@ -187,9 +187,13 @@ def push_groups(pushes: typing.Sequence[RingPush]):
 def continuity_metrics(logs, guard_steps: int = 2) -> dict:
     """Largest per-period step of the admittance acceleration pddot_a [m/s^2] and of the commanded roll and
     pitch [rad], the latter separately within ``guard_steps`` periods of a button change (where the split,
-    hence the disturbance feedforward, switches) and elsewhere."""
+    hence the disturbance feedforward, switches) and elsewhere; NaN (a value the run never reached) for a run
+    shorter than two log periods, which has no step."""
     a = logs["position_reference"].values[:, 6:9]
     rpy = logs["rpy_d"]
+    if len(rpy.t) < 2 or len(a) < 2:
+        return dict.fromkeys(("max_step_pddot_a_mps2", "max_step_rpy_d_rad_at_button_change",
+                              "max_step_rpy_d_rad_elsewhere"), math.nan)
     steps = np.max(np.abs(np.diff(rpy.values[:, :2], axis=0)), axis=1)
     b = logs["buttons"]
     changes = b.t[1:][np.any(np.diff(b.values, axis=0) != 0, axis=1)]
@@ -199,7 +203,7 @@ def continuity_metrics(logs, guard_steps: int = 2) -> dict:
         near |= np.abs(rpy.t[1:] - t) <= guard_steps * T + 1e-9
     return {"max_step_pddot_a_mps2": float(np.max(np.linalg.norm(np.diff(a, axis=0), axis=1))),
             "max_step_rpy_d_rad_at_button_change": float(steps[near].max()) if near.any() else 0.0,
-            "max_step_rpy_d_rad_elsewhere": float(steps[~near].max())}
+            "max_step_rpy_d_rad_elsewhere": float(steps[~near].max()) if not near.all() else 0.0}
 
 
 @dataclasses.dataclass
