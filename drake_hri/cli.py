@@ -164,7 +164,13 @@ def _run(args) -> int:
         logging.getLogger("drake").setLevel(logging.WARNING)
         meshcat = StartMeshcat()
     progress = False if args.quiet else None
-    result = scenarios.run_scenario(loaded, name=entry.name, meshcat=meshcat, progress=progress)
+    try:
+        result = scenarios.run_scenario(loaded, name=entry.name, meshcat=meshcat, progress=progress)
+    except scenarios.AnalysisError as e:  # a bug in the analysis: what was simulated is written first
+        path = scenarios.write_outputs(e.result, out, meshcat=meshcat)
+        print(f"drake-hri: the run's logs are in {path} (logs.npz; no metrics but the real-time factors)",
+              file=sys.stderr)
+        raise
     path = scenarios.write_outputs(result, out, meshcat=meshcat)
     from drake_hri.scenarios.outputs import json_metrics, run_status
     status = run_status(result)

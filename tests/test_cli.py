@@ -235,6 +235,31 @@ def test_a_bug_prints_the_traceback_and_asks_for_a_report(monkeypatch, tmp_path)
     assert err.strip().splitlines()[-1].startswith("drake-hri: this is a bug") and "report it" in err
 
 
+def test_an_analysis_bug_keeps_the_simulated_logs_then_reports_the_bug(monkeypatch, tmp_path):
+    """What was simulated is written before the traceback, even when the analysis (not the run) fails."""
+    import numpy as np
+    from drake_hri.analysis.hover import HoverDrift
+
+    def broken(self, data):
+        raise ZeroDivisionError("an analysis bug")
+    monkeypatch.setattr(HoverDrift, "evaluate", broken)
+    out = tmp_path / "o"
+    code, _, err, _ = _main(["run", "hover", "--no-replay", "--quiet", "--out", str(out), "--set", "duration_s: 0.2"])
+    assert code == 1 and "ZeroDivisionError: an analysis bug" in err and "Traceback" in err
+    assert f"the run's logs are in {out}" in err and err.strip().splitlines()[-1].startswith("drake-hri: this is a bug")
+    metrics = json.loads((out / "metrics.json").read_text(), parse_constant=_no_constant)
+    assert "the analysis failed on the complete run: ZeroDivisionError" in metrics["error"]
+    assert metrics["simulated_s"] == pytest.approx(0.2)
+    with np.load(out / "logs.npz") as logs:
+        times = [logs[name] for name in logs.files if name.endswith("/x/t")]
+        assert len(times) == 2 and all(t[-1] == pytest.approx(0.2) for t in times)  # hover's two vehicles
+    # the library's own call raises it too, with the run inside and the analysis' exception as the cause
+    import drake_hri.scenarios as scenarios
+    with pytest.raises(scenarios.AnalysisError, match="the analysis failed on the complete run") as raised:
+        scenarios.run("hover", overrides_yaml="duration_s: 0.2", progress=False)
+    assert isinstance(raised.value.__cause__, ZeroDivisionError) and raised.value.result.logs
+
+
 def test_a_run_that_fails_mid_simulation_keeps_its_outputs_and_exits_1(monkeypatch, tmp_path):
     """A system raising at t > 0.3 s (as a controller refusing a NaN does) ends the run; what was simulated
     is written with the error."""

@@ -62,10 +62,25 @@ def run(name_or_path: str, out_dir=None, *, meshcat=None, overrides_yaml: str = 
         if meshcat is None and scenario.vehicles:
             from drake_hri.viz import StartMeshcat
             meshcat = StartMeshcat()
-    result = run_scenario(scenario, name=entry.name, meshcat=meshcat, progress=progress, figures=figures)
+    try:
+        result = run_scenario(scenario, name=entry.name, meshcat=meshcat, progress=progress, figures=figures)
+    except AnalysisError as e:
+        if out_dir is not None:  # what was simulated, written before the bug is reported
+            write_outputs(e.result, out_dir, meshcat=meshcat)
+        raise
     if out_dir is not None:
         write_outputs(result, out_dir, meshcat=meshcat)
     return result
+
+
+class AnalysisError(RuntimeError):
+    """The analysis raised on a complete run (a bug; the exception it raised is the cause): ``result`` is the
+    run with its logs and real-time factors, no other metrics and no figures, for :func:`run` and
+    ``drake-hri run`` to write before they report it."""
+
+    def __init__(self, result: ScenarioResult):
+        super().__init__(f"scenario '{result.name}': {result.error}")
+        self.result = result
 
 
 def check(scenario) -> None:
@@ -99,6 +114,15 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
     if sim is not None and sim.partial:  # the analysis sees the run that was simulated, as a shorter scenario
         analysed = dataclasses.replace(scenario, duration_s=sim.simulated_s)
     data = RunData(scenario=analysed, loops=handles.loops, logs=logs, real_time_factor=rtf, progress=progress)
+    def result(metrics, drawn, error):
+        if sim is not None:
+            metrics["real_time_factor"] = rtf
+            metrics["real_time_factor_cpu"] = sim.real_time_factor_cpu
+        return ScenarioResult(name=name, metrics=metrics, logs=logs, figures=drawn, meshcat=meshcat,
+                              scenario=scenario, diagram=diagram, partial=bool(sim and sim.partial),
+                              interrupted=bool(sim and sim.interrupted),
+                              simulated_s=sim.simulated_s if sim else math.nan, error=error)
+
     metrics, drawn = {}, {}
     error = sim.error if sim else ""
     if scenario.analysis is not None:
@@ -106,14 +130,11 @@ def run_scenario(scenario, *, name: str = "scenario", meshcat=None,
             metrics = scenario.analysis.evaluate(data)
             if figures:
                 drawn = scenario.analysis.figures(data)
-        except Exception as e:  # a partial run keeps its logs even where the analysis cannot read them
-            if sim is None or not sim.partial:
+        except Exception as e:  # the logs are kept either way
+            if sim is None:
                 raise
-            error += f"; the analysis failed on the partial logs: {type(e).__name__}: {e}"
-    if sim is not None:
-        metrics["real_time_factor"] = rtf
-        metrics["real_time_factor_cpu"] = sim.real_time_factor_cpu
-    return ScenarioResult(name=name, metrics=metrics, logs=logs, figures=drawn, meshcat=meshcat,
-                          scenario=scenario, diagram=diagram, partial=bool(sim and sim.partial),
-                          interrupted=bool(sim and sim.interrupted),
-                          simulated_s=sim.simulated_s if sim else math.nan, error=error)
+            failure = f"{type(e).__name__}: {e}"
+            if not sim.partial:
+                raise AnalysisError(result({}, {}, f"the analysis failed on the complete run: {failure}")) from e
+            error += f"; the analysis failed on the partial logs: {failure}"
+    return result(metrics, drawn, error)

@@ -66,12 +66,15 @@ def write_outputs(result, out_dir, *, meshcat=None) -> pathlib.Path:
 
 
 def run_status(result) -> dict:
-    """``{"partial": true, "simulated_s": t, "error": ...}`` for a run that stopped early, else ``{}``."""
-    if not getattr(result, "partial", False):
+    """``{"partial": true, "simulated_s": t, "error": ...}`` for a run that stopped early, ``{"simulated_s": t,
+    "error": ...}`` for a complete one whose analysis failed, else ``{}``."""
+    partial, error = getattr(result, "partial", False), getattr(result, "error", "")
+    if not (partial or error):
         return {}
-    status = {"partial": True, "simulated_s": float(result.simulated_s)}
-    if result.error:
-        status["error"] = result.error
+    status = {"partial": True} if partial else {}
+    status["simulated_s"] = float(result.simulated_s)
+    if error:
+        status["error"] = error
     return status
 
 
