@@ -83,6 +83,17 @@ BAD_INPUTS = [
     # a key given twice in one mapping: the YAML reader kept the last one without a word
     (["{d}/repeated.yaml"], "repeated.yaml:5:3: key 'duration_s' appears twice in one mapping (first at line 2)"),
     (["hover", *_set("{duration_s: 1.0, duration_s: 2.0}")], "--set:1:19: key 'duration_s' appears twice"),
+    # an analysis given a scenario without what it reads: refused before simulating (it raised after the run)
+    (["hover", *_set("analysis: !PushAnalysis {}")],
+     "analysis: !PushAnalysis needs exactly one vehicle; the scenario has 2 (hexarotor, quadrotor)"),
+    (["ch5_6dof_square", *_set("analysis: !HilAnalysis {}")], "vehicles.hexarotor.ring: !HilAnalysis reads it"),
+    (["ch5_6dof_square", *_set("analysis: !CircleStiffnessAnalysis {}")],
+     "vehicles.hexarotor.ring: !CircleStiffnessAnalysis reads it; the loop has none"),
+    (["ch5_6dof_square", *_set("analysis: !NearHoverAnalysis {}")], "vehicles.hexarotor.observer: !NearHoverAnalysis"),
+    (["hover", *_set("analysis: !ObserverAnalysis {}")],
+     "vehicles.hexarotor.controller: !ObserverAnalysis reads a controller that follows the reference, not !HoverCommand"),
+    (["ch2_force_experiment", *_set("analysis: !AstcAnalysis {transient_s: 1.0}")],
+     "vehicles.compensated.controller: !AstcAnalysis reads !Astc, not !NearHover"),
     # a misspelt vehicle in --set: merged, it added a third vehicle with the default loop, without a word
     (["hover", *_set("vehicles: {quadrotr: {rotor_time_constant_s: 0.01}}")],
      "vehicles.quadrotr: no such vehicle (did you mean quadrotor?); the scenario has hexarotor, quadrotor"),
@@ -152,7 +163,8 @@ BAD_INPUTS = [
     (["hover", *_set("duration_s")], "--set: must be a YAML mapping"),
     (["hover", *_set("\tduration_s: 1")], "--set:1:1: not valid YAML"),
     # the wiring's own checks (before the build that draws)
-    (["ch3_push_hover", *_set("vehicles: {quadrotor: {ring: null}}")], "vehicles.quadrotor.splitter: needs a ring"),
+    (["ch3_push_hover", *_set("{vehicles: {quadrotor: {ring: null}}, analysis: !HoverDrift {}}")],
+     "vehicles.quadrotor.splitter: needs a ring"),
     (["hover", *_set("vehicles: {hexarotor: {controller: !NearHover {}}}")],
      "vehicles.hexarotor.controller: !NearHover {compensate: true} needs an observer"),
     (["hover", *_set("log_periods_s: {nosuch: 0.1}")], "log_periods_s: no signal ['nosuch']"),

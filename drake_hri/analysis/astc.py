@@ -41,7 +41,7 @@ import typing
 
 import numpy as np
 
-from drake_hri.analysis.series import RunData, ThesisValue
+from drake_hri.analysis.series import RunData, ThesisValue, require
 from drake_hri.control.astc import wrap_angle
 from drake_hri.params import MultirotorParams
 from drake_hri.plant import P_W, RPY
@@ -225,6 +225,8 @@ class AstcAnalysis:
     }
 
     def validate(self, scenario) -> None:
+        from drake_hri.station import config as cfg
+        require(scenario, "!AstcAnalysis", controller=cfg.Astc)  # !Stc is one too
         if not 0.0 <= self.transient_s < scenario.duration_s:
             raise ValueError(f"analysis.transient_s: {self.transient_s!r}; must lie in [0, duration_s = "
                              f"{scenario.duration_s!r})")

@@ -33,7 +33,7 @@ import typing
 import numpy as np
 from pydrake.math import RollPitchYaw
 
-from drake_hri.analysis.series import RunData, ThesisValue
+from drake_hri.analysis.series import RunData, ThesisValue, require
 from drake_hri.plant import P_W
 from drake_hri.viz import figure, plot_series
 
@@ -166,6 +166,10 @@ class NearHoverAnalysis:
         "2.5.4": {"max_position_error_compensated_m": ThesisValue(0.05, "sec 2.5.4, Fig. 2.8(d)", "<"),
                   "max_position_error_uncompensated_m": ThesisValue(0.4, "sec 2.5.4, Fig. 2.8(d)", ">")},
     }
+
+    def validate(self, scenario) -> None:
+        require(scenario, "!NearHoverAnalysis", closed_loop=True)
+        require(scenario, "!NearHoverAnalysis", parts=("observer",), first_only=True)  # the observer metrics
 
     def evaluate(self, run: RunData) -> dict:
         metrics = {}

@@ -15,7 +15,7 @@ import dataclasses
 import numpy as np
 
 from drake_hri.analysis.near_hover import first_observer_metrics
-from drake_hri.analysis.series import RunData
+from drake_hri.analysis.series import RunData, require
 from drake_hri.plant import P_W
 from drake_hri.viz import figure, plot_series
 
@@ -31,6 +31,10 @@ class ObserverAnalysis:
 
     transient_s: float = 0.0
     steady_after_s: float = 1.0
+
+    def validate(self, scenario) -> None:
+        require(scenario, "!ObserverAnalysis", closed_loop=True)
+        require(scenario, "!ObserverAnalysis", parts=("observer",), first_only=True)
 
     def evaluate(self, run: RunData) -> dict:
         metrics = {}

@@ -46,7 +46,7 @@ import typing
 import numpy as np
 from pydrake.math import RollPitchYaw
 
-from drake_hri.analysis.series import RunData, ThesisValue
+from drake_hri.analysis.series import RunData, ThesisValue, require
 from drake_hri.disturbances import ButtonPress, RingPush
 from drake_hri.plant import P_W
 from drake_hri.viz import figure, plot_series
@@ -135,6 +135,9 @@ class HilAnalysis:
         **_hil_vector("s7", "F_dis", [2.0, -2.0, 0.0], "sec 3.7: s7, all of F_ext is disturbance"),
     }}
 
+    def validate(self, scenario) -> None:
+        require(scenario, "!HilAnalysis", one_vehicle=True, parts=("ring", "splitter"))
+
     def evaluate(self, run: RunData) -> dict:
         name = _only_vehicle(run)
         logs, config = run.vehicle_logs(name), run.loops[name].config
@@ -217,6 +220,9 @@ class PushAnalysis:
 
     settle_s: float = 8.0
 
+    def validate(self, scenario) -> None:
+        require(scenario, "!PushAnalysis", one_vehicle=True, parts=("ring", "splitter"), closed_loop=True)
+
     def evaluate(self, run: RunData) -> dict:
         name = _only_vehicle(run)
         logs, config = run.vehicle_logs(name), run.loops[name].config
@@ -296,6 +302,9 @@ class CircleStiffnessAnalysis:
         logs = run.vehicle_logs(name)
         x, desired = logs["x"], logs["desired_position"]
         return x.t, np.linalg.norm(x.values[:, :3] - desired.values[:, :3], axis=1)
+
+    def validate(self, scenario) -> None:
+        require(scenario, "!CircleStiffnessAnalysis", parts=("ring", "splitter", "admittance"), closed_loop=True, pushes=True)
 
     def evaluate(self, run: RunData) -> dict:
         metrics = {}

@@ -96,3 +96,31 @@ def thesis_values(analysis, section: str) -> typing.Dict[str, ThesisValue]:
     """The values the thesis prints for ``analysis``' metrics in the experiment of thesis ``section``
     (metric name -> :class:`ThesisValue`; empty for an analysis or section without any)."""
     return dict(getattr(type(analysis), "THESIS_VALUES", {}).get(section, {}))
+
+
+def require(scenario, analysis: str, *, one_vehicle: bool = False, parts: typing.Sequence[str] = (),
+            first_only: bool = False, closed_loop: bool = False, controller=None, pushes: bool = False) -> None:
+    """ValueError naming the field unless ``scenario`` has what ``analysis`` (its tag) reads, checked before
+    anything is simulated: exactly one vehicle (``one_vehicle``); on every vehicle (the first one alone with
+    ``first_only``) each of ``parts``, fields of its loop that must be set (``observer``, ``ring``,
+    ``splitter``, ``admittance``), a controller that follows a reference (``closed_loop``: not
+    !HoverCommand) or of the class (or classes) ``controller``, and a !Push (``pushes``)."""
+    from drake_hri.station import config as cfg
+    names = list(scenario.vehicles)
+    if one_vehicle and len(names) != 1:
+        raise ValueError(f"analysis: {analysis} needs exactly one vehicle; the scenario has {len(names)} "
+                         f"({', '.join(names) or 'none'})")
+    for name in names[:1] if first_only else names:
+        loop = scenario.vehicles[name]
+        for part in parts:
+            if getattr(loop, part) is None:
+                raise ValueError(f"vehicles.{name}.{part}: {analysis} reads it; the loop has none")
+        kinds = controller if isinstance(controller, tuple) else (controller,) if controller else ()
+        if (closed_loop and isinstance(loop.controller, cfg.HoverCommand)) or (
+                kinds and not isinstance(loop.controller, kinds)):
+            wanted = " or ".join(f"!{k.__name__}" for k in kinds) or "a controller that follows the reference"
+            raise ValueError(f"vehicles.{name}.controller: {analysis} reads {wanted}, not "
+                             f"!{type(loop.controller).__name__}")
+        if pushes and not loop.pushes():
+            raise ValueError(f"vehicles.{name}.disturbances: {analysis} reads the run around each !Push; the loop "
+                             "has none")
