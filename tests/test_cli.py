@@ -84,6 +84,8 @@ BAD_INPUTS = [
     (["{d}/repeated.yaml"], "repeated.yaml:5:3: key 'duration_s' appears twice in one mapping (first at line 2)"),
     (["hover", *_set("{duration_s: 1.0, duration_s: 2.0}")], "--set:1:19: key 'duration_s' appears twice"),
     # an analysis given a scenario without what it reads: refused before simulating (it raised after the run)
+    (["ch2_force_experiment", *_set("log_periods_s: {x: 0.004}")],
+     "log_periods_s.x: 0.004; !NearHoverAnalysis reads x sample by sample with the other signals, at log_period_s"),
     (["hover", *_set("analysis: !PushAnalysis {}")],
      "analysis: !PushAnalysis needs exactly one vehicle; the scenario has 2 (hexarotor, quadrotor)"),
     (["ch5_6dof_square", *_set("analysis: !HilAnalysis {}")], "vehicles.hexarotor.ring: !HilAnalysis reads it"),

@@ -226,7 +226,8 @@ class AstcAnalysis:
 
     def validate(self, scenario) -> None:
         from drake_hri.station import config as cfg
-        require(scenario, "!AstcAnalysis", controller=cfg.Astc)  # !Stc is one too
+        require(scenario, "!AstcAnalysis", controller=cfg.Astc,  # !Stc is one too
+                sampled_together=("x", "position_reference", "attitude_reference"))
         if not 0.0 <= self.transient_s < scenario.duration_s:
             raise ValueError(f"analysis.transient_s: {self.transient_s!r}; must lie in [0, duration_s = "
                              f"{scenario.duration_s!r})")

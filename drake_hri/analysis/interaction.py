@@ -80,7 +80,7 @@ import numpy as np
 from pydrake.math import RollPitchYaw
 
 from drake_hri.analysis.feedback_linearization import orientation_errors
-from drake_hri.analysis.series import RunData
+from drake_hri.analysis.series import RunData, require
 from drake_hri.control.allocation import RotorAllocation
 from drake_hri.geometry import allocation_matrix
 from drake_hri.params import MultirotorParams
@@ -341,10 +341,17 @@ def tilt_changes(logs, t_on: float, t_until: float) -> typing.Tuple[float, float
 # --------------------------------------------------------------------------------------------------
 # The analyses
 # --------------------------------------------------------------------------------------------------
-def _check_loops(analysis: str, scenario, count: str) -> None:
+#: What :func:`loop_metrics` reads sample by sample (``require``'s ``sampled_together``).
+_SAMPLED_TOGETHER = ("x", "position_reference", "attitude_reference", "desired_attitude", "disturbance_true",
+                     "wrench_cmd", "wrench_ext_B")
+
+
+def _check_loops(analysis: str, scenario, count: str, sampled_together=_SAMPLED_TOGETHER) -> None:
     """ValueError unless the scenario has ``count`` (``one`` / ``several``) vehicles, each with an observer,
-    a position admittance and interaction steps, logs ``wrench_cmd`` at the controller period and lasts
-    longer than the observer's convergence (``CONVERGENCE_S``)."""
+    a position admittance and interaction steps, logs ``wrench_cmd`` at the controller period, keeps
+    ``sampled_together`` at the log period and lasts longer than the observer's convergence
+    (``CONVERGENCE_S``)."""
+    require(scenario, f"!{analysis}", sampled_together=sampled_together)
     if not scenario.duration_s > CONVERGENCE_S:
         raise ValueError(f"duration_s: {scenario.duration_s!r}; !{analysis} reads the run after the observer's "
                          f"convergence, {CONVERGENCE_S} s, so duration_s must be > {CONVERGENCE_S}")
@@ -404,7 +411,8 @@ class ComparisonAnalysis:
     after_s: float = 5.0
 
     def validate(self, scenario) -> None:
-        _check_loops("ComparisonAnalysis", scenario, "several")
+        _check_loops("ComparisonAnalysis", scenario, "several",
+                     _SAMPLED_TOGETHER + ("attitude_deviation", "torque_input", "u_ff"))
         if not (math.isfinite(self.after_s) and self.after_s >= 0):
             raise ValueError(f"analysis.after_s: {self.after_s!r}; must be a finite number >= 0")
 

@@ -168,7 +168,8 @@ class NearHoverAnalysis:
     }
 
     def validate(self, scenario) -> None:
-        require(scenario, "!NearHoverAnalysis", closed_loop=True)
+        require(scenario, "!NearHoverAnalysis", closed_loop=True, sampled_together=(
+            "x", "desired_position", "disturbance_true", "wrench_ext_H", "F_ext_W"))
         require(scenario, "!NearHoverAnalysis", parts=("observer",), first_only=True)  # the observer metrics
 
     def evaluate(self, run: RunData) -> dict:

@@ -33,7 +33,8 @@ class ObserverAnalysis:
     steady_after_s: float = 1.0
 
     def validate(self, scenario) -> None:
-        require(scenario, "!ObserverAnalysis", closed_loop=True)
+        require(scenario, "!ObserverAnalysis", closed_loop=True, sampled_together=(
+            "x", "position_reference", "disturbance_true", "wrench_ext_H", "F_ext_W"))
         require(scenario, "!ObserverAnalysis", parts=("observer",), first_only=True)
 
     def evaluate(self, run: RunData) -> dict:

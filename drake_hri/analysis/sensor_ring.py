@@ -304,7 +304,8 @@ class CircleStiffnessAnalysis:
         return x.t, np.linalg.norm(x.values[:, :3] - desired.values[:, :3], axis=1)
 
     def validate(self, scenario) -> None:
-        require(scenario, "!CircleStiffnessAnalysis", parts=("ring", "splitter", "admittance"), closed_loop=True, pushes=True)
+        require(scenario, "!CircleStiffnessAnalysis", parts=("ring", "splitter", "admittance"), closed_loop=True,
+                pushes=True, sampled_together=("x", "desired_position"))
 
     def evaluate(self, run: RunData) -> dict:
         metrics = {}

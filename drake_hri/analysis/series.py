@@ -99,13 +99,21 @@ def thesis_values(analysis, section: str) -> typing.Dict[str, ThesisValue]:
 
 
 def require(scenario, analysis: str, *, one_vehicle: bool = False, parts: typing.Sequence[str] = (),
-            first_only: bool = False, closed_loop: bool = False, controller=None, pushes: bool = False) -> None:
+            first_only: bool = False, closed_loop: bool = False, controller=None, pushes: bool = False,
+            sampled_together: typing.Collection[str] = ()) -> None:
     """ValueError naming the field unless ``scenario`` has what ``analysis`` (its tag) reads, checked before
     anything is simulated: exactly one vehicle (``one_vehicle``); on every vehicle (the first one alone with
     ``first_only``) each of ``parts``, fields of its loop that must be set (``observer``, ``ring``,
     ``splitter``, ``admittance``), a controller that follows a reference (``closed_loop``: not
-    !HoverCommand) or of the class (or classes) ``controller``, and a !Push (``pushes``)."""
+    !HoverCommand) or of the class (or classes) ``controller``, and a !Push (``pushes``); and no
+    ``log_periods_s`` entry that moves one of the signals it reads sample by sample with the others
+    (``sampled_together``) off their common period."""
     from drake_hri.station import config as cfg
+    for signal, period in scenario.log_periods_s.items():
+        if signal in sampled_together and period != scenario.log_period_s:
+            raise ValueError(f"log_periods_s.{signal}: {period!r}; {analysis} reads {signal} sample by sample "
+                             f"with the other signals, at log_period_s = {scenario.log_period_s!r} s (a faster "
+                             "copy of a signal is what fast_logs gives, as <signal>_fast)")
     names = list(scenario.vehicles)
     if one_vehicle and len(names) != 1:
         raise ValueError(f"analysis: {analysis} needs exactly one vehicle; the scenario has {len(names)} "
