@@ -18,7 +18,8 @@ class TimeSeries:
     unit: str
 
     def at(self, t: float) -> np.ndarray:
-        """Linear interpolation of every column at time ``t``."""
+        """Linear interpolation of every column at time ``t``; before the first sample or after the last, that
+        sample's values (``np.interp`` holds the ends: a run's end time reads its last sample)."""
         return np.array([np.interp(t, self.t, self.values[:, k]) for k in range(self.values.shape[1])])
 
     def window(self, t0: float, t1: float) -> "TimeSeries":
