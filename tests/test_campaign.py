@@ -91,7 +91,12 @@ def test_malformed_campaigns_are_refused(tmp_path):
                           ("random: {duration_s: {gauss: [0, 1]}}", "one of"),
                           ("random: {duration_s: {uniform: [2, 1]}}", "low <= high"),
                           ("grid: {duration_s: []}", "non-empty"),
-                          ("sweeps: 3", "unknown campaign key")):
+                          ("sweeps: 3", "unknown campaign key"),
+                          # the seed path gridded: it ran, the campaign's own seed overwrote the value, and the
+                          # results table then failed on two random_seed columns, losing the rows
+                          ("grid: {random_seed: [1, 2]}", "campaign path 'random_seed': the campaign sets it itself"),
+                          ("seed_path: null\ngrid: {status: {values: [1, 2], paths: [random_seed]}}",
+                           r"campaign parameters \['status'\]: the results table has columns of those names")):
         with pytest.raises(ValueError, match=message):
             load_campaign(write_campaign(tmp_path, body + "\n"))
 

@@ -31,11 +31,7 @@ import pandas as pd
 from pydrake.common.yaml import yaml_dump, yaml_load
 
 from drake_hri.campaign.adapter import prepare_out_dir, scenario_api
-from drake_hri.campaign.spec import Campaign, Variant, load_campaign, variants
-
-#: Row columns other than parameters and metrics, in table order after the parameters.
-ID_COLUMNS = ("campaign", "grid_index", "sample", "random_seed")
-STATUS_COLUMNS = ("status", "error", "wall_time_s", "worker")
+from drake_hri.campaign.spec import ID_COLUMNS, STATUS_COLUMNS, Campaign, Variant, load_campaign, variants  # noqa: F401
 STATUSES = ("ok", "error", "timeout")
 
 

@@ -17,7 +17,7 @@ import typing
 import numpy as np
 import pandas as pd
 
-from drake_hri.campaign.engine import ID_COLUMNS, STATUS_COLUMNS
+from drake_hri.campaign.spec import ID_COLUMNS, STATUS_COLUMNS
 from drake_hri.campaign.spec import Campaign
 
 

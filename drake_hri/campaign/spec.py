@@ -28,6 +28,9 @@ import numpy as np
 
 #: Where shipped campaigns live (``drake-hri sweep NAME`` finds NAME.yaml here).
 CAMPAIGN_DIR = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "campaigns"
+#: The results' row columns other than parameters and metrics, in table order around the parameters.
+ID_COLUMNS = ("campaign", "grid_index", "sample", "random_seed")
+STATUS_COLUMNS = ("status", "error", "wall_time_s", "worker")
 KEYS = ("campaign", "description", "scenario", "set", "seed", "seed_path", "samples", "timeout_s", "grid",
         "random", "derived", "metrics", "group_by")
 DISTRIBUTIONS = ("uniform", "normal", "choice")
@@ -167,6 +170,14 @@ def load_campaign(name_or_path, *, set_yaml: typing.Union[str, typing.Sequence[s
     targets = [t for name in campaign.parameters() for t in campaign.targets(name)]
     for path_ in targets + ([campaign.seed_path] if campaign.seed_path else []):
         field_value(base, path_)
+    if campaign.seed_path in targets:
+        raise ValueError(f"campaign path {campaign.seed_path!r}: the campaign sets it itself, each variant's seed "
+                         "drawn from seed and its sample (seed_path); vary it with samples, or give seed_path: null "
+                         "to set it yourself")
+    clash = sorted(set(campaign.parameters()) & set(ID_COLUMNS + STATUS_COLUMNS))
+    if clash:
+        raise ValueError(f"campaign parameters {clash}: the results table has columns of those names; give the "
+                         "parameter another name, with the path in its paths (grid: {NAME: {values: [...], paths: [PATH]}})")
     twice = sorted({t for t in targets if targets.count(t) > 1})
     if twice:
         raise ValueError(f"campaign paths {twice} are set by more than one parameter")
