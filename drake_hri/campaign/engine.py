@@ -31,7 +31,7 @@ import pandas as pd
 from pydrake.common.yaml import yaml_dump, yaml_load
 
 from drake_hri.campaign.adapter import prepare_out_dir, scenario_api
-from drake_hri.campaign.spec import ID_COLUMNS, STATUS_COLUMNS, Campaign, Variant, load_campaign, variants  # noqa: F401
+from drake_hri.campaign.spec import ID_COLUMNS, STATUS_COLUMNS, Campaign, Variant, load_campaign, variants
 STATUSES = ("ok", "error", "timeout")
 
 
