@@ -93,6 +93,15 @@ def test_every_catalogue_scenario_runs_short_or_refuses_before_simulating(durati
             plt.close(fig)
 
 
+def test_the_interaction_analysis_of_a_fully_actuated_loop_without_orientation_admittance():
+    """Nothing then reads tau_ext_B, so nothing logs its input: the torque-input metric is left out (as for a
+    quadrotor) instead of a KeyError after the run."""
+    result = scenarios.run("ch6_hri_fully_actuated", overrides_yaml=(
+        "{duration_s: 15.5, vehicles: {hexarotor: {orientation_admittance: null}}}"), progress=False, figures=False)
+    assert not result.error and "force_window_max_force_input_N" in result.metrics  # the first window, 10-15 s
+    assert "force_window_max_torque_input_Nm" not in result.metrics
+
+
 def test_overrides_merge_over_the_catalogue_entry():
     scenario = scenarios.load("hover", "{duration_s: 2.5, vehicles: {quadrotor: {reference: {position_m: [0, 2, 3]}}}}",
                               random_seed=3)

@@ -217,7 +217,8 @@ def loop_metrics(logs, steps, params: MultirotorParams, physical: MultirotorPara
         fast.t, fast.values, wrench_ranges(physical, slice(0, 6) if fully_actuated else slice(2, 6)),
         CONVERGENCE_S, t[-1])
     force_input = logs["force_input"].values
-    torque_input = logs["torque_input"].values if fully_actuated else None
+    # no orientation admittance (nothing reads tau_ext_B): its input metrics are NaN, as for a quadrotor
+    torque_input = logs["torque_input"].values if fully_actuated and "torque_input" in logs else None
     p_W = logs["x"].values[:, P_W]
     applied_W = logs["disturbance_true"].values
     for wname, s in zip(window_names(steps), steps):
