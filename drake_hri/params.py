@@ -284,7 +284,11 @@ class MultirotorParams:
     # ---------------------------------------------------------------------------------------------
     @classmethod
     def from_yaml(cls, *, filename=None, data=None, child_name=None) -> "MultirotorParams":
-        return load_dataclass(cls, filename=filename, data=data, child_name=child_name)
+        """The params of a YAML file or text; a key given twice in one mapping is refused."""
+        params = load_dataclass(cls, filename=filename, data=data, child_name=child_name)
+        refuse_repeated_keys(pathlib.Path(filename).read_text(encoding="utf-8") if filename is not None else data,
+                             f"{cls.__name__} from {filename if filename is not None else 'YAML data'}")
+        return params
 
     def to_yaml(self, filename=None, *, child_name=None) -> str:
         return save_dataclass(self, filename, child_name=child_name)
@@ -391,9 +395,11 @@ def _from_twin(obj, path: str = ""):
 def load_dataclass(schema, *, filename=None, data=None, child_name=None, defaults=None):
     """Load a (frozen) dataclass from YAML with ``pydrake.common.yaml.yaml_load_typed``.
 
-    Unknown keys, a key given twice in one mapping and, when ``defaults`` is None, missing keys raise
-    ``ValueError``; values are then validated by the dataclass itself. ``defaults`` (an instance of
-    ``schema``) supplies values for keys the YAML omits, so YAML files can hold overrides only.
+    Unknown keys and, when ``defaults`` is None, missing keys raise ``ValueError``; values are then
+    validated by the dataclass itself. ``defaults`` (an instance of ``schema``) supplies values for keys the
+    YAML omits, so YAML files can hold overrides only. A key given twice in one mapping is the caller's to
+    refuse (:func:`~drake_hri.validation.refuse_repeated_keys`: the user's text, as
+    :meth:`MultirotorParams.from_yaml` does; the scenario loader checks the text it reads).
     """
     twin = _mutable_twin(schema)
     kwargs = dict(schema=twin, child_name=child_name)
@@ -405,13 +411,11 @@ def load_dataclass(schema, *, filename=None, data=None, child_name=None, default
         kwargs["defaults"] = _to_twin(defaults)
     else:
         kwargs["allow_schema_with_no_yaml"] = False
-    where = filename if filename is not None else "YAML data"
     try:
         loaded = yaml_load_typed(**kwargs)
     except RuntimeError as e:
+        where = filename if filename is not None else "YAML data"
         raise ValueError(f"{schema.__name__} from {where}: {e}") from None
-    refuse_repeated_keys(pathlib.Path(filename).read_text(encoding="utf-8") if filename is not None else data,
-                         f"{schema.__name__} from {where}")
     return _from_twin(loaded)
 
 

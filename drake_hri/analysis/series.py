@@ -106,7 +106,7 @@ def require(scenario, analysis: str, *, one_vehicle: bool = False, parts: typing
     anything is simulated: exactly one vehicle (``one_vehicle``); on every vehicle (the first one alone with
     ``first_only``) each of ``parts``, fields of its loop that must be set (``observer``, ``ring``,
     ``splitter``, ``admittance``), a controller that follows a reference (``closed_loop``: not
-    !HoverCommand) or of the class (or classes) ``controller``, and a !Push (``pushes``); and no
+    !HoverCommand) or of the class ``controller`` (or a subclass), and a !Push (``pushes``); and no
     ``log_periods_s`` entry that moves one of the signals it reads sample by sample with the others
     (``sampled_together``) off their common period."""
     from drake_hri.station import config as cfg
@@ -124,10 +124,9 @@ def require(scenario, analysis: str, *, one_vehicle: bool = False, parts: typing
         for part in parts:
             if getattr(loop, part) is None:
                 raise ValueError(f"vehicles.{name}.{part}: {analysis} reads it; the loop has none")
-        kinds = controller if isinstance(controller, tuple) else (controller,) if controller else ()
         if (closed_loop and isinstance(loop.controller, cfg.HoverCommand)) or (
-                kinds and not isinstance(loop.controller, kinds)):
-            wanted = " or ".join(f"!{k.__name__}" for k in kinds) or "a controller that follows the reference"
+                controller is not None and not isinstance(loop.controller, controller)):
+            wanted = "a controller that follows the reference" if controller is None else f"!{controller.__name__}"
             raise ValueError(f"vehicles.{name}.controller: {analysis} reads {wanted}, not "
                              f"!{type(loop.controller).__name__}")
         if pushes and not loop.pushes():

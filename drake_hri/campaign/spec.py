@@ -177,7 +177,8 @@ def load_campaign(name_or_path, *, set_yaml: typing.Union[str, typing.Sequence[s
     clash = sorted(set(campaign.parameters()) & set(ID_COLUMNS + STATUS_COLUMNS))
     if clash:
         raise ValueError(f"campaign parameters {clash}: the results table has columns of those names; give the "
-                         "parameter another name, with the path in its paths (grid: {NAME: {values: [...], paths: [PATH]}})")
+                         "parameter another name, with the path in its paths "
+                         "(grid: {NAME: {values: [...], paths: [PATH]}})")
     twice = sorted({t for t in targets if targets.count(t) > 1})
     if twice:
         raise ValueError(f"campaign paths {twice} are set by more than one parameter")
